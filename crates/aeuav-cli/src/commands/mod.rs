@@ -1,0 +1,61 @@
+//! One module per command; each exposes `run`.
+
+mod convert;
+mod demo;
+mod info;
+
+use anyhow::Context;
+
+use crate::cli::{Cli, Command, InputArgs};
+
+/// Runs the parsed command.
+pub fn run(cli: &Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Info(args) => info::run(args),
+        Command::Convert(args) => convert::run(args),
+        Command::Demo(args) => demo::run(args),
+    }
+}
+
+/// The library's open options from the command line's input arguments.
+fn open_options(input: &InputArgs) -> anyhow::Result<aeuav_io::OpenOptions> {
+    let format = input
+        .format
+        .as_deref()
+        .map(str::parse)
+        .transpose()
+        .context("--in-format")?;
+    let geometry = input
+        .geometry
+        .as_deref()
+        .map(str::parse)
+        .transpose()
+        .context("--geometry")?;
+    Ok(aeuav_io::OpenOptions {
+        format,
+        geometry,
+        topic: input.topic.clone(),
+    })
+}
+
+/// A byte progress bar on stderr for inputs large enough to take a moment; hidden when stderr is
+/// not a terminal.
+fn progress_bar(total_bytes: Option<u64>) -> indicatif::ProgressBar {
+    const SHOW_ABOVE_BYTES: u64 = 32 << 20;
+    match total_bytes {
+        Some(total) if total > SHOW_ABOVE_BYTES => {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(total),
+                indicatif::ProgressDrawTarget::stderr(),
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar
+        }
+        _ => indicatif::ProgressBar::hidden(),
+    }
+}

@@ -1,0 +1,573 @@
+//! MCAP files of ROS 2 `event_camera_msgs/msg/EventPacket` messages (CDR), read and written.
+//!
+//! Reference: `../shared/notes/formats.md` §4.5 and §4.7; event_camera_codecs for the payloads.
+//!
+//! Reading: one event topic is chosen (the caller's, or the only one; several without a choice is
+//! an error that lists them). Payloads are decoded by their `encoding`: `evt3` payloads are
+//! consecutive slices of one EVT 3.0 stream, so one [`Evt3Decoder`] carries its state from
+//! message to message (its time is the sensor's µs, `time_base` being undefined for evt3);
+//! `libcaer_cmp` payloads restart time at each message from `time_base` (ns). Chunks may be
+//! uncompressed, zstd or lz4; schemas `ros2msg` or `ros2idl` (only the name is checked).
+//!
+//! Writing: profile `ros2`, schema `event_camera_msgs/msg/EventPacket` in `ros2msg` text, one
+//! topic, `evt3` payloads cut every `message_span_micros` of sensor time from one continuous
+//! [`Evt3Encoder`] stream, zstd chunks. Streams starting past 2²⁴ µs store their time offset in the
+//! channel metadata key `aeuav.time_offset_us`, which this reader honours.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, Seek, Write};
+
+use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
+use serde::{Deserialize, Serialize};
+
+use crate::OpenOptions;
+use crate::error::{Error, ErrorKind, Location, Result};
+use crate::evt3::{Evt3Decoder, Evt3Encoder, time_offset_for};
+use crate::format::Format;
+use crate::libcaer_cmp::LibcaerCmpDecoder;
+use crate::source::{EventSource, StreamInfo, TopicInfo, Trigger, WordDecoder};
+
+/// The ROS 2 type name of event packets.
+pub const EVENT_PACKET_SCHEMA: &str = "event_camera_msgs/msg/EventPacket";
+/// Channel metadata key for a time offset in µs (see the module docs).
+pub const TIME_OFFSET_METADATA_KEY: &str = "aeuav.time_offset_us";
+/// Default topic written.
+pub const DEFAULT_TOPIC: &str = "/event_camera/events";
+
+/// The `ros2msg` schema text written: the message and its dependencies, each after a line of 80
+/// `=` and `MSG: <type>`, as the MCAP ROS 2 profile specifies.
+pub const EVENT_PACKET_ROS2MSG: &str = "\
+# A packet of encoded events from an event camera
+std_msgs/Header header
+uint32 height
+uint32 width
+uint64 seq
+uint64 time_base
+string encoding
+bool is_bigendian
+uint8[] events
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Time {
+    sec: i32,
+    nanosec: u32,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Header {
+    stamp: Time,
+    frame_id: String,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct EventPacketMsg {
+    header: Header,
+    height: u32,
+    width: u32,
+    seq: u64,
+    time_base: u64,
+    encoding: String,
+    is_bigendian: bool,
+    #[serde(with = "serde_bytes")]
+    events: Vec<u8>,
+}
+
+fn is_event_schema(name: &str) -> bool {
+    name == EVENT_PACKET_SCHEMA || name == "event_camera_msgs/EventPacket"
+}
+
+/// Reads the summary section of a seekable MCAP file (`None` when the file has none).
+///
+/// # Errors
+/// I/O faults and MCAP framing faults.
+pub fn read_summary<R: std::io::Read + Seek>(file: &mut R) -> Result<Option<mcap::Summary>> {
+    use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+    let mut reader = SummaryReader::new();
+    while let Some(event) = reader.next_event() {
+        match event? {
+            SummaryReadEvent::ReadRequest(n) => {
+                let buf = reader.insert(n);
+                let read = file.read(buf)?;
+                reader.notify_read(read);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let at = file.seek(to)?;
+                reader.notify_seeked(at);
+            }
+        }
+    }
+    Ok(reader.finish())
+}
+
+/// The topics of a summary, event topics marked.
+#[must_use]
+pub fn topics_of(summary: &mcap::Summary) -> Vec<TopicInfo> {
+    let counts = summary.stats.as_ref().map(|s| &s.channel_message_counts);
+    let mut topics: Vec<TopicInfo> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let schema = c
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            TopicInfo {
+                topic: c.topic.clone(),
+                is_event_topic: is_event_schema(&schema),
+                schema,
+                message_count: counts.and_then(|m| m.get(&c.id).copied()),
+            }
+        })
+        .collect();
+    topics.sort_by(|a, b| a.topic.cmp(&b.topic));
+    topics
+}
+
+enum PayloadDecoder {
+    Evt3(Evt3Decoder),
+    LibcaerCmp(LibcaerCmpDecoder),
+}
+
+/// A streaming reader of one event topic of an MCAP file.
+pub struct McapReader<R> {
+    messages: mcap::io::MessageReader<R>,
+    topic: Option<String>,
+    pending: Option<mcap::Message<'static>>,
+    decoder: Option<PayloadDecoder>,
+    geometry: Option<SensorGeometry>,
+    message_index: u64,
+    events_total: u64,
+    bytes: u64,
+    info: StreamInfo,
+    finished: bool,
+}
+
+impl<R: BufRead + Send> McapReader<R> {
+    /// Prepares to read the event topic chosen by `options.topic`, or the only event topic.
+    /// `summary` (from [`read_summary`], when the source is a seekable file) lists the topics up
+    /// front; without it the first event topic met is read.
+    ///
+    /// # Errors
+    /// No event topic, several without a choice, a topic not in the file, MCAP faults.
+    pub fn new(source: R, options: &OpenOptions, summary: Option<&mcap::Summary>) -> Result<Self> {
+        let mut info = StreamInfo::new(Format::Mcap);
+        let mut topic = options.topic.clone();
+        if let Some(summary) = summary {
+            info.topics = topics_of(summary);
+            let events: Vec<String> = info
+                .topics
+                .iter()
+                .filter(|t| t.is_event_topic)
+                .map(|t| t.topic.clone())
+                .collect();
+            match (&topic, events.len()) {
+                (Some(t), _) if !events.contains(t) => {
+                    return Err(Error::bare(ErrorKind::TopicNotFound {
+                        topic: t.clone(),
+                        topics: events,
+                    }));
+                }
+                (Some(_), _) => {}
+                (None, 0) => {
+                    let topics = info
+                        .topics
+                        .iter()
+                        .map(|t| format!("{} ({})", t.topic, t.schema))
+                        .collect();
+                    return Err(Error::bare(ErrorKind::NoEventTopic { topics }));
+                }
+                (None, 1) => topic = Some(events[0].clone()),
+                (None, _) => {
+                    return Err(Error::bare(ErrorKind::SeveralEventTopics {
+                        topics: events,
+                    }));
+                }
+            }
+            if let Some(stats) = &summary.stats {
+                info.header
+                    .push(("messages".into(), stats.message_count.to_string()));
+                info.header
+                    .push(("chunks".into(), stats.chunk_count.to_string()));
+            }
+        }
+        let mut reader = Self {
+            messages: mcap::io::MessageReader::new(source),
+            topic,
+            pending: None,
+            decoder: None,
+            geometry: options.geometry,
+            message_index: 0,
+            events_total: 0,
+            bytes: 0,
+            info,
+            finished: false,
+        };
+        // Learn the geometry and encoding from the first event message.
+        reader.pending = reader.next_event_message()?;
+        match &reader.pending {
+            Some(message) => {
+                let packet = reader.parse(message)?;
+                let geometry = match reader.geometry {
+                    Some(g) => g,
+                    None => SensorGeometry::new(packet.width as u16, packet.height as u16)
+                        .map_err(|_| {
+                            let detail = format!(
+                                "message gives width {} height {}",
+                                packet.width, packet.height
+                            );
+                            Error::bare(ErrorKind::NoGeometry { detail })
+                        })?,
+                };
+                reader.geometry = Some(geometry);
+                reader.info.geometry = Some(geometry);
+                let offset = message
+                    .channel
+                    .metadata
+                    .get(TIME_OFFSET_METADATA_KEY)
+                    .and_then(|v| v.parse::<i64>().ok())
+                    .unwrap_or(0);
+                reader.decoder = Some(match packet.encoding.as_str() {
+                    "evt3" => PayloadDecoder::Evt3(Evt3Decoder::new(Some(geometry), offset)),
+                    "libcaer_cmp" => PayloadDecoder::LibcaerCmp(LibcaerCmpDecoder::new()),
+                    other => {
+                        return Err(Error::bare(ErrorKind::UnsupportedEncoding {
+                            encoding: other.to_owned(),
+                        }));
+                    }
+                });
+                reader
+                    .info
+                    .header
+                    .push(("encoding".into(), packet.encoding.clone()));
+                reader.info.event_topic.clone_from(&reader.topic);
+            }
+            None if reader.topic.is_none() => {
+                return Err(Error::bare(ErrorKind::NoEventTopic { topics: Vec::new() }));
+            }
+            None => reader.info.event_topic.clone_from(&reader.topic),
+        }
+        Ok(reader)
+    }
+
+    fn next_event_message(&mut self) -> Result<Option<mcap::Message<'static>>> {
+        while let Some(message) = self.messages.next() {
+            let message = message
+                .map_err(|e| Error::new(ErrorKind::Mcap(e), self.location(0), self.events_total))?;
+            let schema = message
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.as_str())
+                .unwrap_or_default();
+            if !is_event_schema(schema) {
+                continue;
+            }
+            match &self.topic {
+                Some(t) if *t != message.channel.topic => continue,
+                Some(_) => {}
+                None => self.topic = Some(message.channel.topic.clone()),
+            }
+            return Ok(Some(message));
+        }
+        Ok(None)
+    }
+
+    fn location(&self, payload_byte: u64) -> Location {
+        Location::Message {
+            index: self.message_index,
+            topic: self.topic.clone().unwrap_or_default(),
+            payload_byte,
+        }
+    }
+
+    fn parse(&self, message: &mcap::Message<'_>) -> Result<EventPacketMsg> {
+        let data: &[u8] = &message.data;
+        let bad = |detail: String| {
+            Error::new(
+                ErrorKind::BadMessage { detail },
+                self.location(0),
+                self.events_total,
+            )
+        };
+        if data.len() < 4 {
+            return Err(bad(format!(
+                "CDR message of {} bytes has no encapsulation header",
+                data.len()
+            )));
+        }
+        if data[0] != 0 || data[1] > 1 {
+            return Err(bad(format!(
+                "CDR representation 0x{:02x}{:02x} is not plain CDR (XCDR2 is not supported)",
+                data[0], data[1]
+            )));
+        }
+        let packet: EventPacketMsg =
+            cdr::deserialize(data).map_err(|e| bad(format!("CDR: {e}")))?;
+        if packet.is_bigendian {
+            return Err(bad("big-endian event payloads are not supported".into()));
+        }
+        Ok(packet)
+    }
+}
+
+impl<R: BufRead + Send> EventSource for McapReader<R> {
+    fn info(&self) -> &StreamInfo {
+        &self.info
+    }
+
+    fn read_chunk(
+        &mut self,
+        events: &mut EventBuffer,
+        triggers: &mut Vec<Trigger>,
+    ) -> Result<bool> {
+        if self.finished {
+            return Ok(false);
+        }
+        let message = match self.pending.take() {
+            Some(m) => m,
+            None => match self.next_event_message() {
+                Ok(Some(m)) => m,
+                Ok(None) => {
+                    self.finished = true;
+                    return Ok(false);
+                }
+                Err(e) => {
+                    self.finished = true;
+                    return Err(e);
+                }
+            },
+        };
+        let packet = self.parse(&message)?;
+        self.bytes += message.data.len() as u64;
+        let geometry = self.geometry.unwrap_or(SensorGeometry::EVK4_HD);
+        let before = events.len();
+        let result = match &mut self.decoder {
+            Some(PayloadDecoder::Evt3(d)) if packet.encoding == "evt3" => {
+                d.decode(&packet.events, events, triggers)
+            }
+            Some(PayloadDecoder::LibcaerCmp(d)) if packet.encoding == "libcaer_cmp" => {
+                d.decode_message(&packet.events, packet.time_base, geometry, events)
+            }
+            _ => Err((
+                0,
+                ErrorKind::UnsupportedEncoding {
+                    encoding: packet.encoding.clone(),
+                },
+            )),
+        };
+        self.events_total += (events.len() - before) as u64;
+        if let Err((at, kind)) = result {
+            self.finished = true;
+            return Err(Error::new(
+                kind,
+                self.location(at as u64),
+                self.events_total,
+            ));
+        }
+        self.message_index += 1;
+        Ok(true)
+    }
+
+    fn bytes_read(&self) -> u64 {
+        self.bytes
+    }
+}
+
+/// Writes events as `EventPacket` messages with `evt3` payloads.
+pub struct McapWriter<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    geometry: SensorGeometry,
+    topic: String,
+    message_span_micros: i64,
+    channel: Option<u16>,
+    encoder: Option<Evt3Encoder>,
+    payload: Vec<u8>,
+    message_start: Option<i64>,
+    seq: u64,
+    events: u64,
+}
+
+impl<W: Write + Seek> McapWriter<W> {
+    /// A writer for `geometry` on `topic`, cutting a message every `message_span_micros`.
+    ///
+    /// # Errors
+    /// MCAP faults.
+    pub fn new(
+        sink: W,
+        geometry: SensorGeometry,
+        topic: &str,
+        message_span_micros: i64,
+    ) -> Result<Self> {
+        let writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("aeuav-io ", env!("CARGO_PKG_VERSION")))
+            .compression(Some(mcap::Compression::Zstd))
+            .create(sink)?;
+        Ok(Self {
+            writer,
+            geometry,
+            topic: topic.to_owned(),
+            message_span_micros: message_span_micros.max(1),
+            channel: None,
+            encoder: None,
+            payload: Vec::new(),
+            message_start: None,
+            seq: 0,
+            events: 0,
+        })
+    }
+
+    fn open_channel(&mut self, first_micros: i64) -> Result<u16> {
+        let schema = self.writer.add_schema(
+            EVENT_PACKET_SCHEMA,
+            "ros2msg",
+            EVENT_PACKET_ROS2MSG.as_bytes(),
+        )?;
+        let offset = time_offset_for(first_micros);
+        let mut metadata = BTreeMap::new();
+        if offset != 0 {
+            metadata.insert(TIME_OFFSET_METADATA_KEY.to_owned(), offset.to_string());
+        }
+        let channel = self
+            .writer
+            .add_channel(schema, &self.topic, "cdr", &metadata)?;
+        self.encoder = Some(Evt3Encoder::new(offset));
+        self.channel = Some(channel);
+        Ok(channel)
+    }
+
+    /// Appends `packet` and the `triggers` of the same span.
+    ///
+    /// # Errors
+    /// Unencodable events (see [`Evt3Encoder::encode`]), MCAP faults.
+    pub fn write(&mut self, packet: &EventPacket<'_>, triggers: &[Trigger]) -> Result<()> {
+        let ts = packet.timestamp_micros();
+        let first = match (ts.first(), triggers.first()) {
+            (Some(&a), Some(b)) => a.min(b.timestamp_micros),
+            (Some(&a), None) => a,
+            (None, Some(b)) => b.timestamp_micros,
+            (None, None) => return Ok(()),
+        };
+        if self.channel.is_none() {
+            self.open_channel(first)?;
+        }
+        // Cut the packet where a message's span is reached; triggers go with the slice whose
+        // time range holds them.
+        let mut start = 0;
+        let mut trigger_start = 0;
+        while start < ts.len() || trigger_start < triggers.len() {
+            let message_start = *self.message_start.get_or_insert(if start < ts.len() {
+                ts[start]
+            } else {
+                triggers[trigger_start].timestamp_micros
+            });
+            let limit = message_start.saturating_add(self.message_span_micros);
+            let end = start
+                + ts[start..]
+                    .iter()
+                    .position(|&t| t >= limit)
+                    .unwrap_or(ts.len() - start);
+            let trigger_end = trigger_start
+                + triggers[trigger_start..]
+                    .iter()
+                    .position(|t| t.timestamp_micros >= limit)
+                    .unwrap_or(triggers.len() - trigger_start);
+            let slice = EventPacket::spanning(
+                &packet.x()[start..end],
+                &packet.y()[start..end],
+                &ts[start..end],
+                &packet.polarity()[start..end],
+            )
+            .map_err(|e| {
+                Error::bare(ErrorKind::Unencodable {
+                    detail: e.to_string(),
+                })
+            })?;
+            if let Some(encoder) = &mut self.encoder {
+                encoder
+                    .encode(
+                        &slice,
+                        &triggers[trigger_start..trigger_end],
+                        &mut self.payload,
+                    )
+                    .map_err(|detail| {
+                        Error::new(
+                            ErrorKind::Unencodable { detail },
+                            Location::Unknown,
+                            self.events,
+                        )
+                    })?;
+            }
+            self.events += (end - start) as u64;
+            let reached = end < ts.len() || trigger_end < triggers.len();
+            start = end;
+            trigger_start = trigger_end;
+            if reached {
+                self.flush_message()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn flush_message(&mut self) -> Result<()> {
+        let (Some(channel), Some(start)) = (self.channel, self.message_start.take()) else {
+            return Ok(());
+        };
+        if self.payload.is_empty() {
+            return Ok(());
+        }
+        let nanos = u64::try_from(start).unwrap_or(0).saturating_mul(1000);
+        let msg = EventPacketMsg {
+            header: Header {
+                stamp: Time {
+                    sec: (nanos / 1_000_000_000) as i32,
+                    nanosec: (nanos % 1_000_000_000) as u32,
+                },
+                frame_id: "event_camera".into(),
+            },
+            height: u32::from(self.geometry.height),
+            width: u32::from(self.geometry.width),
+            seq: self.seq,
+            time_base: 0,
+            encoding: "evt3".into(),
+            is_bigendian: false,
+            events: std::mem::take(&mut self.payload),
+        };
+        let data = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).map_err(|e| {
+            Error::bare(ErrorKind::Unencodable {
+                detail: format!("CDR: {e}"),
+            })
+        })?;
+        self.payload = msg.events;
+        self.payload.clear();
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: self.seq as u32,
+            log_time: nanos,
+            publish_time: nanos,
+        };
+        self.writer.write_to_known_channel(&header, &data)?;
+        self.seq += 1;
+        Ok(())
+    }
+
+    /// Writes the last message and the summary.
+    ///
+    /// # Errors
+    /// MCAP faults.
+    pub fn finish(mut self) -> Result<()> {
+        self.flush_message()?;
+        self.writer.finish()?;
+        Ok(())
+    }
+}

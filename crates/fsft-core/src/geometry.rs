@@ -1,0 +1,169 @@
+//! Sensor geometry and boxes in sensor space.
+//!
+//! Sensor space: pixel `(x, y)` covers `[x, x + 1) × [y, y + 1)`, x to the right, y down, origin
+//! at the top-left corner of the top-left pixel. Boxes are given by their centre and size in
+//! pixels (`cx, cy, w, h`), the convention of the AE-UAV annotations.
+
+use crate::error::GeometryError;
+
+/// The pixel array of an event camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SensorGeometry {
+    /// Number of columns (x runs over `0..width`).
+    pub width: u16,
+    /// Number of rows (y runs over `0..height`).
+    pub height: u16,
+}
+
+impl SensorGeometry {
+    /// Prophesee EVK4 HD (IMX636), the AE-UAV camera: 1280 × 720.
+    pub const EVK4_HD: Self = Self {
+        width: 1280,
+        height: 720,
+    };
+
+    /// A geometry of `width × height` pixels.
+    ///
+    /// # Errors
+    /// [`GeometryError::Empty`] when either side is zero.
+    pub const fn new(width: u16, height: u16) -> Result<Self, GeometryError> {
+        if width == 0 || height == 0 {
+            return Err(GeometryError::Empty { width, height });
+        }
+        Ok(Self { width, height })
+    }
+
+    /// Whether pixel `(x, y)` lies on the sensor.
+    #[must_use]
+    #[inline]
+    pub const fn contains(&self, x: u16, y: u16) -> bool {
+        x < self.width && y < self.height
+    }
+
+    /// Number of pixels.
+    #[must_use]
+    pub const fn pixel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+}
+
+impl std::fmt::Display for SensorGeometry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+impl std::str::FromStr for SensorGeometry {
+    type Err = GeometryError;
+
+    /// Parses `WIDTHxHEIGHT`, e.g. `1280x720`.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let bad = || GeometryError::Unparsable {
+            text: text.to_owned(),
+        };
+        let (w, h) = text.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+        let width = w.trim().parse().map_err(|_| bad())?;
+        let height = h.trim().parse().map_err(|_| bad())?;
+        Self::new(width, height)
+    }
+}
+
+/// An axis-aligned box in sensor space, by centre and size, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BoundingBox {
+    /// Centre x in sensor pixels.
+    pub cx: f32,
+    /// Centre y in sensor pixels.
+    pub cy: f32,
+    /// Width in pixels.
+    pub w: f32,
+    /// Height in pixels.
+    pub h: f32,
+}
+
+impl BoundingBox {
+    /// Checks that the box is finite, has a positive size and overlaps the sensor.
+    ///
+    /// # Errors
+    /// [`GeometryError::BoxNotFinite`], [`GeometryError::BoxEmpty`] or
+    /// [`GeometryError::BoxOutsideSensor`], naming the box.
+    pub fn validate_in(&self, sensor: SensorGeometry) -> Result<(), GeometryError> {
+        let Self { cx, cy, w, h } = *self;
+        if ![cx, cy, w, h].iter().all(|v| v.is_finite()) {
+            return Err(GeometryError::BoxNotFinite { cx, cy, w, h });
+        }
+        if w <= 0.0 || h <= 0.0 {
+            return Err(GeometryError::BoxEmpty { w, h });
+        }
+        let inside_x = cx + w / 2.0 > 0.0 && cx - w / 2.0 < f32::from(sensor.width);
+        let inside_y = cy + h / 2.0 > 0.0 && cy - h / 2.0 < f32::from(sensor.height);
+        if !(inside_x && inside_y) {
+            return Err(GeometryError::BoxOutsideSensor {
+                cx,
+                cy,
+                w,
+                h,
+                sensor,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometry_parses_and_prints() {
+        let g: SensorGeometry = "1280x720".parse().unwrap();
+        assert_eq!(g, SensorGeometry::EVK4_HD);
+        assert_eq!(g.to_string(), "1280x720");
+        assert!("0x720".parse::<SensorGeometry>().is_err());
+        assert!("1280*720".parse::<SensorGeometry>().is_err());
+    }
+
+    #[test]
+    fn box_outside_sensor_rejected() {
+        let sensor = SensorGeometry::EVK4_HD;
+        let inside = BoundingBox {
+            cx: 10.0,
+            cy: 10.0,
+            w: 4.0,
+            h: 4.0,
+        };
+        assert!(inside.validate_in(sensor).is_ok());
+        let outside = BoundingBox {
+            cx: 2000.0,
+            cy: 10.0,
+            w: 4.0,
+            h: 4.0,
+        };
+        assert!(matches!(
+            outside.validate_in(sensor),
+            Err(GeometryError::BoxOutsideSensor { .. })
+        ));
+        let empty = BoundingBox {
+            cx: 10.0,
+            cy: 10.0,
+            w: 0.0,
+            h: 4.0,
+        };
+        assert!(matches!(
+            empty.validate_in(sensor),
+            Err(GeometryError::BoxEmpty { .. })
+        ));
+        let nan = BoundingBox {
+            cx: f32::NAN,
+            cy: 10.0,
+            w: 1.0,
+            h: 4.0,
+        };
+        assert!(matches!(
+            nan.validate_in(sensor),
+            Err(GeometryError::BoxNotFinite { .. })
+        ));
+    }
+}

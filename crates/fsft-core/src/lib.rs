@@ -1,0 +1,43 @@
+//! `fsft-core`: the FSFT tracker (Fast-Slow Frequency-domain Tracking) for event cameras on UAVs,
+//! and the event model every other crate of the workspace shares.
+//!
+//! This crate has no I/O: file formats live in `aeuav-io`, the command line in `aeuav-cli`.
+//!
+//! # Event model
+//! - [`Event`]: one CD event, `x`, `y` (sensor pixels), `timestamp_micros` (sensor µs),
+//!   [`Polarity`].
+//! - [`EventPacket`]: a borrowed structure-of-arrays view (four columns and a time window) that
+//!   the tracker consumes without copying; [`EventBuffer`] is the owned, reusable store it
+//!   usually borrows from.
+//! - [`SensorGeometry`] and [`BoundingBox`] (centre and size in sensor pixels).
+//!
+//! # Coordinate spaces and units
+//! Sensor pixels: x to the right, y down, origin at the top-left. Times are integer µs.
+//!
+//! # Allocation contract
+//! Building a packet never allocates: [`EventPacket`] only borrows. [`EventBuffer::clear`]
+//! keeps its capacity, so a read loop that reuses one buffer stops allocating once warm.
+//!
+//! # Quick start
+//! ```
+//! use fsft_core::{EventBuffer, Event, Polarity, SensorGeometry};
+//!
+//! let sensor = SensorGeometry::EVK4_HD;
+//! let mut events = EventBuffer::with_capacity(4);
+//! events.push(Event { x: 640, y: 360, timestamp_micros: 10, polarity: Polarity::On });
+//! events.push(Event { x: 641, y: 360, timestamp_micros: 12, polarity: Polarity::Off });
+//! let packet = events.as_packet();
+//! assert_eq!(packet.len(), 2);
+//! assert!(packet.iter().all(|e| sensor.contains(e.x, e.y)));
+//! ```
+
+pub mod error;
+pub mod event;
+pub mod geometry;
+pub mod packet;
+pub mod synthetic;
+
+pub use error::{GeometryError, PacketError};
+pub use event::{Event, Polarity};
+pub use geometry::{BoundingBox, SensorGeometry};
+pub use packet::{EventBuffer, EventPacket};

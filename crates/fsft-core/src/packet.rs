@@ -1,0 +1,368 @@
+//! Event packets: a borrowed structure-of-arrays view, and the owned buffer it usually borrows.
+//!
+//! The tracker consumes [`EventPacket`]s without copying: four parallel columns (x, y, time,
+//! polarity) and the time window the packet stands for. A window may hold no events (a quiet
+//! sky): time still advances, and the tracker's filter still predicts.
+//!
+//! Ordering: events are expected in non-decreasing time, as cameras emit them; small backward
+//! steps (EVT 3.0 repeats TIME_HIGH and may step TIME_LOW back a few µs) are tolerated by every
+//! consumer, so they are not checked here.
+
+use crate::error::PacketError;
+use crate::event::{Event, Polarity};
+
+/// A borrowed packet of events: parallel columns plus the window `[start, end)` in µs.
+///
+/// Built once at the boundary by [`EventPacket::new`], which checks the column lengths; after that
+/// every consumer may index the columns together without further checks.
+#[derive(Clone, Copy, Debug)]
+pub struct EventPacket<'a> {
+    x: &'a [u16],
+    y: &'a [u16],
+    timestamp_micros: &'a [i64],
+    polarity: &'a [u8],
+    start_micros: i64,
+    end_micros: i64,
+}
+
+impl<'a> EventPacket<'a> {
+    /// A packet over the window `[start_micros, end_micros)`.
+    ///
+    /// `polarity` holds one byte per event, `0` for OFF and anything else for ON.
+    ///
+    /// # Errors
+    /// [`PacketError::LengthMismatch`] when the columns differ in length,
+    /// [`PacketError::WindowReversed`] when `end_micros < start_micros`.
+    pub fn new(
+        x: &'a [u16],
+        y: &'a [u16],
+        timestamp_micros: &'a [i64],
+        polarity: &'a [u8],
+        start_micros: i64,
+        end_micros: i64,
+    ) -> Result<Self, PacketError> {
+        let n = x.len();
+        if y.len() != n || timestamp_micros.len() != n || polarity.len() != n {
+            return Err(PacketError::LengthMismatch {
+                x: n,
+                y: y.len(),
+                t: timestamp_micros.len(),
+                p: polarity.len(),
+            });
+        }
+        if end_micros < start_micros {
+            return Err(PacketError::WindowReversed {
+                start_micros,
+                end_micros,
+            });
+        }
+        Ok(Self {
+            x,
+            y,
+            timestamp_micros,
+            polarity,
+            start_micros,
+            end_micros,
+        })
+    }
+
+    /// A packet whose window runs from its first to just past its last event (`[t0, tn + 1)`), or
+    /// the empty window `[0, 0)` when there are no events.
+    ///
+    /// # Errors
+    /// [`PacketError::LengthMismatch`] when the columns differ in length.
+    pub fn spanning(
+        x: &'a [u16],
+        y: &'a [u16],
+        timestamp_micros: &'a [i64],
+        polarity: &'a [u8],
+    ) -> Result<Self, PacketError> {
+        let (start, end) = match (timestamp_micros.first(), timestamp_micros.last()) {
+            (Some(&a), Some(&b)) => (a.min(b), a.max(b) + 1),
+            _ => (0, 0),
+        };
+        Self::new(x, y, timestamp_micros, polarity, start, end)
+    }
+
+    /// Number of events.
+    #[must_use]
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether the packet holds no events.
+    #[must_use]
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Column of x coordinates, sensor pixels.
+    #[must_use]
+    #[inline]
+    pub fn x(&self) -> &'a [u16] {
+        self.x
+    }
+
+    /// Column of y coordinates, sensor pixels.
+    #[must_use]
+    #[inline]
+    pub fn y(&self) -> &'a [u16] {
+        self.y
+    }
+
+    /// Column of timestamps, µs.
+    #[must_use]
+    #[inline]
+    pub fn timestamp_micros(&self) -> &'a [i64] {
+        self.timestamp_micros
+    }
+
+    /// Column of polarity bytes (`0` OFF, otherwise ON).
+    #[must_use]
+    #[inline]
+    pub fn polarity(&self) -> &'a [u8] {
+        self.polarity
+    }
+
+    /// Start of the window the packet covers, µs (inclusive).
+    #[must_use]
+    #[inline]
+    pub fn start_micros(&self) -> i64 {
+        self.start_micros
+    }
+
+    /// End of the window the packet covers, µs (exclusive).
+    #[must_use]
+    #[inline]
+    pub fn end_micros(&self) -> i64 {
+        self.end_micros
+    }
+
+    /// Event `i`.
+    ///
+    /// # Panics
+    /// When `i >= self.len()`.
+    #[must_use]
+    #[inline]
+    pub fn event(&self, i: usize) -> Event {
+        Event {
+            x: self.x[i],
+            y: self.y[i],
+            timestamp_micros: self.timestamp_micros[i],
+            polarity: Polarity::from_byte(self.polarity[i]),
+        }
+    }
+
+    /// The events one by one.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = Event> + 'a {
+        let packet = *self;
+        (0..packet.len()).map(move |i| packet.event(i))
+    }
+}
+
+/// An owned, growable structure-of-arrays event store, reused across reads.
+///
+/// Readers append into it; [`EventBuffer::clear`] keeps the capacity, so a loop that clears and
+/// refills it stops allocating once it has seen its largest batch.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct EventBuffer {
+    /// x coordinates, sensor pixels.
+    pub x: Vec<u16>,
+    /// y coordinates, sensor pixels.
+    pub y: Vec<u16>,
+    /// Timestamps, µs.
+    pub timestamp_micros: Vec<i64>,
+    /// Polarity bytes, `0` OFF and `1` ON.
+    pub polarity: Vec<u8>,
+}
+
+impl EventBuffer {
+    /// An empty buffer with room for `capacity` events.
+    #[must_use]
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            x: Vec::with_capacity(capacity),
+            y: Vec::with_capacity(capacity),
+            timestamp_micros: Vec::with_capacity(capacity),
+            polarity: Vec::with_capacity(capacity),
+        }
+    }
+
+    /// Number of events held.
+    #[must_use]
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether no events are held.
+    #[must_use]
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Removes every event, keeping the capacity.
+    pub fn clear(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.timestamp_micros.clear();
+        self.polarity.clear();
+    }
+
+    /// Reserves room for `additional` more events.
+    pub fn reserve(&mut self, additional: usize) {
+        self.x.reserve(additional);
+        self.y.reserve(additional);
+        self.timestamp_micros.reserve(additional);
+        self.polarity.reserve(additional);
+    }
+
+    /// Appends one event given by its fields.
+    #[inline]
+    pub fn push_raw(&mut self, x: u16, y: u16, timestamp_micros: i64, polarity: u8) {
+        self.x.push(x);
+        self.y.push(y);
+        self.timestamp_micros.push(timestamp_micros);
+        self.polarity.push(polarity);
+    }
+
+    /// Appends one event.
+    #[inline]
+    pub fn push(&mut self, event: Event) {
+        self.push_raw(
+            event.x,
+            event.y,
+            event.timestamp_micros,
+            event.polarity.as_byte(),
+        );
+    }
+
+    /// Appends events `range` of `other`.
+    ///
+    /// # Panics
+    /// When `range` is out of bounds of `other`.
+    pub fn extend_from_range(&mut self, other: &EventBuffer, range: std::ops::Range<usize>) {
+        self.x.extend_from_slice(&other.x[range.clone()]);
+        self.y.extend_from_slice(&other.y[range.clone()]);
+        self.timestamp_micros
+            .extend_from_slice(&other.timestamp_micros[range.clone()]);
+        self.polarity.extend_from_slice(&other.polarity[range]);
+    }
+
+    /// Drops the first `n` events, moving the rest to the front (no allocation).
+    pub fn drain_front(&mut self, n: usize) {
+        let n = n.min(self.len());
+        self.x.drain(..n);
+        self.y.drain(..n);
+        self.timestamp_micros.drain(..n);
+        self.polarity.drain(..n);
+    }
+
+    /// Keeps the first `n` events.
+    pub fn truncate(&mut self, n: usize) {
+        self.x.truncate(n);
+        self.y.truncate(n);
+        self.timestamp_micros.truncate(n);
+        self.polarity.truncate(n);
+    }
+
+    /// Event `i`.
+    ///
+    /// # Panics
+    /// When `i >= self.len()`.
+    #[must_use]
+    pub fn event(&self, i: usize) -> Event {
+        Event {
+            x: self.x[i],
+            y: self.y[i],
+            timestamp_micros: self.timestamp_micros[i],
+            polarity: Polarity::from_byte(self.polarity[i]),
+        }
+    }
+
+    /// A packet over events `range`, with the window `[start_micros, end_micros)`.
+    ///
+    /// # Panics
+    /// When `range` is out of bounds or the window is reversed (caller bugs: the columns of an
+    /// `EventBuffer` always have equal lengths).
+    #[must_use]
+    pub fn packet(
+        &self,
+        range: std::ops::Range<usize>,
+        start_micros: i64,
+        end_micros: i64,
+    ) -> EventPacket<'_> {
+        assert!(end_micros >= start_micros, "packet window reversed");
+        EventPacket {
+            x: &self.x[range.clone()],
+            y: &self.y[range.clone()],
+            timestamp_micros: &self.timestamp_micros[range.clone()],
+            polarity: &self.polarity[range],
+            start_micros,
+            end_micros,
+        }
+    }
+
+    /// A packet over every event held, spanning first to last event.
+    #[must_use]
+    pub fn as_packet(&self) -> EventPacket<'_> {
+        let (start, end) = match (self.timestamp_micros.first(), self.timestamp_micros.last()) {
+            (Some(&a), Some(&b)) => (a.min(b), a.max(b) + 1),
+            _ => (0, 0),
+        };
+        self.packet(0..self.len(), start, end)
+    }
+}
+
+impl FromIterator<Event> for EventBuffer {
+    fn from_iter<I: IntoIterator<Item = Event>>(iter: I) -> Self {
+        let mut buffer = Self::default();
+        for event in iter {
+            buffer.push(event);
+        }
+        buffer
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mismatched_columns_rejected() {
+        let err = EventPacket::new(&[1, 2], &[1], &[0, 1], &[0, 1], 0, 2).unwrap_err();
+        assert_eq!(
+            err,
+            PacketError::LengthMismatch {
+                x: 2,
+                y: 1,
+                t: 2,
+                p: 2
+            }
+        );
+    }
+
+    #[test]
+    fn reversed_window_rejected() {
+        let err = EventPacket::new(&[], &[], &[], &[], 5, 4).unwrap_err();
+        assert!(matches!(err, PacketError::WindowReversed { .. }));
+    }
+
+    #[test]
+    fn buffer_views_and_drains_without_losing_order() {
+        let mut buffer = EventBuffer::default();
+        for i in 0..10u16 {
+            buffer.push_raw(i, i * 2, i64::from(i) * 100, u8::from(i % 2 == 0));
+        }
+        let packet = buffer.packet(2..5, 200, 500);
+        assert_eq!(packet.x(), &[2, 3, 4]);
+        assert_eq!(packet.event(1).polarity, Polarity::Off);
+        buffer.drain_front(7);
+        assert_eq!(buffer.x, vec![7, 8, 9]);
+        assert_eq!(buffer.as_packet().start_micros(), 700);
+        assert_eq!(buffer.as_packet().end_micros(), 901);
+    }
+}
