@@ -1,1 +1,19 @@
-//! Shared helpers.
+//! Helpers for the benches: where the real recordings are, loaded once outside the timed part.
+
+use std::path::PathBuf;
+
+/// A real recording's bytes, from `../shared/data/real` (or `AEUAV_REAL_DATA`), loaded once and
+/// kept for the life of the bench process (readers take `'static` sources).
+///
+/// # Panics
+/// When the file cannot be read: the benches need the recordings.
+#[must_use]
+pub fn real_file(relative: &str) -> &'static [u8] {
+    let dir = std::env::var_os("AEUAV_REAL_DATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/real"),
+        PathBuf::from,
+    );
+    let path = dir.join(relative);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    Box::leak(bytes.into_boxed_slice())
+}

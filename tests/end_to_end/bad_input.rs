@@ -104,7 +104,12 @@ fn an_mcap_without_event_topics_is_refused_with_its_topics() {
         .add_schema("std_msgs/msg/String", "ros2msg", b"string data")
         .unwrap();
     let channel = writer
-        .add_channel(schema, "/chatter", "cdr", &Default::default())
+        .add_channel(
+            schema,
+            "/chatter",
+            "cdr",
+            &std::collections::BTreeMap::default(),
+        )
         .unwrap();
     let header = mcap::records::MessageHeader {
         channel_id: channel,

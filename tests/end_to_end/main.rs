@@ -1,5 +1,8 @@
 //! End-to-end tests across crates (one test binary, as ripgrep does).
 
+// Helpers outside #[test] functions unwrap too: a failing fixture should fail the test.
+#![allow(clippy::unwrap_used)]
+
 mod bad_input;
 mod real_data;
 mod round_trip;

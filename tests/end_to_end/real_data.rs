@@ -1,6 +1,8 @@
 //! Every real recording in `../shared/data/real` decodes to the counts, sums and digests that its
 //! README (and the project that published it) gives.
 
+use std::fmt::Write as _;
+
 use aeuav_io::OpenOptions;
 use aeuav_tests::{read_all, real_data_dir};
 use fsft_core::EventBuffer;
@@ -180,14 +182,13 @@ const FILES: &[Expected] = &[
 ];
 
 fn digest(bytes: impl Iterator<Item = u8>) -> String {
-    let mut hasher = Sha3_224::new();
-    let chunk: Vec<u8> = bytes.collect();
-    hasher.update(&chunk);
-    hasher
-        .finalize()
+    let bytes: Vec<u8> = bytes.collect();
+    Sha3_224::digest(&bytes)
         .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+        .fold(String::new(), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        })
 }
 
 fn digests(events: &EventBuffer) -> [String; 4] {

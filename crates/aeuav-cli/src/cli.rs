@@ -30,8 +30,8 @@ pub enum Command {
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
     /// (evt3, evt2, dat, mcap, aedat4, csv, npy).
-    #[arg(long = "in-format", value_name = "FORMAT")]
-    pub format: Option<String>,
+    #[arg(long, value_name = "FORMAT")]
+    pub in_format: Option<String>,
     /// Sensor geometry WIDTHxHEIGHT, for files that do not state it.
     #[arg(long, value_name = "WxH")]
     pub geometry: Option<String>,

@@ -348,12 +348,12 @@ impl<R> Aedat4Reader<R> {
             let (Ok(xu), Ok(yu)) = (u16::try_from(x), u16::try_from(y)) else {
                 return Err(format!("event at ({x}, {y}) has a negative coordinate"));
             };
-            if let Some(g) = self.geometry {
-                if !g.contains(xu, yu) {
-                    return Err(format!(
-                        "event at ({x}, {y}) lies outside the {g} sensor the stream declares"
-                    ));
-                }
+            if let Some(g) = self.geometry
+                && !g.contains(xu, yu)
+            {
+                return Err(format!(
+                    "event at ({x}, {y}) lies outside the {g} sensor the stream declares"
+                ));
             }
             events.push_raw(xu, yu, t, u8::from(record[12] != 0));
         }

@@ -172,10 +172,10 @@ impl<R: BufRead + Send> CsvReader<R> {
             "1" | "true" | "on" => 1,
             other => return Err(format!("polarity {other:?} is not 0/1, -1/1 or true/false")),
         };
-        if let Some(g) = self.geometry {
-            if !g.contains(x, y) {
-                return Err(format!("event at ({x}, {y}) lies outside the {g} sensor"));
-            }
+        if let Some(g) = self.geometry
+            && !g.contains(x, y)
+        {
+            return Err(format!("event at ({x}, {y}) lies outside the {g} sensor"));
         }
         events.push_raw(x, y, t, p);
         Ok(())

@@ -3,7 +3,7 @@
 //! Reference: prophesee-automotive-dataset-toolbox `dat_events_tools.py`
 //! (`../shared/notes/formats.md` §4.4). After the `% ` header lines come one byte of event type
 //! and one byte of event size (both only when there is a header), then 8-byte records: `u32` t
-//! (µs) and `u32` data with x in bits [13:0], y in [27:14] and polarity in bit 28. The `u32` time
+//! (µs) and `u32` data with x in bits `[13:0]`, y in `[27:14]` and polarity in bit 28. The `u32` time
 //! wraps after 71.6 min; a step back of more than half its range counts a wrap.
 
 use fsft_core::{EventBuffer, SensorGeometry};

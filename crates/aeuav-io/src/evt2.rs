@@ -1,13 +1,13 @@
 //! Prophesee EVT 2.0: a stream of 32-bit little-endian words.
 //!
 //! Reference: OpenEB `evt2_event_types.h` (`../shared/notes/formats.md` §4.2). Type in bits
-//! [31:28]:
+//! `[31:28]`:
 //!
 //! | type | code | layout |
 //! |---|---|---|
-//! | CD_OFF / CD_ON | 0x0 / 0x1 | y [10:0], x [21:11], t bits [5:0] in [27:22]; polarity = type |
-//! | TIME_HIGH | 0x8 | t bits [33:6] in [27:0] |
-//! | EXT_TRIGGER | 0xA | value [0], channel [12:8], t bits [5:0] in [27:22] |
+//! | CD_OFF / CD_ON | 0x0 / 0x1 | y `[10:0]`, x `[21:11]`, t bits `[5:0]` in `[27:22]`; polarity = type |
+//! | TIME_HIGH | 0x8 | t bits `[33:6]` in `[27:0]` |
+//! | EXT_TRIGGER | 0xA | value `[0]`, channel `[12:8]`, t bits `[5:0]` in `[27:22]` |
 //! | IMU, OTHER, CONTINUED | 0xD, 0xE, 0xF | skipped |
 //!
 //! Other types are corrupt. `t = loops·2³⁴ + (high << 6 | low6)` µs; a TIME_HIGH more than half

@@ -2,19 +2,19 @@
 //! buffers (and across ROS `EventPacket` messages, which slice one stream).
 //!
 //! Reference: OpenEB `evt3_event_types.h` / `evt3_decoder.h` and Prophesee's "EVT 3.0 Format"
-//! (`../shared/notes/formats.md` §4.1). Word type in bits [15:12]:
+//! (`../shared/notes/formats.md` §4.1). Word type in bits `[15:12]`:
 //!
 //! | type | code | effect |
 //! |---|---|---|
-//! | ADDR_Y | 0x0 | y = bits [10:0] |
-//! | ADDR_X | 0x2 | one event at (bits [10:0], y, t), polarity bit 11 |
-//! | VECT_BASE_X | 0x3 | base x = bits [10:0], vector polarity = bit 11 |
-//! | VECT_12 | 0x4 | an event at base x + i for each set bit i of [11:0]; base x += 12 |
-//! | VECT_8 | 0x5 | the same for [7:0]; base x += 8 |
-//! | TIME_LOW | 0x6 | t bits [11:0] |
+//! | ADDR_Y | 0x0 | y = bits `[10:0]` |
+//! | ADDR_X | 0x2 | one event at (bits `[10:0]`, y, t), polarity bit 11 |
+//! | VECT_BASE_X | 0x3 | base x = bits `[10:0]`, vector polarity = bit 11 |
+//! | VECT_12 | 0x4 | an event at base x + i for each set bit i of `[11:0]`; base x += 12 |
+//! | VECT_8 | 0x5 | the same for `[7:0]`; base x += 8 |
+//! | TIME_LOW | 0x6 | t bits `[11:0]` |
 //! | CONTINUED_4 | 0x7 | skipped |
-//! | TIME_HIGH | 0x8 | t bits [23:12] |
-//! | EXT_TRIGGER | 0xA | trigger: value bit 0, channel bits [11:8] |
+//! | TIME_HIGH | 0x8 | t bits `[23:12]` |
+//! | EXT_TRIGGER | 0xA | trigger: value bit 0, channel bits `[11:8]` |
 //! | IMU | 0xD | skipped |
 //! | OTHERS | 0xE | skipped (monitoring), with the CONTINUED words after it |
 //! | CONTINUED_12 | 0xF | skipped |
@@ -131,7 +131,7 @@ impl Evt3Decoder {
         i: usize,
     ) -> Result<(), (usize, ErrorKind)> {
         if self.has_time && mask != 0 {
-            let last = u32::from(self.base_x) + 15 - u32::from(mask.leading_zeros());
+            let last = u32::from(self.base_x) + 15 - mask.leading_zeros();
             if last >= self.width || u32::from(self.y) >= self.height {
                 return Err(self.outside(last.max(u32::from(self.base_x)), i));
             }
@@ -228,8 +228,8 @@ const fn word(kind: u16, payload: u16) -> u16 {
 /// The EVT 3.0 encoder: the inverse of [`Evt3Decoder`], stateful across calls so that a stream
 /// may be cut into any number of buffers (or ROS messages).
 ///
-/// It writes TIME_HIGH whenever bits [23:12] change (and a TIME_LOW after it, as OpenEB expects),
-/// TIME_LOW when bits [11:0] change, ADDR_Y when the row changes, and vector words for runs of
+/// It writes TIME_HIGH whenever bits `[23:12]` change (and a TIME_LOW after it, as OpenEB expects),
+/// TIME_LOW when bits `[11:0]` change, ADDR_Y when the row changes, and vector words for runs of
 /// [`MIN_VECTOR_RUN`] or more events in one row at one time with one polarity. Gaps longer than
 /// half the 24-bit range are bridged with extra TIME_HIGH words, so the decoder counts every wrap.
 #[derive(Clone, Debug)]
@@ -384,8 +384,8 @@ impl Evt3Encoder {
                     base += 12;
                 }
             } else {
-                for k in i..end {
-                    Self::push(out, word(ADDR_X, p << 11 | xs[k]));
+                for &x in &xs[i..end] {
+                    Self::push(out, word(ADDR_X, p << 11 | x));
                 }
             }
             i = end;
@@ -420,7 +420,7 @@ mod tests {
             word(TIME_HIGH, 1),
             word(TIME_LOW, 5),
             word(ADDR_Y, 7),
-            word(VECT_BASE_X, 1 << 11 | 100),
+            word(VECT_BASE_X, 1 << 11 | 0x064),
             word(VECT_12, 0b1000_0000_0101),
             word(VECT_8, 0b0000_0011),
         ];
@@ -470,14 +470,14 @@ mod tests {
                 x: i % 40 + (i / 7),
                 y: i / 9,
                 timestamp_micros: i64::from(i) * 37_000,
-                polarity: Polarity::from_byte((i % 3 == 0) as u8),
+                polarity: Polarity::from_byte(u8::from(i % 3 == 0)),
             })
             .collect();
         let mut bytes = Vec::new();
         Evt3Encoder::new(0)
             .encode(&events.as_packet(), &[], &mut bytes)
             .unwrap();
-        for cut in [2, 4, 10, bytes.len() / 2 & !1] {
+        for cut in [2, 4, 10, (bytes.len() / 2) & !1] {
             let mut decoder = Evt3Decoder::new(None, 0);
             let mut back = EventBuffer::default();
             decoder

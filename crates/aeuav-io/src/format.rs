@@ -1,6 +1,7 @@
 //! Event formats, and how a file's format is recognised: by its content first (magic bytes,
 //! header keys), by its extension second.
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::{Error, ErrorKind, Result};
@@ -154,7 +155,10 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
         return Ok(Format::Csv);
     }
     extension.ok_or_else(|| {
-        let shown: String = head.iter().take(8).map(|b| format!("{b:02x}")).collect();
+        let shown = head.iter().take(8).fold(String::new(), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        });
         let detail = format!("first bytes {shown} match no magic and the extension is not known");
         Error::bare(ErrorKind::UnknownFormat { detail })
     })

@@ -95,20 +95,20 @@ impl TextHeader {
                         .flatten()
                 })
             };
-            if let (Some(w), Some(h)) = (field("width"), field("height")) {
-                if let Ok(g) = SensorGeometry::new(w, h) {
-                    return Some(g);
-                }
+            if let (Some(w), Some(h)) = (field("width"), field("height"))
+                && let Ok(g) = SensorGeometry::new(w, h)
+            {
+                return Some(g);
             }
         }
         if let Some(g) = self.value("geometry").and_then(|v| v.parse().ok()) {
             return Some(g);
         }
         let dim = |key: &str| self.value(key).and_then(|v| v.parse::<u16>().ok());
-        if let (Some(w), Some(h)) = (dim("Width"), dim("Height")) {
-            if let Ok(g) = SensorGeometry::new(w, h) {
-                return Some(g);
-            }
+        if let (Some(w), Some(h)) = (dim("Width"), dim("Height"))
+            && let Ok(g) = SensorGeometry::new(w, h)
+        {
+            return Some(g);
         }
         geometry_of_camera(self.value("plugin_name"), self.value("system_ID"))
     }

@@ -2,16 +2,16 @@
 //! (DAVIS/DVXplorer), as found in ROS 2 `EventPacket` messages.
 //!
 //! Reference: event_camera_codecs `libcaer_cmp_types.h` and `libcaer_cmp_decoder.h`. Code in
-//! bits [15:12]:
+//! bits `[15:12]`:
 //!
 //! | code | name | effect |
 //! |---|---|---|
-//! | 0 | TIME_HIGH | t bits [23:12] = [11:0] |
-//! | 1 | TIME_LOW | t bits [11:0] = [11:0] |
-//! | 2 | ADDR_X | x = [10:0] |
-//! | 3 | ADDR_Y | one event at (x, [10:0]), polarity bit 11 |
-//! | 4 | VECT_BASE_Y | base y = [10:0], polarity bit 11 |
-//! | 5 | VECT_8 | an event at (x, base y + i) per set bit i of [7:0]; base y += 8 |
+//! | 0 | TIME_HIGH | t bits `[23:12]` = `[11:0]` |
+//! | 1 | TIME_LOW | t bits `[11:0]` = `[11:0]` |
+//! | 2 | ADDR_X | x = `[10:0]` |
+//! | 3 | ADDR_Y | one event at (x, `[10:0]`), polarity bit 11 |
+//! | 4 | VECT_BASE_Y | base y = `[10:0]`, polarity bit 11 |
+//! | 5 | VECT_8 | an event at (x, base y + i) per set bit i of `[7:0]`; base y += 8 |
 //!
 //! Time, in µs: `time_base / 1000 + (high | low)`, where `time_base` is the message's sensor
 //! time in ns. Unlike EVT 3.0, the time state restarts with each message; x, the vector base
@@ -52,7 +52,7 @@ impl LibcaerCmpDecoder {
             y: u32::from(y),
             geometry,
         };
-        if payload.len() % 2 != 0 {
+        if !payload.len().is_multiple_of(2) {
             let detail = format!(
                 "libcaer_cmp payload of {} bytes is not whole 16-bit words",
                 payload.len()

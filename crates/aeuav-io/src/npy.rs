@@ -198,6 +198,7 @@ impl<R: BufRead + Send> NpyReader<R> {
 
 /// Parses the Python-literal header dict, e.g.
 /// `{'descr': [('x', '<u2'), ('y', '<u2'), ('p', '<i2'), ('t', '<i8')], 'fortran_order': False, 'shape': (5,), }`.
+#[allow(clippy::too_many_lines)] // one linear pass over the dict; splitting it hides the order of checks
 fn parse_header(text: &str) -> std::result::Result<Layout, String> {
     let after = |key: &str| {
         let quoted = [format!("'{key}'"), format!("\"{key}\"")];
@@ -368,12 +369,12 @@ impl<R: BufRead + Send> EventSource for NpyReader<R> {
                 )));
             };
             let tv = i64::try_from(tv).map_err(|_| bad(format!("time {tv} overflows i64 µs")))?;
-            if let Some(g) = self.geometry {
-                if !g.contains(xv, yv) {
-                    return Err(bad(format!(
-                        "event at ({xv}, {yv}) lies outside the {g} sensor"
-                    )));
-                }
+            if let Some(g) = self.geometry
+                && !g.contains(xv, yv)
+            {
+                return Err(bad(format!(
+                    "event at ({xv}, {yv}) lies outside the {g} sensor"
+                )));
             }
             // Polarity: 0 is OFF; 1, -1→OFF convention: -1 and 0 are OFF, positive is ON.
             let pv = u8::from(value(p) > 0);

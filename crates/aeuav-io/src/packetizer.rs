@@ -120,7 +120,7 @@ impl<'s> Packetizer<'s> {
         Ok(more)
     }
 
-    fn window(&self, k: u64, hz: f64, origin: i64) -> (i64, i64) {
+    fn window(k: u64, hz: f64, origin: i64) -> (i64, i64) {
         let at = |k: u64| origin + (k as f64 * 1e6 / hz).floor() as i64;
         (at(k), at(k + 1))
     }
@@ -156,7 +156,7 @@ impl<'s> Packetizer<'s> {
                     }
                 }
                 let origin = self.origin_micros.unwrap_or_default();
-                let (start, end) = self.window(self.index, hz, origin);
+                let (start, end) = Self::window(self.index, hz, origin);
                 // Make sure the staging buffer reaches past the window end (or the stream ends).
                 while self
                     .staging

@@ -1,6 +1,7 @@
 //! The writing side: [`EventSink`] and [`create`], which picks the writer from the options or the
 //! output file's extension.
 
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -161,7 +162,7 @@ impl<W: Write> RawEvt3Sink<W> {
             g.height, g.width, g.width, g.height
         );
         if offset != 0 {
-            header.push_str(&format!("% {TIME_OFFSET_KEY} {offset}\n"));
+            let _ = writeln!(header, "% {TIME_OFFSET_KEY} {offset}");
         }
         header.push_str("% end\n");
         self.sink.write_all(header.as_bytes())?;

@@ -156,6 +156,7 @@ impl<'a> EventPacket<'a> {
     }
 
     /// The events one by one.
+    #[must_use]
     pub fn iter(&self) -> impl ExactSizeIterator<Item = Event> + 'a {
         let packet = *self;
         (0..packet.len()).map(move |i| packet.event(i))

@@ -9,18 +9,17 @@ use crate::cli::ConvertArgs;
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let options = super::open_options(&args.input_args)?;
     let mut source = aeuav_io::open(&args.input, &options)?;
-    let geometry = match source.info().geometry {
-        Some(g) => g,
-        None => {
-            // Files without a stated geometry (headerless DAT, CSV): one streaming pass finds
-            // the smallest sensor holding every event.
-            let g = scan_geometry(&args.input, &options)?;
-            eprintln!(
-                "note: {} states no geometry; writing {g} (the extent of its events)",
-                args.input.display()
-            );
-            g
-        }
+    let geometry = if let Some(g) = source.info().geometry {
+        g
+    } else {
+        // Files without a stated geometry (headerless DAT, CSV): one streaming pass finds
+        // the smallest sensor holding every event.
+        let g = scan_geometry(&args.input, &options)?;
+        eprintln!(
+            "note: {} states no geometry; writing {g} (the extent of its events)",
+            args.input.display()
+        );
+        g
     };
     let format = args
         .format

@@ -20,7 +20,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
 /// The library's open options from the command line's input arguments.
 fn open_options(input: &InputArgs) -> anyhow::Result<aeuav_io::OpenOptions> {
     let format = input
-        .format
+        .in_format
         .as_deref()
         .map(str::parse)
         .transpose()

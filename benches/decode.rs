@@ -1,0 +1,104 @@
+//! Decoding throughput on the real recordings, in events/s: the file bytes sit in memory (loaded
+//! outside the timed part), so this measures the decoder, not the disk.
+//!
+//! The target of the foundation issue: EVT 3.0 on `faery/evt3.raw` at ≥ 150 Mev/s on one core.
+
+use std::io::Cursor;
+use std::path::Path;
+
+use aeuav_io::{OpenOptions, PacketSpan, Packetizer};
+use divan::counter::ItemsCount;
+use divan::{Bencher, black_box};
+use fsft_core::EventBuffer;
+
+fn main() {
+    divan::main();
+}
+
+fn count_events(bytes: &'static [u8]) -> usize {
+    decode(bytes)
+}
+
+/// Decodes every event of `bytes` (read in place: no copy is timed) (format recognised from the content), reusing one buffer.
+fn decode(bytes: &'static [u8]) -> usize {
+    let reader = Cursor::new(bytes);
+    let mut source = aeuav_io::open_reader(reader, Path::new("bench"), &OpenOptions::default())
+        .expect("a real recording");
+    let (mut events, mut triggers) = (EventBuffer::with_capacity(1 << 17), Vec::new());
+    let mut total = 0;
+    while source
+        .read_chunk(&mut events, &mut triggers)
+        .expect("decodes")
+    {
+        total += events.len();
+        black_box(&events);
+        events.clear();
+        triggers.clear();
+    }
+    total
+}
+
+fn bench_file(bencher: Bencher<'_, '_>, relative: &str) {
+    let bytes = aeuav_benches::real_file(relative);
+    let n = count_events(bytes);
+    bencher
+        .counter(ItemsCount::new(n))
+        .bench(|| decode(black_box(bytes)));
+}
+
+#[divan::bench]
+fn evt3_faery_evk4(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "faery/evt3.raw");
+}
+
+#[divan::bench]
+fn evt3_vectors_gen41(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "expelliarmus/evt3_sample.raw");
+}
+
+#[divan::bench]
+fn evt2_gen31(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "expelliarmus/evt2_sample.raw");
+}
+
+#[divan::bench]
+fn dat_gen4(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "faery/gen4.dat");
+}
+
+#[divan::bench]
+fn mcap_evt3_zstd(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "event_camera_py/test_events_1.mcap");
+}
+
+#[divan::bench]
+fn mcap_libcaer_cmp(bencher: Bencher<'_, '_>) {
+    bench_file(
+        bencher,
+        "event_camera_py/test_events_2/test_events_2_0.mcap",
+    );
+}
+
+#[divan::bench]
+fn aedat4_lz4(bencher: Bencher<'_, '_>) {
+    bench_file(bencher, "faery/davis346.aedat4");
+}
+
+/// Cutting the EVK4 recording into 120 Hz packets, decode included.
+#[divan::bench]
+fn packetize_evt3_120hz(bencher: Bencher<'_, '_>) {
+    let bytes = aeuav_benches::real_file("faery/evt3.raw");
+    let n = count_events(bytes);
+    bencher.counter(ItemsCount::new(n)).bench(|| {
+        let reader = Cursor::new(bytes);
+        let mut source = aeuav_io::open_reader(reader, Path::new("bench"), &OpenOptions::default())
+            .expect("opens");
+        let mut packets =
+            Packetizer::new(source.as_mut(), PacketSpan::rate(120.0)).expect("valid rate");
+        let mut total = 0;
+        while let Some(packet) = packets.next_packet().expect("decodes") {
+            total += packet.len();
+        }
+        total
+    });
+}

@@ -1,0 +1,98 @@
+//! The binary end to end: `info`, `convert`, `demo`, and clear failures.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn cli(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn real(relative: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/real")
+        .join(relative);
+    assert!(path.exists(), "missing real recording {}", path.display());
+    path.display().to_string()
+}
+
+#[test]
+fn info_json_reports_counts_and_topics() {
+    let out = cli(&[
+        "info",
+        "--json",
+        &real("event_camera_py/test_events_1.mcap"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["events"], 343_474);
+    assert_eq!(report["triggers"], 4_157);
+    assert_eq!(report["geometry"], "640x480");
+    assert_eq!(report["topics"][0]["topic"], "/event_camera/events");
+    assert_eq!(report["topics"][0]["messages"], 517);
+}
+
+#[test]
+fn convert_to_evt3_then_info_agrees() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("pedestrians.raw").display().to_string();
+    let out = cli(&[
+        "convert",
+        &real("expelliarmus/evt3_test_pedestrians.raw"),
+        &out_path,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = cli(&["info", "--json", &out_path]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["events"], 5_000);
+    assert_eq!(report["on_events"], 2_894);
+    assert_eq!(report["first_micros"], 5_840_504);
+}
+
+#[test]
+fn demo_renders_and_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = cli(&[
+        "demo",
+        "--duration",
+        "0.3",
+        "-o",
+        &dir.path().display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("reads back identical").count(), 2, "{text}");
+}
+
+#[test]
+fn bad_input_fails_with_a_message_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("junk.xyz");
+    std::fs::write(&path, b"\x01\x02\x03\x04").unwrap();
+    let out = cli(&["info", &path.display().to_string()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown event format") && err.contains("junk.xyz"),
+        "{err}"
+    );
+    let out = cli(&["info", "--geometry", "0x5", &real("faery/evt2.raw")]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("geometry"));
+}
