@@ -128,3 +128,26 @@ fn an_mcap_without_event_topics_is_refused_with_its_topics() {
     assert!(matches!(err.kind, ErrorKind::NoEventTopic { .. }), "{err}");
     assert!(err.to_string().contains("/chatter"), "{err}");
 }
+
+#[test]
+fn an_mcap_record_claiming_exabytes_is_an_error_not_an_allocation() {
+    // Found by the mcap fuzz target: a corrupt length made the reader try to allocate it.
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = aeuav_io::format::MCAP_MAGIC.to_vec();
+    bytes.push(0x01); // Header record
+    bytes.extend_from_slice(&(1u64 << 62).to_le_bytes());
+    bytes.extend_from_slice(&[0; 64]);
+    bytes.extend_from_slice(aeuav_io::format::MCAP_MAGIC);
+    let path = write_temp(&dir, "huge.mcap", &bytes);
+    let err = read_all(&path, &OpenOptions::default()).unwrap_err();
+    assert!(matches!(err.kind, ErrorKind::Mcap(_)), "{err}");
+    let reader = std::io::Cursor::new(bytes);
+    assert!(
+        aeuav_io::open_reader(
+            reader,
+            std::path::Path::new("huge.mcap"),
+            &OpenOptions::default()
+        )
+        .is_err()
+    );
+}

@@ -9,7 +9,7 @@
 use fsft_core::{EventBuffer, SensorGeometry};
 
 use crate::error::ErrorKind;
-use crate::source::{Trigger, WordDecoder};
+use crate::source::{Bounds, Trigger, WordDecoder};
 
 /// Bytes of one DAT CD record.
 pub const RECORD_BYTES: usize = 8;
@@ -17,9 +17,7 @@ pub const RECORD_BYTES: usize = 8;
 /// The DAT decoder state.
 #[derive(Clone, Debug)]
 pub struct DatDecoder {
-    width: u32,
-    height: u32,
-    geometry: Option<SensorGeometry>,
+    bounds: Bounds,
     last_raw: Option<u32>,
     loops: i64,
 }
@@ -28,13 +26,8 @@ impl DatDecoder {
     /// A decoder that refuses events outside `geometry`, when given.
     #[must_use]
     pub fn new(geometry: Option<SensorGeometry>) -> Self {
-        let (width, height) = geometry.map_or((u32::MAX, u32::MAX), |g| {
-            (u32::from(g.width), u32::from(g.height))
-        });
         Self {
-            width,
-            height,
-            geometry,
+            bounds: Bounds::new(geometry),
             last_raw: None,
             loops: 0,
         }
@@ -55,15 +48,8 @@ impl WordDecoder for DatDecoder {
             let data = u32::from_le_bytes([record[4], record[5], record[6], record[7]]);
             let x = data & 0x3FFF;
             let y = (data >> 14) & 0x3FFF;
-            if x >= self.width || y >= self.height {
-                let geometry = self.geometry.unwrap_or(SensorGeometry {
-                    width: 0,
-                    height: 0,
-                });
-                return Err((
-                    i * RECORD_BYTES,
-                    ErrorKind::OutsideGeometry { x, y, geometry },
-                ));
+            if self.bounds.excludes(x, y) {
+                return Err((i * RECORD_BYTES, self.bounds.outside(x, y)));
             }
             if self
                 .last_raw

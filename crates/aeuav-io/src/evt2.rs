@@ -17,7 +17,7 @@
 use fsft_core::{EventBuffer, SensorGeometry};
 
 use crate::error::ErrorKind;
-use crate::source::{Trigger, WordDecoder};
+use crate::source::{Bounds, Trigger, WordDecoder};
 
 const CD_OFF: u32 = 0x0;
 const CD_ON: u32 = 0x1;
@@ -32,9 +32,7 @@ const HIGH_RANGE: u32 = 1 << 28;
 /// The EVT 2.0 decoder state.
 #[derive(Clone, Debug)]
 pub struct Evt2Decoder {
-    width: u32,
-    height: u32,
-    geometry: Option<SensorGeometry>,
+    bounds: Bounds,
     time_high: u32,
     loops: i64,
     has_high: bool,
@@ -45,13 +43,8 @@ impl Evt2Decoder {
     /// A decoder that refuses events outside `geometry`, when given.
     #[must_use]
     pub fn new(geometry: Option<SensorGeometry>) -> Self {
-        let (width, height) = geometry.map_or((u32::MAX, u32::MAX), |g| {
-            (u32::from(g.width), u32::from(g.height))
-        });
         Self {
-            width,
-            height,
-            geometry,
+            bounds: Bounds::new(geometry),
             time_high: 0,
             loops: 0,
             has_high: false,
@@ -77,12 +70,8 @@ impl WordDecoder for Evt2Decoder {
                     if self.has_high {
                         let y = word & 0x7FF;
                         let x = (word >> 11) & 0x7FF;
-                        if x >= self.width || y >= self.height {
-                            let geometry = self.geometry.unwrap_or(SensorGeometry {
-                                width: 0,
-                                height: 0,
-                            });
-                            return Err((i * 4, ErrorKind::OutsideGeometry { x, y, geometry }));
+                        if self.bounds.excludes(x, y) {
+                            return Err((i * 4, self.bounds.outside(x, y)));
                         }
                         events.push_raw(x as u16, y as u16, self.base_micros | low6, kind as u8);
                     }

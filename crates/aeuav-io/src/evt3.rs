@@ -34,7 +34,7 @@
 use fsft_core::{EventBuffer, SensorGeometry};
 
 use crate::error::ErrorKind;
-use crate::source::{Trigger, WordDecoder};
+use crate::source::{Bounds, Trigger, WordDecoder};
 
 /// Width of the EVT 3.0 time base, bits.
 pub const TIME_BITS: u32 = 24;
@@ -56,22 +56,135 @@ const IMU: u16 = 0xD;
 const OTHERS: u16 = 0xE;
 const CONTINUED_12: u16 = 0xF;
 
-/// The EVT 3.0 decoder state, carried across buffers.
-#[derive(Clone, Debug)]
-pub struct Evt3Decoder {
-    width: u32,
-    height: u32,
-    geometry: Option<SensorGeometry>,
+/// The EVT 3.0 decoder state that carries across words and buffers.
+#[derive(Clone, Copy, Debug, Default)]
+struct State {
     y: u16,
     base_x: u16,
     vector_polarity: u8,
     time_high: u16,
     time_low: u16,
     loops: i64,
-    offset_micros: i64,
     has_high: bool,
     has_time: bool,
-    t: i64,
+}
+
+impl State {
+    #[inline]
+    fn time(&self, offset_micros: i64) -> i64 {
+        offset_micros
+            + (self.loops << TIME_BITS)
+            + (i64::from(self.time_high) << 12 | i64::from(self.time_low))
+    }
+}
+
+/// Word types the branch-free loop does not handle inline: vectors, triggers and the undefined
+/// types (`0x1`, `0x9`, `0xB`, `0xC`).
+const RARE_TYPES: u16 = 1 << VECT_BASE_X
+    | 1 << VECT_12
+    | 1 << VECT_8
+    | 1 << EXT_TRIGGER
+    | 1 << 0x1
+    | 1 << 0x9
+    | 1 << 0xB
+    | 1 << 0xC;
+
+const ROLE_Y: u16 = 1;
+const ROLE_LOW: u16 = 2;
+const ROLE_HIGH: u16 = 4;
+const ROLE_X: u16 = 8;
+/// What each word type does in the common-word loop (a table, so that no branch is derived).
+const WORD_ROLES: [u16; 16] = {
+    let mut roles = [0; 16];
+    roles[ADDR_Y as usize] = ROLE_Y;
+    roles[TIME_LOW as usize] = ROLE_LOW;
+    roles[TIME_HIGH as usize] = ROLE_HIGH;
+    roles[ADDR_X as usize] = ROLE_X;
+    roles
+};
+
+/// Most events a single word can produce (VECT_12).
+const MAX_EVENTS_PER_WORD: usize = 12;
+
+/// Slots of the scratch block (a power of two: indices are masked, so the compiler needs no
+/// bounds check, and the flush rule keeps every index below it, so the mask never wraps).
+const SCRATCH_SLOTS: usize = 4096;
+const SCRATCH_MASK: usize = SCRATCH_SLOTS - 1;
+/// Words handed to the common-word loop at a time: their ADDR_X events always fit the block.
+const BLOCK_WORDS: usize = 2048;
+
+/// Decoded events of the fast path, before they are appended to the caller's columns: `packed`
+/// holds `x | polarity << 11 | y << 16`, `t` the time (two stores a word instead of four).
+#[derive(Clone, Debug)]
+struct Scratch {
+    packed: Box<[u32; SCRATCH_SLOTS]>,
+    t: Box<[i64; SCRATCH_SLOTS]>,
+}
+
+impl Default for Scratch {
+    // 48 KB built on the stack once per decoder, then moved to the heap.
+    #[allow(clippy::large_stack_arrays)]
+    fn default() -> Self {
+        Self {
+            packed: Box::new([0; SCRATCH_SLOTS]),
+            t: Box::new([0; SCRATCH_SLOTS]),
+        }
+    }
+}
+
+impl Scratch {
+    #[inline]
+    fn put(&mut self, n: usize, x: u16, y: u16, t: i64, polarity: u8) {
+        debug_assert!(n < SCRATCH_SLOTS, "flush rule broken");
+        self.packed[n & SCRATCH_MASK] =
+            u32::from(x) | u32::from(polarity) << 11 | u32::from(y) << 16;
+        self.t[n & SCRATCH_MASK] = t;
+    }
+
+    /// Appends the first `n` events to `events`, returning the largest x and y seen.
+    fn flush(&self, n: usize, events: &mut EventBuffer) -> (u16, u16) {
+        let packed = &self.packed[..n];
+        events.x.extend(packed.iter().map(|&v| (v & 0x07FF) as u16));
+        events.y.extend(packed.iter().map(|&v| (v >> 16) as u16));
+        events
+            .polarity
+            .extend(packed.iter().map(|&v| ((v >> 11) & 1) as u8));
+        events.timestamp_micros.extend_from_slice(&self.t[..n]);
+        let x_max = packed
+            .iter()
+            .map(|&v| (v & 0x07FF) as u16)
+            .max()
+            .unwrap_or(0);
+        let y_max = packed.iter().map(|&v| (v >> 16) as u16).max().unwrap_or(0);
+        (x_max, y_max)
+    }
+}
+
+/// The EVT 3.0 decoder, stateful across buffers.
+///
+/// Two paths decode the same language. The fast path runs a loop with no
+/// data-dependent branch for the common words (ADDR_Y, ADDR_X, TIME_LOW, TIME_HIGH, OTHERS and
+/// CONTINUED): every word updates the state by selects and writes a candidate event into the next
+/// scratch slot, which only an ADDR_X keeps (the slot index advances by `is_addr_x`). Vectors and
+/// triggers branch out. Any fault (a coordinate outside the geometry, an undefined type) makes it
+/// restore the state saved at the start of the buffer and decode the buffer again with the
+/// branch-per-word reference, which stops at the exact faulty word. The two must agree on every
+/// input (a property test checks it on random words).
+#[derive(Clone, Debug)]
+pub struct Evt3Decoder {
+    bounds: Bounds,
+    offset_micros: i64,
+    state: State,
+    scratch: Scratch,
+}
+
+fn corrupt(word: u16) -> ErrorKind {
+    let detail = "word type 0x1, 0x9, 0xB or 0xC is not defined by EVT 3.0";
+    ErrorKind::CorruptWord {
+        word: u32::from(word),
+        width: 4,
+        detail,
+    }
 }
 
 impl Evt3Decoder {
@@ -79,71 +192,273 @@ impl Evt3Decoder {
     /// every time.
     #[must_use]
     pub fn new(geometry: Option<SensorGeometry>, offset_micros: i64) -> Self {
-        let (width, height) = geometry.map_or((u32::MAX, u32::MAX), |g| {
-            (u32::from(g.width), u32::from(g.height))
-        });
         Self {
-            width,
-            height,
-            geometry,
-            y: 0,
-            base_x: 0,
-            vector_polarity: 0,
-            time_high: 0,
-            time_low: 0,
-            loops: 0,
+            bounds: Bounds::new(geometry),
             offset_micros,
-            has_high: false,
-            has_time: false,
-            t: 0,
+            state: State::default(),
+            scratch: Scratch::default(),
         }
     }
 
-    #[inline]
-    fn update_time(&mut self) {
-        let low = i64::from(self.time_high) << 12 | i64::from(self.time_low);
-        self.t = self.offset_micros + (self.loops << TIME_BITS) + low;
-    }
-
-    #[inline]
-    fn outside(&self, x: u32, i: usize) -> (usize, ErrorKind) {
-        let geometry = self.geometry.unwrap_or(SensorGeometry {
-            width: 0,
-            height: 0,
-        });
-        (
-            i,
-            ErrorKind::OutsideGeometry {
-                x,
-                y: u32::from(self.y),
-                geometry,
-            },
-        )
-    }
-
-    /// Emits the events of a vector mask of `bits` bits, then advances the base.
-    #[inline]
-    fn vector(
+    /// The reference decoder: one branch per word, and the exact offset of a fault (events before
+    /// it are appended, as are the state changes).
+    fn decode_checked(
         &mut self,
-        mask: u16,
-        bits: u16,
+        bytes: &[u8],
         events: &mut EventBuffer,
-        i: usize,
+        triggers: &mut Vec<Trigger>,
     ) -> Result<(), (usize, ErrorKind)> {
-        if self.has_time && mask != 0 {
-            let last = u32::from(self.base_x) + 15 - mask.leading_zeros();
-            if last >= self.width || u32::from(self.y) >= self.height {
-                return Err(self.outside(last.max(u32::from(self.base_x)), i));
-            }
-            let mut rest = mask;
-            while rest != 0 {
-                let bit = rest.trailing_zeros() as u16;
-                events.push_raw(self.base_x + bit, self.y, self.t, self.vector_polarity);
-                rest &= rest - 1;
+        let offset = self.offset_micros;
+        let bounds = self.bounds;
+        let s = &mut self.state;
+        for (i, pair) in bytes.chunks_exact(2).enumerate() {
+            let word = u16::from_le_bytes([pair[0], pair[1]]);
+            let payload = word & 0x0FFF;
+            match word >> 12 {
+                ADDR_Y => s.y = payload & 0x07FF,
+                ADDR_X => {
+                    if s.has_time {
+                        let x = payload & 0x07FF;
+                        if bounds.excludes(u32::from(x), u32::from(s.y)) {
+                            return Err((i * 2, bounds.outside(u32::from(x), u32::from(s.y))));
+                        }
+                        events.push_raw(x, s.y, s.time(offset), (payload >> 11) as u8);
+                    }
+                }
+                VECT_BASE_X => {
+                    s.base_x = payload & 0x07FF;
+                    s.vector_polarity = (payload >> 11) as u8;
+                }
+                kind @ (VECT_12 | VECT_8) => {
+                    let (mask, bits) = if kind == VECT_12 {
+                        (payload, 12)
+                    } else {
+                        (payload & 0x00FF, 8)
+                    };
+                    if s.has_time {
+                        let mut rest = mask;
+                        while rest != 0 {
+                            let x = s.base_x + rest.trailing_zeros() as u16;
+                            if bounds.excludes(u32::from(x), u32::from(s.y)) {
+                                return Err((i * 2, bounds.outside(u32::from(x), u32::from(s.y))));
+                            }
+                            events.push_raw(x, s.y, s.time(offset), s.vector_polarity);
+                            rest &= rest - 1;
+                        }
+                    }
+                    s.base_x = s.base_x.wrapping_add(bits);
+                }
+                TIME_LOW => {
+                    s.time_low = payload;
+                    s.has_time |= s.has_high;
+                }
+                TIME_HIGH => {
+                    if s.has_high && payload + WRAP_THRESHOLD_HIGH_UNITS <= s.time_high {
+                        s.loops += 1;
+                    }
+                    s.time_high = payload;
+                    s.has_high = true;
+                }
+                EXT_TRIGGER => {
+                    if s.has_time {
+                        triggers.push(Trigger {
+                            timestamp_micros: s.time(offset),
+                            channel: ((payload >> 8) & 0xF) as u8,
+                            value: (payload & 1) as u8,
+                        });
+                    }
+                }
+                CONTINUED_4 | IMU | OTHERS | CONTINUED_12 => {}
+                _ => return Err((i * 2, corrupt(word))),
             }
         }
-        self.base_x = self.base_x.wrapping_add(bits);
         Ok(())
+    }
+
+    /// The fast path over a buffer that starts with a valid time. `Err(())` means "a fault
+    /// somewhere": the caller decodes the buffer again with [`Self::decode_checked`].
+    fn decode_fast(
+        &mut self,
+        words: &[u8],
+        events: &mut EventBuffer,
+        triggers: &mut Vec<Trigger>,
+    ) -> Result<(), ()> {
+        let offset = self.offset_micros;
+        let mut hot = Hot::from_state(&self.state, offset);
+        let (mut base_x, mut vector_polarity) = (self.state.base_x, self.state.vector_polarity);
+        let (mut x_max, mut y_max) = (0u16, 0u16);
+        let mut flush = |scratch: &Scratch, n: &mut usize, events: &mut EventBuffer| {
+            let (x, y) = scratch.flush(*n, events);
+            (x_max, y_max) = (x_max.max(x), y_max.max(y));
+            *n = 0;
+        };
+        for block in words.chunks(2 * BLOCK_WORDS) {
+            let count = block.len() / 2;
+            // Flush rule, part 1: room for an ADDR_X event from every word of the block.
+            if hot.n + count > SCRATCH_SLOTS {
+                flush(&self.scratch, &mut hot.n, events);
+            }
+            let mut at = 0;
+            loop {
+                at += hot.run_common(&block[at * 2..], &mut self.scratch);
+                if at >= count {
+                    break;
+                }
+                // A rare word: vectors, triggers or an undefined type.
+                let word = u16::from_le_bytes([block[at * 2], block[at * 2 + 1]]);
+                let (kind, payload) = (word >> 12, word & 0x0FFF);
+                // Flush rule, part 2: room for one vector plus an ADDR_X event from every word
+                // still to come in the block.
+                if hot.n + MAX_EVENTS_PER_WORD + (count - at) > SCRATCH_SLOTS {
+                    flush(&self.scratch, &mut hot.n, events);
+                }
+                match kind {
+                    VECT_BASE_X => {
+                        base_x = payload & 0x07FF;
+                        vector_polarity = (payload >> 11) as u8;
+                    }
+                    VECT_12 | VECT_8 => {
+                        let (mut rest, bits) = if kind == VECT_12 {
+                            (payload, 12)
+                        } else {
+                            (payload & 0x00FF, 8)
+                        };
+                        let t = hot.time();
+                        while rest != 0 {
+                            let x = base_x + rest.trailing_zeros() as u16;
+                            if x > 0x07FF {
+                                // Past 11 bits (a base advanced beyond the row): the packed
+                                // layout cannot hold it; the reference path decides.
+                                return Err(());
+                            }
+                            self.scratch.put(hot.n, x, hot.y, t, vector_polarity);
+                            hot.n += 1;
+                            rest &= rest - 1;
+                        }
+                        base_x = base_x.wrapping_add(bits);
+                    }
+                    EXT_TRIGGER => triggers.push(Trigger {
+                        timestamp_micros: hot.time(),
+                        channel: ((payload >> 8) & 0xF) as u8,
+                        value: (payload & 1) as u8,
+                    }),
+                    _ => return Err(()),
+                }
+                at += 1;
+            }
+        }
+        flush(&self.scratch, &mut hot.n, events);
+        // Bounds, checked on the maxima of each flush rather than per word.
+        if self.bounds.excludes(u32::from(x_max), u32::from(y_max)) {
+            return Err(());
+        }
+        self.state = hot.into_state(offset, base_x, vector_polarity);
+        Ok(())
+    }
+}
+
+/// The state the common words touch, kept in registers by [`Hot::run_common`].
+#[derive(Clone, Copy, Debug)]
+struct Hot {
+    y: u16,
+    time_high: u16,
+    time_low: u16,
+    /// `offset + loops·2²⁴ + high·2¹²`: the time but for TIME_LOW.
+    time_base: i64,
+    /// Scratch slots filled.
+    n: usize,
+}
+
+impl Hot {
+    fn from_state(s: &State, offset: i64) -> Self {
+        let time_base = offset + (s.loops << TIME_BITS) + (i64::from(s.time_high) << 12);
+        Self {
+            y: s.y,
+            time_high: s.time_high,
+            time_low: s.time_low,
+            time_base,
+            n: 0,
+        }
+    }
+
+    #[inline]
+    fn time(&self) -> i64 {
+        self.time_base + i64::from(self.time_low)
+    }
+
+    fn into_state(self, offset: i64, base_x: u16, vector_polarity: u8) -> State {
+        let loops = (self.time_base - offset - (i64::from(self.time_high) << 12)) >> TIME_BITS;
+        State {
+            y: self.y,
+            base_x,
+            vector_polarity,
+            time_high: self.time_high,
+            time_low: self.time_low,
+            loops,
+            has_high: true,
+            has_time: true,
+        }
+    }
+
+    /// Decodes common words (ADDR_Y, ADDR_X, TIME_LOW, TIME_HIGH, OTHERS, CONTINUED) until a
+    /// rare one or the end; returns how many words it consumed. No data-dependent branch: every
+    /// word writes a candidate event into slot `n`, and only an ADDR_X advances `n`.
+    ///
+    /// The caller guarantees `n + words.len() / 2 <= SCRATCH_SLOTS` (the flush rule).
+    #[inline(never)]
+    fn run_common(&mut self, words: &[u8], scratch: &mut Scratch) -> usize {
+        let Self {
+            mut y,
+            mut time_high,
+            mut time_low,
+            mut time_base,
+            mut n,
+        } = *self;
+        let packed = &mut *scratch.packed;
+        let times = &mut *scratch.t;
+        let (pairs, _) = words.as_chunks::<2>();
+        let mut consumed = pairs.len();
+        for (i, pair) in pairs.iter().enumerate() {
+            let word = u16::from_le_bytes(*pair);
+            let kind = usize::from(word >> 12);
+            if RARE_TYPES >> kind & 1 != 0 {
+                consumed = i;
+                break;
+            }
+            let payload = word & 0x0FFF;
+            // Selects on role bits from a table: written as `if` on `kind`, LLVM turns the
+            // selects into a switch, whose branches mispredict on the irregular word sequence.
+            let roles = WORD_ROLES[kind];
+            if roles & ROLE_HIGH != 0 {
+                // TIME_HIGH is about one word in seven; its branch is cheaper than the selects.
+                let wrap = i64::from(payload + WRAP_THRESHOLD_HIGH_UNITS <= time_high);
+                time_base +=
+                    (wrap << TIME_BITS) + ((i64::from(payload) - i64::from(time_high)) << 12);
+                time_high = payload;
+            }
+            time_low = if roles & ROLE_LOW != 0 {
+                payload
+            } else {
+                time_low
+            };
+            y = if roles & ROLE_Y != 0 {
+                payload & 0x07FF
+            } else {
+                y
+            };
+            // The payload keeps x in bits [10:0] and the polarity in bit 11; y goes above it.
+            packed[n & SCRATCH_MASK] = u32::from(payload) | u32::from(y) << 16;
+            times[n & SCRATCH_MASK] = time_base + i64::from(time_low);
+            n += usize::from(roles & ROLE_X != 0);
+        }
+        *self = Self {
+            y,
+            time_high,
+            time_low,
+            time_base,
+            n,
+        };
+        consumed
     }
 }
 
@@ -156,63 +471,22 @@ impl WordDecoder for Evt3Decoder {
         events: &mut EventBuffer,
         triggers: &mut Vec<Trigger>,
     ) -> Result<(), (usize, ErrorKind)> {
-        for (i, pair) in bytes.chunks_exact(2).enumerate() {
-            let word = u16::from_le_bytes([pair[0], pair[1]]);
-            let payload = word & 0x0FFF;
-            match word >> 12 {
-                ADDR_Y => self.y = payload & 0x07FF,
-                ADDR_X => {
-                    if self.has_time {
-                        let x = payload & 0x07FF;
-                        if u32::from(x) >= self.width || u32::from(self.y) >= self.height {
-                            return Err(self.outside(u32::from(x), i * 2));
-                        }
-                        events.push_raw(x, self.y, self.t, (payload >> 11) as u8);
-                    }
-                }
-                VECT_BASE_X => {
-                    self.base_x = payload & 0x07FF;
-                    self.vector_polarity = (payload >> 11) as u8;
-                }
-                VECT_12 => self.vector(payload, 12, events, i * 2)?,
-                VECT_8 => self.vector(payload & 0x00FF, 8, events, i * 2)?,
-                TIME_LOW => {
-                    self.time_low = payload;
-                    self.has_time |= self.has_high;
-                    self.update_time();
-                }
-                TIME_HIGH => {
-                    if self.has_high && payload + WRAP_THRESHOLD_HIGH_UNITS <= self.time_high {
-                        self.loops += 1;
-                    }
-                    self.time_high = payload;
-                    self.has_high = true;
-                    self.update_time();
-                }
-                EXT_TRIGGER => {
-                    if self.has_time {
-                        triggers.push(Trigger {
-                            timestamp_micros: self.t,
-                            channel: ((payload >> 8) & 0xF) as u8,
-                            value: (payload & 1) as u8,
-                        });
-                    }
-                }
-                CONTINUED_4 | IMU | OTHERS | CONTINUED_12 => {}
-                _ => {
-                    let detail = "word type 0x1, 0x9, 0xB or 0xC is not defined by EVT 3.0";
-                    return Err((
-                        i * 2,
-                        ErrorKind::CorruptWord {
-                            word: u32::from(word),
-                            width: 4,
-                            detail,
-                        },
-                    ));
-                }
-            }
+        let saved = self.state;
+        let (events_before, triggers_before) = (events.len(), triggers.len());
+        // Words before the first valid time go through the reference path.
+        let mut start = 0;
+        while !self.state.has_time && start < bytes.len() {
+            self.decode_checked(&bytes[start..start + 2], events, triggers)
+                .map_err(|(at, kind)| (start + at, kind))?;
+            start += 2;
         }
-        Ok(())
+        if !self.state.has_time || self.decode_fast(&bytes[start..], events, triggers).is_ok() {
+            return Ok(());
+        }
+        self.state = saved;
+        events.truncate(events_before);
+        triggers.truncate(triggers_before);
+        self.decode_checked(bytes, events, triggers)
     }
 }
 
@@ -406,6 +680,7 @@ pub fn time_offset_for(first_micros: i64) -> i64 {
 mod tests {
     use super::*;
     use fsft_core::{Event, Polarity};
+    use proptest::strategy::Strategy;
 
     fn decode_all(bytes: &[u8], offset: i64) -> (EventBuffer, Vec<Trigger>) {
         let mut decoder = Evt3Decoder::new(None, offset);
@@ -574,5 +849,71 @@ mod tests {
             kind,
             ErrorKind::OutsideGeometry { x: 10, y: 800, .. }
         ));
+    }
+
+    /// Events, triggers and the first fault (offset, message) of one decode.
+    type Decoded = (EventBuffer, Vec<Trigger>, Option<(usize, String)>);
+
+    /// Decodes `words` cut at `cuts` with the fast path and with the reference path.
+    fn decode_both(
+        words: &[u16],
+        cuts: &[usize],
+        geometry: Option<SensorGeometry>,
+    ) -> [Decoded; 2] {
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let run = |fast: bool| {
+            let mut decoder = Evt3Decoder::new(geometry, 0);
+            let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
+            let mut start = 0;
+            let mut bounds: Vec<usize> = cuts.iter().map(|c| (c * 2).min(bytes.len())).collect();
+            bounds.push(bytes.len());
+            bounds.sort_unstable();
+            for end in bounds {
+                let chunk = &bytes[start..end];
+                let result = if fast {
+                    decoder.decode(chunk, &mut events, &mut triggers)
+                } else {
+                    decoder.decode_checked(chunk, &mut events, &mut triggers)
+                };
+                if let Err((at, kind)) = result {
+                    return (events, triggers, Some((start + at, kind.to_string())));
+                }
+                start = end;
+            }
+            (events, triggers, None)
+        };
+        [run(true), run(false)]
+    }
+
+    proptest::proptest! {
+        /// Random word streams (mostly valid words, a few arbitrary ones; ADDR_X up to 2047 so
+        /// that a 1280x720 geometry is sometimes violated): both paths give the same events,
+        /// triggers and first fault, wherever the stream is cut.
+        #[test]
+        fn fast_and_reference_paths_agree(
+            words in proptest::collection::vec(
+                proptest::prop_oneof![
+                    200 => (0u16..0x1000).prop_map(|p| word(ADDR_Y, p & 0x3FF)),
+                    200 => (0u16..0x1000).prop_map(|p| word(ADDR_X, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(TIME_LOW, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(TIME_HIGH, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(VECT_BASE_X, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(VECT_12, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(VECT_8, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(EXT_TRIGGER, p)),
+                    200 => (0u16..0x1000).prop_map(|p| word(OTHERS, p)),
+                    1 => proptest::prelude::any::<u16>(),
+                ],
+                0..3000,
+            ),
+            cuts in proptest::collection::vec(0usize..3000, 0..4),
+            bounded in proptest::prelude::any::<bool>(),
+        ) {
+            let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
+            let [fast, reference] = decode_both(&words, &cuts, geometry);
+            proptest::prop_assert_eq!(&fast.0, &reference.0);
+            proptest::prop_assert_eq!(&fast.1, &reference.1);
+            proptest::prop_assert_eq!(&fast.2, &reference.2);
+        }
     }
 }

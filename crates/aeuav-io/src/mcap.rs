@@ -31,6 +31,10 @@ use crate::source::{EventSource, StreamInfo, TopicInfo, Trigger, WordDecoder};
 pub const EVENT_PACKET_SCHEMA: &str = "event_camera_msgs/msg/EventPacket";
 /// Channel metadata key for a time offset in µs (see the module docs).
 pub const TIME_OFFSET_METADATA_KEY: &str = "aeuav.time_offset_us";
+/// Largest MCAP record (or decompressed chunk) accepted, bytes. Real files chunk at a few MB; a
+/// corrupt length field beyond this is an error instead of an attempt to allocate it.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
 /// Default topic written.
 pub const DEFAULT_TOPIC: &str = "/event_camera/events";
 
@@ -91,7 +95,11 @@ fn is_event_schema(name: &str) -> bool {
 /// I/O faults and MCAP framing faults.
 pub fn read_summary<R: std::io::Read + Seek>(file: &mut R) -> Result<Option<mcap::Summary>> {
     use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
-    let mut reader = SummaryReader::new();
+    let size = file.seek(std::io::SeekFrom::End(0))?;
+    let options = mcap::sans_io::summary_reader::SummaryReaderOptions::default()
+        .with_file_size(size)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event? {
             SummaryReadEvent::ReadRequest(n) => {
@@ -201,7 +209,11 @@ impl<R: BufRead + Send> McapReader<R> {
             }
         }
         let mut reader = Self {
-            messages: mcap::io::MessageReader::new(source),
+            messages: mcap::io::MessageReader::new_with_options(
+                source,
+                mcap::sans_io::LinearReaderOptions::default()
+                    .with_record_length_limit(MAX_RECORD_BYTES),
+            ),
             topic,
             pending: None,
             decoder: None,

@@ -89,6 +89,49 @@ pub trait EventSource: Send {
     fn bytes_read(&self) -> u64;
 }
 
+/// The pixel limits a decoder enforces: the declared geometry, or none (every 16-bit coordinate
+/// passes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Bounds {
+    /// Exclusive limit of x (`u32::MAX` when no geometry is declared).
+    pub width: u32,
+    /// Exclusive limit of y.
+    pub height: u32,
+    geometry: Option<SensorGeometry>,
+}
+
+impl Bounds {
+    /// Limits of `geometry`, or none.
+    #[must_use]
+    pub fn new(geometry: Option<SensorGeometry>) -> Self {
+        let (width, height) = geometry.map_or((u32::MAX, u32::MAX), |g| {
+            (u32::from(g.width), u32::from(g.height))
+        });
+        Self {
+            width,
+            height,
+            geometry,
+        }
+    }
+
+    /// Whether `(x, y)` lies outside the limits.
+    #[inline]
+    #[must_use]
+    pub fn excludes(&self, x: u32, y: u32) -> bool {
+        x >= self.width || y >= self.height
+    }
+
+    /// The error for an event at `(x, y)` outside the limits.
+    #[must_use]
+    pub fn outside(&self, x: u32, y: u32) -> ErrorKind {
+        let geometry = self.geometry.unwrap_or(SensorGeometry {
+            width: 0,
+            height: 0,
+        });
+        ErrorKind::OutsideGeometry { x, y, geometry }
+    }
+}
+
 /// A decoder of fixed-size words, stateful across chunks.
 pub(crate) trait WordDecoder: Send {
     /// Bytes per word.
