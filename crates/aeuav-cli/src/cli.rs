@@ -23,6 +23,88 @@ pub enum Command {
     /// Render the built-in synthetic scene, write it as EVT3 and MCAP, read both back and check
     /// them: the end-to-end job on an embedded default, no input needed.
     Demo(DemoArgs),
+    /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
+    /// `sim suite` renders the standard benchmark suite.
+    Sim(SimArgs),
+}
+
+/// Arguments of `sim`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SimArgs {
+    /// `suite`: the standard suite instead of one scene.
+    #[command(subcommand)]
+    pub command: Option<SimCommand>,
+    /// The scene.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+/// Subcommands of `sim`.
+#[derive(Debug, Subcommand)]
+pub enum SimCommand {
+    /// Render the standard suite of 24 sequences (geometry × illumination × background, with
+    /// trajectories and sizes rotated through them) and its manifest.
+    Suite(SuiteArgs),
+}
+
+/// One scene's factors and outputs.
+#[derive(Debug, Args)]
+pub struct SceneArgs {
+    /// Motion geometry: pursuit, evasion, head-on.
+    #[arg(long, default_value = "pursuit")]
+    pub geometry: String,
+    /// Illumination: day, backlit, night-on, night-off.
+    #[arg(long, default_value = "day")]
+    pub light: String,
+    /// Background: sky, urban.
+    #[arg(long, default_value = "sky")]
+    pub background: String,
+    /// Trajectory: straight, turning, lateral, vertical.
+    #[arg(long, default_value = "turning")]
+    pub trajectory: String,
+    /// Target size class at the start: tiny, small, medium, large.
+    #[arg(long, default_value = "small")]
+    pub size: String,
+    /// Length, seconds.
+    #[arg(long, default_value_t = 8.0)]
+    pub duration: f64,
+    /// Seed of every random choice (the same seed gives the same bytes).
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Render step, microseconds (1 to 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub step_us: i64,
+    /// The event file: `.raw` (EVT 3.0) or `.mcap`. Truth (`.gt.csv`), keyframes
+    /// (`.keyframes.csv`) and the sidecar (`.json`) are written beside it.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Also write per-event target labels (npy of u8).
+    #[arg(long)]
+    pub labels: Option<PathBuf>,
+    /// Also write a PNG of the events around mid-sequence with the truth box.
+    #[arg(long)]
+    pub preview: Option<PathBuf>,
+}
+
+/// Arguments of `sim suite`.
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    /// Folder for the sequences and `manifest.json`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Sequence length, seconds.
+    #[arg(long, default_value_t = 8.0)]
+    pub duration: f64,
+    /// Suite seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Event file format: raw (EVT 3.0) or mcap.
+    #[arg(long, default_value = "raw")]
+    pub format: String,
+    /// Also write per-event labels for each sequence.
+    #[arg(long)]
+    pub labels: bool,
 }
 
 /// How to read an input file.

@@ -422,7 +422,7 @@ impl<W: Write + Seek> NpyWriter<W> {
     /// I/O faults.
     pub fn new(mut sink: W) -> Result<Self> {
         let start = sink.stream_position()?;
-        let (header, shape_offset) = npy_header(0);
+        let (header, shape_offset) = npy_header(EVENT_CD_DESCR, 0);
         sink.write_all(&header)?;
         Ok(Self {
             sink,
@@ -457,24 +457,15 @@ impl<W: Write + Seek> NpyWriter<W> {
     /// # Errors
     /// I/O faults.
     pub fn finish(mut self) -> Result<W> {
-        let end = self.sink.stream_position()?;
-        self.sink.seek(SeekFrom::Start(self.shape_at))?;
-        write!(
-            self.sink,
-            "{:<width$}",
-            format!("{},)", self.count),
-            width = SHAPE_DIGITS + 2
-        )?;
-        self.sink.seek(SeekFrom::Start(end))?;
-        self.sink.flush()?;
+        patch_count(&mut self.sink, self.shape_at, self.count)?;
         Ok(self.sink)
     }
 }
 
-/// A version-1 header for `count` records, padded to 64 bytes; returns it and the offset of the
-/// shape digits.
-fn npy_header(count: u64) -> (Vec<u8>, usize) {
-    let prefix = format!("{{'descr': {EVENT_CD_DESCR}, 'fortran_order': False, 'shape': (");
+/// A version-1 header for `count` records of `descr`, padded to 64 bytes; returns it and the
+/// offset of the shape digits.
+fn npy_header(descr: &str, count: u64) -> (Vec<u8>, usize) {
+    let prefix = format!("{{'descr': {descr}, 'fortran_order': False, 'shape': (");
     let shape = format!("{:<width$}", format!("{count},)"), width = SHAPE_DIGITS + 2);
     let mut dict = format!("{prefix}{shape}, }}");
     let total = 10 + dict.len() + 1;
@@ -487,6 +478,64 @@ fn npy_header(count: u64) -> (Vec<u8>, usize) {
     out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
     out.extend_from_slice(dict.as_bytes());
     (out, 10 + prefix.len())
+}
+
+/// Patches the record count into a header written by [`npy_header`].
+fn patch_count<W: Write + Seek>(sink: &mut W, shape_at: u64, count: u64) -> Result<()> {
+    let end = sink.stream_position()?;
+    sink.seek(SeekFrom::Start(shape_at))?;
+    write!(
+        sink,
+        "{:<width$}",
+        format!("{count},)"),
+        width = SHAPE_DIGITS + 2
+    )?;
+    sink.seek(SeekFrom::Start(end))?;
+    sink.flush()?;
+    Ok(())
+}
+
+/// Streams a one-dimensional `u8` array (`'|u1'`), e.g. per-event labels, into an `.npy` file.
+pub struct NpyU8Writer<W: Write + Seek> {
+    sink: W,
+    count: u64,
+    shape_at: u64,
+}
+
+impl<W: Write + Seek> NpyU8Writer<W> {
+    /// Writes a header with room for the final count.
+    ///
+    /// # Errors
+    /// I/O faults.
+    pub fn new(mut sink: W) -> Result<Self> {
+        let start = sink.stream_position()?;
+        let (header, shape_offset) = npy_header("'|u1'", 0);
+        sink.write_all(&header)?;
+        Ok(Self {
+            sink,
+            count: 0,
+            shape_at: start + shape_offset as u64,
+        })
+    }
+
+    /// Appends `values`.
+    ///
+    /// # Errors
+    /// I/O faults.
+    pub fn write(&mut self, values: &[u8]) -> Result<()> {
+        self.sink.write_all(values)?;
+        self.count += values.len() as u64;
+        Ok(())
+    }
+
+    /// Patches the count into the header and returns the sink.
+    ///
+    /// # Errors
+    /// I/O faults.
+    pub fn finish(mut self) -> Result<W> {
+        patch_count(&mut self.sink, self.shape_at, self.count)?;
+        Ok(self.sink)
+    }
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 mod convert;
 mod demo;
 mod info;
+mod sim;
 
 use anyhow::Context;
 
@@ -14,6 +15,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Info(args) => info::run(args),
         Command::Convert(args) => convert::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Sim(args) => sim::run(args),
     }
 }
 

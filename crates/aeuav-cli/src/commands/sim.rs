@@ -1,0 +1,82 @@
+//! `aeuav-cli sim`: synthetic air-to-air scenes with exact ground truth.
+
+use aeuav_sim::output::SceneOutputs;
+use aeuav_sim::{Scenario, SceneConfig};
+use anyhow::{Context, anyhow, bail};
+
+use crate::cli::{SceneArgs, SimArgs, SimCommand, SuiteArgs};
+
+/// Runs `sim` or `sim suite`.
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    match &args.command {
+        Some(SimCommand::Suite(suite)) => run_suite(suite),
+        None => run_scene(&args.scene),
+    }
+}
+
+fn scenario(args: &SceneArgs) -> anyhow::Result<Scenario> {
+    let bad = |what: &'static str| move |e: String| anyhow!("--{what}: {e}");
+    Ok(Scenario {
+        geometry: args.geometry.parse().map_err(bad("geometry"))?,
+        illumination: args.light.parse().map_err(bad("light"))?,
+        background: args.background.parse().map_err(bad("background"))?,
+        trajectory: args.trajectory.parse().map_err(bad("trajectory"))?,
+        size: args.size.parse().map_err(bad("size"))?,
+    })
+}
+
+fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
+    let Some(output) = &args.output else {
+        bail!("sim needs an output event file (-o x.raw or -o x.mcap)")
+    };
+    let config = SceneConfig {
+        duration_s: args.duration,
+        seed: args.seed,
+        step_micros: args.step_us,
+        ..SceneConfig::new(scenario(args)?)
+    };
+    let mut outputs = SceneOutputs::beside(output);
+    outputs.labels.clone_from(&args.labels);
+    outputs.preview.clone_from(&args.preview);
+    let started = std::time::Instant::now();
+    let summary = aeuav_sim::write_scene(config, &outputs)
+        .with_context(|| format!("rendering {}", output.display()))?;
+    eprintln!(
+        "{}: {} events ({:.2} Mev/s of sensor time, {} on the target), box {:.1} → {:.1} px, range {:.0}–{:.0} m, in {:.1} s",
+        output.display(),
+        summary.events,
+        summary.mean_rate_events_per_sec * 1e-6,
+        summary.target_events,
+        summary.box_side_px.0,
+        summary.box_side_px.1,
+        summary.range_m.0,
+        summary.range_m.1,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn run_suite(args: &SuiteArgs) -> anyhow::Result<()> {
+    if !matches!(args.format.as_str(), "raw" | "mcap") {
+        bail!("--format must be raw or mcap, got {:?}", args.format);
+    }
+    let started = std::time::Instant::now();
+    let manifest = aeuav_sim::suite::write_suite(
+        &args.output,
+        args.duration,
+        args.seed,
+        &args.format,
+        args.labels,
+    )
+    .with_context(|| format!("writing the suite into {}", args.output.display()))?;
+    let events: u64 = manifest.sequences.iter().map(|s| s.summary.events).sum();
+    eprintln!(
+        "{} sequences of {} s, {} events, written to {} in {:.1} s",
+        manifest.sequences.len(),
+        args.duration,
+        events,
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

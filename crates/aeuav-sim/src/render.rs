@@ -1,0 +1,384 @@
+//! One scene, step by step: background shifted by the camera's rotation, the target composited
+//! over it, the event pixel model run on the result.
+
+use fsft_core::{BoundingBox, Event, EventBuffer};
+use serde::{Deserialize, Serialize};
+
+use crate::background::{LOG_EPS, Texture};
+use crate::camera::Camera;
+use crate::dvs::{Dvs, DvsConfig};
+use crate::error::SimError;
+use crate::motion::MotionPlan;
+use crate::rng::{Distributions, stream};
+use crate::scenario::{Background, Illumination, Scenario};
+use crate::target::{Silhouette, side_at_1m_px};
+
+/// How to render a scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneConfig {
+    /// The scenario factors.
+    pub scenario: Scenario,
+    /// Length, seconds. Default 8.
+    pub duration_s: f64,
+    /// Seed of every random choice. Default 7.
+    pub seed: u64,
+    /// Render step, µs (at most 1000: the events between two frames are interpolated in time).
+    /// Default 1000.
+    pub step_micros: i64,
+    /// The camera.
+    pub camera: Camera,
+    /// The sensor model; `None` takes [`default_dvs`] for the illumination.
+    pub dvs: Option<DvsConfig>,
+}
+
+impl SceneConfig {
+    /// A scene of `scenario` with the defaults.
+    #[must_use]
+    pub fn new(scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            duration_s: 8.0,
+            seed: 7,
+            step_micros: 1000,
+            camera: Camera::evk4_12mm(),
+            dvs: None,
+        }
+    }
+
+    /// Checks the numbers.
+    ///
+    /// # Errors
+    /// A non-positive or non-finite duration, a step outside `1..=1000` µs.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 3600.0) {
+            return Err(SimError::BadValue {
+                name: "duration_s",
+                value: self.duration_s.to_string(),
+                expected: "a positive number of seconds up to 3600",
+            });
+        }
+        if !(1..=1000).contains(&self.step_micros) {
+            return Err(SimError::BadValue {
+                name: "step_micros",
+                value: self.step_micros.to_string(),
+                expected: "1 to 1000 µs",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The sensor model for an illumination: night raises background activity (dark current and
+/// shot noise dominate) and, with the lights off, the threshold mismatch.
+#[must_use]
+pub fn default_dvs(illumination: Illumination) -> DvsConfig {
+    match illumination {
+        Illumination::Day | Illumination::Backlit => DvsConfig::default(),
+        Illumination::NightLightsOn => DvsConfig {
+            background_rate_hz: 0.3,
+            ..DvsConfig::default()
+        },
+        Illumination::NightLightsOff => DvsConfig {
+            background_rate_hz: 0.45,
+            threshold_sigma: 0.05,
+            ..DvsConfig::default()
+        },
+    }
+}
+
+/// The mean event rate a scene is built to produce, events/s: sky scenes carry the target and
+/// the sensor's noise (tens to hundreds of kev/s), urban scenes dense ego-motion events (AE-UAV
+/// averages 3.8 Mev/s over a mostly urban, mostly night dataset).
+#[must_use]
+pub fn intended_rate_range(scenario: &Scenario) -> (f64, f64) {
+    match scenario.background {
+        Background::Sky => (2e4, 1.5e6),
+        Background::Urban => (1.5e6, 1.5e7),
+    }
+}
+
+/// The truth of one render step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepTruth {
+    /// Time of the frame, µs (events of the step lie in `[time − step, time)`).
+    pub timestamp_micros: i64,
+    /// The visible silhouette's box.
+    pub bbox: BoundingBox,
+    /// Range to the target, metres.
+    pub range_m: f64,
+}
+
+/// Linear intensity of the target's body (absolute for a dark target on a bright sky; relative
+/// to the local background at night) and of its LEDs.
+struct TargetLook {
+    body: f64,
+    relative_to_background: bool,
+    lights: bool,
+    led_peak: f64,
+}
+
+fn target_look(illumination: Illumination) -> TargetLook {
+    match illumination {
+        Illumination::Day => TargetLook {
+            body: 0.06,
+            relative_to_background: false,
+            lights: false,
+            led_peak: 0.0,
+        },
+        Illumination::Backlit => TargetLook {
+            body: 0.012,
+            relative_to_background: false,
+            lights: false,
+            led_peak: 0.0,
+        },
+        Illumination::NightLightsOn => TargetLook {
+            body: 0.7,
+            relative_to_background: true,
+            lights: true,
+            led_peak: 0.8,
+        },
+        Illumination::NightLightsOff => TargetLook {
+            body: 0.55,
+            relative_to_background: true,
+            lights: false,
+            led_peak: 0.0,
+        },
+    }
+}
+
+/// Renders a scene one step at a time.
+pub struct SceneRenderer {
+    config: SceneConfig,
+    plan: MotionPlan,
+    texture: Texture,
+    dvs: Dvs,
+    frame: Vec<f32>,
+    look: TargetLook,
+    rotor_phase: [f64; 4],
+    step_events: Vec<Event>,
+    step: i64,
+    steps: i64,
+    width: usize,
+    height: usize,
+}
+
+impl SceneRenderer {
+    /// Prepares the scene: draws the background, plans the motion, adapts the sensor to the first
+    /// frame.
+    ///
+    /// # Errors
+    /// An invalid config.
+    pub fn new(config: SceneConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let camera = config.camera;
+        let (width, height) = (
+            usize::from(camera.sensor.width),
+            usize::from(camera.sensor.height),
+        );
+        let plan = MotionPlan::new(
+            &config.scenario,
+            &camera,
+            config.duration_s,
+            side_at_1m_px(camera.focal_px),
+            config.seed,
+        );
+        let texture = Texture::new(
+            config.scenario.background,
+            config.scenario.illumination,
+            width,
+            height,
+            config.seed,
+        );
+        let mut rng = stream(config.seed, "rotors");
+        let rotor_phase = [(); 4].map(|()| rng.uniform(0.0, std::f64::consts::TAU));
+        let look = target_look(config.scenario.illumination);
+        let dvs_config = config
+            .dvs
+            .clone()
+            .unwrap_or_else(|| default_dvs(config.scenario.illumination));
+        let steps = ((config.duration_s * 1e6) / config.step_micros as f64).round() as i64;
+        let mut renderer = Self {
+            plan,
+            texture,
+            dvs: Dvs::new(
+                width,
+                height,
+                dvs_config,
+                &vec![0.0; width * height],
+                config.seed,
+            ),
+            frame: vec![0.0; width * height],
+            look,
+            rotor_phase,
+            step_events: Vec::new(),
+            step: 0,
+            steps,
+            width,
+            height,
+            config,
+        };
+        let (_, _, w, h) = renderer.silhouette_at(0).bounding_box();
+        renderer.plan.calibrate((w * h).sqrt());
+        renderer.draw(0);
+        renderer.dvs = Dvs::new(
+            width,
+            height,
+            renderer.dvs_config(),
+            &renderer.frame,
+            renderer.config.seed,
+        );
+        Ok(renderer)
+    }
+
+    fn dvs_config(&self) -> DvsConfig {
+        self.config
+            .dvs
+            .clone()
+            .unwrap_or_else(|| default_dvs(self.config.scenario.illumination))
+    }
+
+    /// The scene's configuration.
+    #[must_use]
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// The motion plan.
+    #[must_use]
+    pub fn plan(&self) -> &MotionPlan {
+        &self.plan
+    }
+
+    /// Number of render steps in the scene.
+    #[must_use]
+    pub fn steps(&self) -> i64 {
+        self.steps
+    }
+
+    /// The silhouette at `timestamp_micros`.
+    #[must_use]
+    pub fn silhouette_at(&self, timestamp_micros: i64) -> Silhouette {
+        let t = timestamp_micros as f64 * 1e-6;
+        let state = self.plan.state(t);
+        let camera = &self.config.camera;
+        Silhouette {
+            center_px: camera.project(state.target_m, state.yaw_pitch_rad),
+            scale_px_per_m: camera.px_per_m(state.target_m.2),
+            roll_rad: state.roll_rad,
+            sin_elevation: state.elevation_rad.sin(),
+            time_s: t,
+            rotor_phase: self.rotor_phase,
+        }
+    }
+
+    /// The true box at any time, µs.
+    #[must_use]
+    pub fn truth_at(&self, timestamp_micros: i64) -> StepTruth {
+        let (cx, cy, w, h) = self.silhouette_at(timestamp_micros).bounding_box();
+        StepTruth {
+            timestamp_micros,
+            bbox: BoundingBox {
+                cx: cx as f32,
+                cy: cy as f32,
+                w: w as f32,
+                h: h as f32,
+            },
+            range_m: self.plan.range_m(timestamp_micros as f64 * 1e-6),
+        }
+    }
+
+    /// Draws the frame of time `timestamp_micros` into `self.frame`.
+    fn draw(&mut self, timestamp_micros: i64) {
+        let t = timestamp_micros as f64 * 1e-6;
+        let state = self.plan.state(t);
+        let f = self.config.camera.focal_px;
+        self.texture.render(
+            (f * state.yaw_pitch_rad.0, f * state.yaw_pitch_rad.1),
+            &mut self.frame,
+        );
+        let silhouette = self.silhouette_at(timestamp_micros);
+        let (cx, cy, w, h) = silhouette.bounding_box();
+        let glow = if self.look.lights { 3.0 } else { 1.0 };
+        let x0 = (cx - w / 2.0 - glow).floor().max(0.0) as usize;
+        let y0 = (cy - h / 2.0 - glow).floor().max(0.0) as usize;
+        let x1 = ((cx + w / 2.0 + glow).ceil().max(0.0) as usize).min(self.width);
+        let y1 = ((cy + h / 2.0 + glow).ceil().max(0.0) as usize).min(self.height);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let c = silhouette.coverage((x as f64 + 0.5, y as f64 + 0.5), self.look.lights);
+                if c.opacity <= 0.0 && c.light <= 0.0 {
+                    continue;
+                }
+                let idx = y * self.width + x;
+                let background = f64::from(self.frame[idx].exp() - LOG_EPS).max(0.0);
+                let body = if self.look.relative_to_background {
+                    self.look.body * background
+                } else {
+                    self.look.body
+                };
+                let value = background * (1.0 - c.opacity)
+                    + body * c.opacity
+                    + self.look.led_peak * c.light;
+                self.frame[idx] = (value as f32 + LOG_EPS).ln();
+            }
+        }
+    }
+
+    /// Renders the next step, appending its events (in time order; ties by row, then column) to
+    /// `events`, and returns the truth at the step's frame time; `None` after the last step.
+    pub fn next_step(&mut self, events: &mut EventBuffer) -> Option<StepTruth> {
+        if self.step >= self.steps {
+            return None;
+        }
+        self.step += 1;
+        let dt = self.config.step_micros;
+        let t1 = self.step * dt;
+        self.draw(t1);
+        self.step_events.clear();
+        self.dvs
+            .step(&self.frame, t1 - dt, dt, &mut self.step_events);
+        self.step_events
+            .sort_unstable_by_key(|e| (e.timestamp_micros, e.y, e.x));
+        events.reserve(self.step_events.len());
+        for &e in &self.step_events {
+            events.push(e);
+        }
+        Some(self.truth_at(t1))
+    }
+
+    /// Whether the scene's background is the textured city.
+    #[must_use]
+    pub fn is_urban(&self) -> bool {
+        self.config.scenario.background == Background::Urban
+    }
+}
+
+/// Keyframe annotations as an annotator would give them: the true box every `1/hz` s with
+/// Gaussian noise (centre σ `center_sigma_px`, size σ `size_sigma` relative).
+#[must_use]
+pub fn noisy_keyframes(
+    renderer: &SceneRenderer,
+    hz: f64,
+    center_sigma_px: f64,
+    size_sigma: f64,
+) -> Vec<StepTruth> {
+    let mut rng = stream(renderer.config().seed, "annotator");
+    let end = (renderer.config().duration_s * 1e6) as i64;
+    let mut out = Vec::new();
+    let mut k = 0u32;
+    loop {
+        let t = (f64::from(k) * 1e6 / hz).round() as i64;
+        if t > end {
+            break;
+        }
+        let mut truth = renderer.truth_at(t);
+        let b = &mut truth.bbox;
+        b.cx += (center_sigma_px * rng.gaussian()) as f32;
+        b.cy += (center_sigma_px * rng.gaussian()) as f32;
+        b.w *= (1.0 + size_sigma * rng.gaussian()) as f32;
+        b.h *= (1.0 + size_sigma * rng.gaussian()) as f32;
+        out.push(truth);
+        k += 1;
+    }
+    out
+}
