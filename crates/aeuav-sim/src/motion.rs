@@ -157,12 +157,12 @@ impl MotionPlan {
                 )
             }
             Trajectory::Lateral => {
-                let x = 0.5 * e * (omega * t).sin();
+                let x = 0.3 * e * (omega * t).sin();
                 // Bank with the lateral acceleration.
                 let bank = -18f64.to_radians() * (omega * t).sin();
                 ((x * c, 0.1 * e * s), bank)
             }
-            Trajectory::Vertical => ((0.3 * e * s * c, 0.35 * e * (omega * t).sin()), 0.0),
+            Trajectory::Vertical => ((0.3 * e * s * c, 0.25 * e * (omega * t).sin()), 0.0),
         }
     }
 

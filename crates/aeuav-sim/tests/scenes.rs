@@ -225,3 +225,18 @@ fn bad_configs_are_refused() {
     let err = SceneRenderer::new(bad).err().unwrap();
     assert!(err.to_string().contains("step_micros"), "{err}");
 }
+
+#[test]
+fn mcap_output_holds_the_same_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario {
+        illumination: Illumination::Backlit,
+        ..Scenario::default()
+    };
+    let outputs = SceneOutputs::beside(&dir.path().join("scene.mcap"));
+    aeuav_sim::write_scene(config(scenario, 0.05, 9), &outputs).unwrap();
+    let mut renderer = SceneRenderer::new(config(scenario, 0.05, 9)).unwrap();
+    let mut expected = EventBuffer::default();
+    while renderer.next_step(&mut expected).is_some() {}
+    assert!(read_all(&outputs.events) == expected);
+}

@@ -1,14 +1,47 @@
-//! `aeuav-cli demo`: the end-to-end job on the embedded default scene.
+//! `aeuav-cli demo`: the end-to-end job on an embedded default scene.
 //!
-//! Renders `fsft_core::synthetic::MovingSquare`, writes it as RAW EVT 3.0 and as ROS 2 MCAP,
-//! reads both back through the readers, and checks that every event survived bit for bit.
+//! Renders a synthetic air-to-air scene (by default pursuit of a small quadcopter at night with
+//! its lights on, against the sky: the most common AE-UAV case) to RAW EVT 3.0 with its truth,
+//! keyframes and preview, converts the events to ROS 2 MCAP, reads both files back through the
+//! readers, checks that they hold the same events bit for bit, and prints what `info` reports.
 
+use std::io::Write as _;
+
+use aeuav_sim::output::SceneOutputs;
+use aeuav_sim::{
+    Background, Illumination, MotionGeometry, Scenario, SceneConfig, SizeClass, Trajectory,
+};
 use anyhow::{Context, ensure};
 use fsft_core::EventBuffer;
-use fsft_core::synthetic::MovingSquare;
 
 use crate::cli::DemoArgs;
 use crate::stats::StreamStats;
+
+/// The demo's scene.
+fn scenario() -> Scenario {
+    Scenario {
+        geometry: MotionGeometry::Pursuit,
+        illumination: Illumination::NightLightsOn,
+        background: Background::Sky,
+        trajectory: Trajectory::Turning,
+        size: SizeClass::Small,
+    }
+}
+
+fn read_all(
+    path: &std::path::Path,
+) -> anyhow::Result<(EventBuffer, StreamStats, aeuav_io::StreamInfo)> {
+    let mut source = aeuav_io::open(path, &aeuav_io::OpenOptions::default())?;
+    let (mut all, mut chunk, mut triggers) =
+        (EventBuffer::default(), EventBuffer::default(), Vec::new());
+    let mut stats = StreamStats::default();
+    while source.read_chunk(&mut chunk, &mut triggers)? {
+        stats.add(&chunk, &triggers);
+        all.extend_from_range(&chunk, 0..chunk.len());
+        chunk.clear();
+    }
+    Ok((all, stats, source.info().clone()))
+}
 
 /// Runs `demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
@@ -19,40 +52,64 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     );
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating {}", args.output.display()))?;
-    let scene = MovingSquare {
+    let raw = args.output.join("demo.raw");
+    let mcap = args.output.join("demo.mcap");
+    let mut outputs = SceneOutputs::beside(&raw);
+    outputs.preview = Some(args.output.join("demo.png"));
+    let config = SceneConfig {
+        duration_s: args.duration,
         seed: args.seed,
-        ..MovingSquare::default()
+        ..SceneConfig::new(scenario())
     };
-    let mut events = EventBuffer::default();
-    scene.render((args.duration * 1e6) as i64, &mut events);
-    println!(
-        "rendered {} events of a {} px square over {} s",
+    let started = std::time::Instant::now();
+    let summary = aeuav_sim::write_scene(config, &outputs)?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "rendered {} s of {} / {} / {} / {}: {} events ({} on the target) in {:.1} s",
+        args.duration,
+        summary.scenario.geometry,
+        summary.scenario.illumination,
+        summary.scenario.background,
+        summary.scenario.trajectory,
+        summary.events,
+        summary.target_events,
+        started.elapsed().as_secs_f64()
+    )?;
+    let (events, stats, info) = read_all(&raw)?;
+    ensure!(
+        events.len() as u64 == summary.events,
+        "{} holds {} events, {} were rendered",
+        raw.display(),
         events.len(),
-        scene.side_px,
-        args.duration
+        summary.events
     );
-    for name in ["demo.raw", "demo.mcap"] {
-        let path = args.output.join(name);
-        let mut sink = aeuav_io::create(&path, &aeuav_io::WriteOptions::new(scene.sensor))?;
-        sink.write(&events.as_packet(), &[])?;
-        sink.finish()?;
-        let mut source = aeuav_io::open(&path, &aeuav_io::OpenOptions::default())?;
-        let (mut back, mut chunk, mut triggers) =
-            (EventBuffer::default(), EventBuffer::default(), Vec::new());
-        let mut stats = StreamStats::default();
-        while source.read_chunk(&mut chunk, &mut triggers)? {
-            stats.add(&chunk, &triggers);
-            back.extend_from_range(&chunk, 0..chunk.len());
-            chunk.clear();
-        }
-        ensure!(
-            back == events,
-            "{} did not read back to the rendered events",
+    let mut sink = aeuav_io::create(&mcap, &aeuav_io::WriteOptions::new(summary.camera.sensor))?;
+    sink.write(&events.as_packet(), &[])?;
+    sink.finish()?;
+    let (from_mcap, mcap_stats, mcap_info) = read_all(&mcap)?;
+    ensure!(
+        from_mcap == events,
+        "{} did not read back to the events of {}",
+        mcap.display(),
+        raw.display()
+    );
+    for (path, stats, info) in [(&raw, &stats, &info), (&mcap, &mcap_stats, &mcap_info)] {
+        let bytes = std::fs::metadata(path)?.len();
+        writeln!(
+            out,
+            "\n{} ({bytes} bytes) reads back identical:",
             path.display()
-        );
-        let bytes = std::fs::metadata(&path)?.len();
-        println!("\n{} ({bytes} bytes) reads back identical:", path.display());
-        print!("{}", stats.report(source.info()).to_text());
+        )?;
+        write!(out, "{}", stats.report(info).to_text())?;
     }
+    writeln!(
+        out,
+        "\ntruth {}, keyframes {}, sidecar {}, preview {}",
+        outputs.truth.display(),
+        outputs.keyframes.display(),
+        outputs.sidecar.display(),
+        args.output.join("demo.png").display()
+    )?;
     Ok(())
 }
