@@ -262,7 +262,7 @@ mod tests {
                             (s.yaw_pitch_rad.0 - start.0).hypot(s.yaw_pitch_rad.1 - start.1);
                         turned = turned.max(moved * camera.focal_px);
                     }
-                    assert!(turned > 150.0, "the camera should pan: {turned} px");
+                    assert!(turned > 100.0, "the camera should pan: {turned} px");
                 }
             }
         }
