@@ -81,3 +81,30 @@ pub enum PacketError {
         end_micros: i64,
     },
 }
+
+/// A tracker configuration, sensor or initial box that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// A number outside its range (or NaN).
+    #[error("{name} = {value} is outside [{min}, {max}]")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// Lowest accepted.
+        min: f64,
+        /// Highest accepted.
+        max: f64,
+    },
+    /// Parameters that contradict each other.
+    #[error("inconsistent configuration: {detail}")]
+    Inconsistent {
+        /// Which ones.
+        detail: &'static str,
+    },
+    /// The initial box.
+    #[error("initial box: {0}")]
+    InitialBox(#[from] GeometryError),
+}

@@ -29,7 +29,10 @@ impl ConstantVelocityKalman {
         acceleration_std_px_per_s2: f32,
         measurement_std_px: f32,
     ) -> Self {
-        let (p, v) = (position_std_px * position_std_px, velocity_std_px_per_s * velocity_std_px_per_s);
+        let (p, v) = (
+            position_std_px * position_std_px,
+            velocity_std_px_per_s * velocity_std_px_per_s,
+        );
         Self {
             state: Vector4::new(position_px.0, position_px.1, 0.0, 0.0),
             covariance: Matrix4::from_diagonal(&Vector4::new(p, p, v, v)),
@@ -40,9 +43,23 @@ impl ConstantVelocityKalman {
 
     /// Restarts at `position_px` with `velocity_px_per_s`, keeping the noise settings and
     /// resetting the covariance to the initial standard deviations given.
-    pub fn reset(&mut self, position_px: (f32, f32), velocity_px_per_s: (f32, f32), position_std_px: f32, velocity_std_px_per_s: f32) {
-        let (p, v) = (position_std_px * position_std_px, velocity_std_px_per_s * velocity_std_px_per_s);
-        self.state = Vector4::new(position_px.0, position_px.1, velocity_px_per_s.0, velocity_px_per_s.1);
+    pub fn reset(
+        &mut self,
+        position_px: (f32, f32),
+        velocity_px_per_s: (f32, f32),
+        position_std_px: f32,
+        velocity_std_px_per_s: f32,
+    ) {
+        let (p, v) = (
+            position_std_px * position_std_px,
+            velocity_std_px_per_s * velocity_std_px_per_s,
+        );
+        self.state = Vector4::new(
+            position_px.0,
+            position_px.1,
+            velocity_px_per_s.0,
+            velocity_px_per_s.1,
+        );
         self.covariance = Matrix4::from_diagonal(&Vector4::new(p, p, v, v));
     }
 
@@ -72,7 +89,11 @@ impl ConstantVelocityKalman {
 
     /// Predicts `dt_secs` ahead (negative or non-finite `dt` is treated as zero).
     pub fn predict(&mut self, dt_secs: f32) {
-        let dt = if dt_secs.is_finite() { dt_secs.max(0.0) } else { 0.0 };
+        let dt = if dt_secs.is_finite() {
+            dt_secs.max(0.0)
+        } else {
+            0.0
+        };
         let f = Self::transition(dt);
         self.state = f * self.state;
         self.covariance = f * self.covariance * f.transpose() + self.process_noise(dt);
@@ -142,7 +163,10 @@ mod tests {
             kf.update((100.0 + 300.0 * t, 50.0 - 100.0 * t));
         }
         let (vx, vy) = kf.velocity_px_per_sec();
-        assert!((vx - 300.0).abs() < 5.0 && (vy + 100.0).abs() < 5.0, "({vx}, {vy})");
+        assert!(
+            (vx - 300.0).abs() < 5.0 && (vy + 100.0).abs() < 5.0,
+            "({vx}, {vy})"
+        );
     }
 
     #[test]

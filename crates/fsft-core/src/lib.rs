@@ -31,13 +31,21 @@
 //! assert!(packet.iter().all(|e| sensor.contains(e.x, e.y)));
 //! ```
 
+pub mod config;
 pub mod error;
 pub mod event;
+pub mod fast_path;
 pub mod geometry;
+pub mod kalman;
 pub mod packet;
 pub mod synthetic;
+pub mod tracker;
 
-pub use error::{GeometryError, PacketError};
+pub use config::{
+    Ablation, FastPathConfig, KalmanConfig, Refinement, SpectralWindow, TrackerConfig, Variant,
+};
+pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
 pub use packet::{EventBuffer, EventPacket};
+pub use tracker::{Estimate, PacketDiagnostics, TrackStatus, Tracker};

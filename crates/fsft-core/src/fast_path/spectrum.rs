@@ -28,7 +28,9 @@ pub struct Fft2d {
 
 impl std::fmt::Debug for Fft2d {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fft2d").field("n", &self.n).finish_non_exhaustive()
+        f.debug_struct("Fft2d")
+            .field("n", &self.n)
+            .finish_non_exhaustive()
     }
 }
 
@@ -38,7 +40,13 @@ impl Fft2d {
     pub fn new(n: usize) -> Self {
         let fft = FftPlanner::new().plan_fft_forward(n);
         let scratch = vec![Complex32::default(); fft.get_inplace_scratch_len()];
-        Self { n, fft, buffer: vec![Complex32::default(); n * n], transposed: vec![Complex32::default(); n * n], scratch }
+        Self {
+            n,
+            fft,
+            buffer: vec![Complex32::default(); n * n],
+            transposed: vec![Complex32::default(); n * n],
+            scratch,
+        }
     }
 
     /// Side of the transform.
@@ -58,13 +66,15 @@ impl Fft2d {
         for (c, &v) in self.buffer.iter_mut().zip(image) {
             *c = Complex32::new(v, 0.0);
         }
-        self.fft.process_with_scratch(&mut self.buffer, &mut self.scratch);
+        self.fft
+            .process_with_scratch(&mut self.buffer, &mut self.scratch);
         for r in 0..n {
             for c in 0..n {
                 self.transposed[c * n + r] = self.buffer[r * n + c];
             }
         }
-        self.fft.process_with_scratch(&mut self.transposed, &mut self.scratch);
+        self.fft
+            .process_with_scratch(&mut self.transposed, &mut self.scratch);
         for (m, c) in magnitude.iter_mut().zip(&self.transposed) {
             *m = c.norm();
         }
@@ -83,7 +93,10 @@ impl NormalizedSpectrum {
     /// Room for `len` values.
     #[must_use]
     pub fn with_len(len: usize) -> Self {
-        Self { values: vec![0.0; len], valid: false }
+        Self {
+            values: vec![0.0; len],
+            valid: false,
+        }
     }
 
     /// Stores `(s − μ)/‖s − μ‖`.
@@ -93,12 +106,22 @@ impl NormalizedSpectrum {
     pub fn set(&mut self, spectrum: &[f32]) {
         assert_eq!(spectrum.len(), self.values.len(), "spectrum size");
         let mean = spectrum.iter().sum::<f32>() / spectrum.len() as f32;
-        let norm = spectrum.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>().sqrt();
+        let norm = spectrum
+            .iter()
+            .map(|v| (v - mean) * (v - mean))
+            .sum::<f32>()
+            .sqrt();
         self.valid = norm > f32::EPSILON * spectrum.len() as f32;
         let scale = if self.valid { 1.0 / norm } else { 0.0 };
         for (o, v) in self.values.iter_mut().zip(spectrum) {
             *o = (v - mean) * scale;
         }
+    }
+
+    /// Forgets the stored spectrum (it correlates to 0 until set again).
+    pub fn clear(&mut self) {
+        self.values.fill(0.0);
+        self.valid = false;
     }
 
     /// Whether the stored spectrum can be correlated.
@@ -197,7 +220,10 @@ mod tests {
         let mut template = NormalizedSpectrum::with_len(n * n);
         template.set(&a);
         assert!((template.correlate(&a) - 1.0).abs() < 1e-5);
-        assert!((template.correlate(&b) - 1.0).abs() < 1e-4, "magnitude spectra ignore circular shifts");
+        assert!(
+            (template.correlate(&b) - 1.0).abs() < 1e-4,
+            "magnitude spectra ignore circular shifts"
+        );
         let other = pseudo_random_image(n, 99);
         let mut c = vec![0.0; n * n];
         fft.magnitude(&other, &mut c);

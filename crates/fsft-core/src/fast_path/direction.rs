@@ -1,0 +1,159 @@
+//! Normal-flow direction from a local spatiotemporal plane fit (the paper's Eqs. `plane_fitting`
+//! and `normal_flow_dir`): `min Σ (tᵢ − a·xᵢ − b·yᵢ − c)²`, direction `(a, b)/‖(a, b)‖`.
+//!
+//! Pixels an edge crosses later have later timestamps, so the plane's gradient `(a, b)` (s/px)
+//! points along the motion. Coordinates are centred on the window and times on their mean before
+//! the normal equations are formed (in `f64`), so the 3×3 system is well conditioned.
+//!
+//! Confidence: the share of time variance the plane explains (`R²`), scaled down below
+//! `MIN_CONFIDENT_EVENTS` events. Degenerate fits (too few events, all on a line, no time
+//! spread, a vanishing gradient) return `None`, and the caller falls back to the Kalman velocity
+//! or the full search disc.
+
+/// Events below which a fit is not attempted.
+pub const MIN_FIT_EVENTS: usize = 8;
+/// Events from which the confidence is no longer scaled down.
+pub const MIN_CONFIDENT_EVENTS: usize = 40;
+
+/// A fitted direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Direction {
+    /// Unit vector along the motion, sensor pixels (x right, y down).
+    pub unit: (f32, f32),
+    /// Confidence in `[0, 1]`.
+    pub confidence: f32,
+    /// Speed implied by the plane, px/s (`1/‖(a, b)‖`).
+    pub speed_px_per_sec: f32,
+}
+
+/// Running sums of a plane fit; add events, then [`PlaneFit::solve`]. Nothing allocates.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlaneFit {
+    origin: (f64, f64),
+    t0: f64,
+    n: f64,
+    sx: f64,
+    sy: f64,
+    st: f64,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
+    sxt: f64,
+    syt: f64,
+    stt: f64,
+}
+
+impl PlaneFit {
+    /// An empty fit with coordinates centred on `origin_px` and times on `t0_micros`.
+    #[must_use]
+    pub fn new(origin_px: (f32, f32), t0_micros: i64) -> Self {
+        Self {
+            origin: (f64::from(origin_px.0), f64::from(origin_px.1)),
+            t0: t0_micros as f64,
+            ..Self::default()
+        }
+    }
+
+    /// Adds an event (pixel centre `(x + 0.5, y + 0.5)`, time in µs).
+    #[inline]
+    pub fn add(&mut self, x: u16, y: u16, timestamp_micros: i64) {
+        let x = f64::from(x) + 0.5 - self.origin.0;
+        let y = f64::from(y) + 0.5 - self.origin.1;
+        let t = (timestamp_micros as f64 - self.t0) * 1e-6;
+        self.n += 1.0;
+        self.sx += x;
+        self.sy += y;
+        self.st += t;
+        self.sxx += x * x;
+        self.sxy += x * y;
+        self.syy += y * y;
+        self.sxt += x * t;
+        self.syt += y * t;
+        self.stt += t * t;
+    }
+
+    /// Events added.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.n as usize
+    }
+
+    /// Solves the fit.
+    #[must_use]
+    pub fn solve(&self) -> Option<Direction> {
+        if self.count() < MIN_FIT_EVENTS {
+            return None;
+        }
+        let n = self.n;
+        // Centred second moments.
+        let (mx, my, mt) = (self.sx / n, self.sy / n, self.st / n);
+        let cxx = self.sxx / n - mx * mx;
+        let cxy = self.sxy / n - mx * my;
+        let cyy = self.syy / n - my * my;
+        let cxt = self.sxt / n - mx * mt;
+        let cyt = self.syt / n - my * mt;
+        let ctt = self.stt / n - mt * mt;
+        let det = cxx * cyy - cxy * cxy;
+        if det <= 1e-9 * (cxx + cyy).max(1e-12).powi(2) || ctt <= 1e-18 {
+            return None;
+        }
+        let a = (cyy * cxt - cxy * cyt) / det;
+        let b = (cxx * cyt - cxy * cxt) / det;
+        let norm = a.hypot(b);
+        if !(norm.is_finite() && norm > 1e-12) {
+            return None;
+        }
+        // R²: explained over total time variance.
+        let explained = (a * cxt + b * cyt) / ctt;
+        let support = (self.n / MIN_CONFIDENT_EVENTS as f64).min(1.0);
+        Some(Direction {
+            unit: ((a / norm) as f32, (b / norm) as f32),
+            confidence: (explained.clamp(0.0, 1.0) * support) as f32,
+            speed_px_per_sec: (1.0 / norm) as f32,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fit_recovers_a_moving_edge() {
+        // A straight edge moving at 200 px/s along (0.6, 0.8): pixel p fires at t = (p·d)/v.
+        let (dx, dy, v) = (0.6f64, 0.8f64, 200.0f64);
+        let mut fit = PlaneFit::new((20.0, 20.0), 0);
+        for y in 10..30u16 {
+            for x in 10..30u16 {
+                let s = (f64::from(x) + 0.5 - 10.0) * dx + (f64::from(y) + 0.5 - 10.0) * dy;
+                fit.add(x, y, (s / v * 1e6).round() as i64);
+            }
+        }
+        let d = fit.solve().unwrap();
+        assert!(
+            (d.unit.0 - 0.6).abs() < 1e-3 && (d.unit.1 - 0.8).abs() < 1e-3,
+            "{d:?}"
+        );
+        assert!((d.speed_px_per_sec - 200.0).abs() < 1.0, "{d:?}");
+        assert!(d.confidence > 0.99);
+    }
+
+    #[test]
+    fn degenerate_inputs_give_no_direction() {
+        let mut fit = PlaneFit::new((0.0, 0.0), 0);
+        for k in 0..5u16 {
+            fit.add(k, k, i64::from(k));
+        }
+        assert!(fit.solve().is_none(), "too few events");
+        let mut line = PlaneFit::new((0.0, 0.0), 0);
+        for k in 0..50u16 {
+            line.add(k, 7, i64::from(k) * 100);
+        }
+        assert!(line.solve().is_none(), "collinear events");
+        let mut flat = PlaneFit::new((0.0, 0.0), 0);
+        for k in 0..50u16 {
+            flat.add(k % 7, k / 7, 1000);
+        }
+        assert!(flat.solve().is_none(), "no time spread");
+    }
+}

@@ -1,0 +1,462 @@
+//! The FSFT tracker: a preallocated pipeline that turns each event packet into an estimate.
+//!
+//! Per packet (the paper's fast pathway, Fig. "Overview of FSFT"):
+//! 1. predict the Kalman state over the packet's real `dt`; search radius `r = r0 + α·tr(P_xy)`;
+//! 2. ingest the packet's events near the prediction into the sliding window, dropping repeated
+//!    and reactivated events ([`event_filter`](crate::fast_path::event_filter));
+//! 3. fit the normal-flow plane to the packet's events near the prediction
+//!    ([`direction`](crate::fast_path::direction));
+//! 4. generate candidates in the forward cone ([`candidates`](crate::fast_path::candidates));
+//! 5. for each candidate, the occupancy patch (Hann-weighted), its FFT magnitude spectrum, and
+//!    its correlation with the template's ([`spectrum`](crate::fast_path::spectrum));
+//! 6. the best candidate above `τ_match` is the measurement (Kalman update); above `τ_conf` the
+//!    template moves towards it (EMA with rate `η`).
+//!
+//! Allocation contract: [`Tracker::new`] allocates every buffer (the window planes, the FFT plan
+//! and its scratch, the patches, the candidate list at its capacity); [`Tracker::process`]
+//! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
+
+use crate::config::{Refinement, SpectralWindow, TrackerConfig};
+use crate::error::ConfigError;
+use crate::fast_path::candidates;
+use crate::fast_path::direction::PlaneFit;
+use crate::fast_path::event_filter::{EventWindow, FilterStats, PixelRegion};
+use crate::fast_path::fast_fft_size;
+use crate::fast_path::spectrum::{Fft2d, NormalizedSpectrum};
+use crate::geometry::{BoundingBox, SensorGeometry};
+use crate::kalman::ConstantVelocityKalman;
+use crate::packet::EventPacket;
+
+/// What the tracker knows about the target after a packet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+#[non_exhaustive]
+pub enum TrackStatus {
+    /// Waiting for enough events at the initial box to build the template.
+    Initializing,
+    /// The packet's best match passed `τ_match`.
+    Tracking,
+    /// No match this packet; the estimate is the prediction.
+    Coasting,
+    /// No match for `lost_after_packets` packets.
+    Lost,
+}
+
+impl TrackStatus {
+    /// Lower-case name, as written in track files.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Initializing => "initializing",
+            Self::Tracking => "tracking",
+            Self::Coasting => "coasting",
+            Self::Lost => "lost",
+        }
+    }
+}
+
+/// The tracker's output for one packet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Estimate {
+    /// End of the packet's window, µs: the time the estimate stands for.
+    pub timestamp_micros: i64,
+    /// The target box, sensor pixels.
+    pub bbox: BoundingBox,
+    /// Velocity, px/s.
+    pub velocity_px_per_sec: (f32, f32),
+    /// Best spectral correlation of the packet, `[0, 1]` (0 without a match).
+    pub confidence: f32,
+    /// Tracking state.
+    pub status: TrackStatus,
+}
+
+/// Per-packet diagnostics (for benches, tests and the CLI's summary).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PacketDiagnostics {
+    /// Event filter counts.
+    pub filter: FilterStats,
+    /// Candidates correlated.
+    pub candidates: usize,
+    /// Search radius used, px.
+    pub search_radius_px: f32,
+    /// Whether the plane fit gave the direction.
+    pub direction_from_plane: bool,
+}
+
+/// The tracker.
+#[derive(Debug)]
+pub struct Tracker {
+    config: TrackerConfig,
+    sensor: SensorGeometry,
+    kalman: ConstantVelocityKalman,
+    window: EventWindow,
+    fft: Fft2d,
+    n: usize,
+    apodisation: Vec<f32>,
+    /// Occupancy of the search region, row-major, `region_side²`.
+    region: Vec<f32>,
+    region_side: usize,
+    patch: Vec<f32>,
+    spectrum: Vec<f32>,
+    best_patch: Vec<f32>,
+    template_patch: Vec<f32>,
+    template: NormalizedSpectrum,
+    candidates: Vec<(f32, f32)>,
+    box_size: (f32, f32),
+    position: (f32, f32),
+    last_end_micros: Option<i64>,
+    misses: u32,
+    initialized: bool,
+    diagnostics: PacketDiagnostics,
+}
+
+impl Tracker {
+    /// Validates the configuration and the initial box, plans the FFT and allocates every buffer.
+    ///
+    /// # Errors
+    /// An invalid configuration value, or an initial box that is not finite, empty or outside
+    /// the sensor.
+    pub fn new(
+        config: TrackerConfig,
+        sensor: SensorGeometry,
+        init_box: BoundingBox,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        init_box.validate_in(sensor)?;
+        let f = &config.fast_path;
+        let side = (init_box.w.max(init_box.h) * f.patch_scale).ceil() as usize;
+        let n = fast_fft_size(side.clamp(f.patch_px_range.0, f.patch_px_range.1));
+        let max_radius = f.max_search_radius_px.max(f.fixed_search_radius_px).ceil() as usize;
+        let region_side = n + 2 * max_radius + 4;
+        let apodisation = apodisation(n, f.spectral_window);
+        let k = &config.kalman;
+        let kalman = ConstantVelocityKalman::new(
+            (init_box.cx, init_box.cy),
+            k.initial_position_std_px,
+            k.initial_velocity_std_px_per_s,
+            k.acceleration_std_px_per_s2,
+            k.measurement_std_px,
+        );
+        Ok(Self {
+            window: EventWindow::new(sensor, f.window_micros),
+            fft: Fft2d::new(n),
+            apodisation,
+            region: vec![0.0; region_side * region_side],
+            region_side,
+            patch: vec![0.0; n * n],
+            spectrum: vec![0.0; n * n],
+            best_patch: vec![0.0; n * n],
+            template_patch: vec![0.0; n * n],
+            template: NormalizedSpectrum::with_len(n * n),
+            candidates: Vec::with_capacity(f.max_candidates),
+            box_size: (init_box.w, init_box.h),
+            position: (init_box.cx, init_box.cy),
+            last_end_micros: None,
+            misses: 0,
+            initialized: false,
+            diagnostics: PacketDiagnostics::default(),
+            kalman,
+            n,
+            sensor,
+            config,
+        })
+    }
+
+    /// Starts a new sequence at `init_box`, reusing every buffer.
+    ///
+    /// # Errors
+    /// An initial box that is not finite, empty or outside the sensor.
+    pub fn reset(&mut self, init_box: BoundingBox) -> Result<(), ConfigError> {
+        init_box.validate_in(self.sensor)?;
+        let k = &self.config.kalman;
+        self.kalman.reset(
+            (init_box.cx, init_box.cy),
+            (0.0, 0.0),
+            k.initial_position_std_px,
+            k.initial_velocity_std_px_per_s,
+        );
+        self.window.clear();
+        self.box_size = (init_box.w, init_box.h);
+        self.position = (init_box.cx, init_box.cy);
+        self.last_end_micros = None;
+        self.misses = 0;
+        self.initialized = false;
+        self.template.clear();
+        Ok(())
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// Side of the FFT patches, px.
+    #[must_use]
+    pub fn patch_px(&self) -> usize {
+        self.n
+    }
+
+    /// Diagnostics of the last packet.
+    #[must_use]
+    pub fn diagnostics(&self) -> PacketDiagnostics {
+        self.diagnostics
+    }
+
+    /// The current estimate without processing anything.
+    #[must_use]
+    pub fn estimate(
+        &self,
+        timestamp_micros: i64,
+        confidence: f32,
+        status: TrackStatus,
+    ) -> Estimate {
+        let v = if self.config.ablation.kalman {
+            self.kalman.velocity_px_per_sec()
+        } else {
+            (0.0, 0.0)
+        };
+        Estimate {
+            timestamp_micros,
+            bbox: BoundingBox {
+                cx: self.position.0,
+                cy: self.position.1,
+                w: self.box_size.0,
+                h: self.box_size.1,
+            },
+            velocity_px_per_sec: v,
+            confidence,
+            status,
+        }
+    }
+
+    /// Processes one packet. Infallible and allocation-free: a sparse packet, events far from the
+    /// target or a lost target are states of the [`Estimate`], not errors.
+    pub fn process(&mut self, packet: &EventPacket<'_>) -> Estimate {
+        let end = packet.end_micros();
+        let dt_secs = match self.last_end_micros {
+            Some(last) => (end - last) as f32 * 1e-6,
+            None => (end - packet.start_micros()) as f32 * 1e-6,
+        };
+        self.last_end_micros = Some(end);
+        let fast = self.config.fast_path;
+        let use_kalman = self.config.ablation.kalman;
+        if use_kalman {
+            self.kalman.predict(dt_secs);
+        }
+        let predicted = if use_kalman {
+            self.kalman.position_px()
+        } else {
+            self.position
+        };
+        let radius = if use_kalman {
+            self.kalman.search_radius_px(
+                fast.search_radius_base_px,
+                fast.search_radius_gain_per_px,
+                fast.max_search_radius_px,
+            )
+        } else {
+            fast.fixed_search_radius_px
+        };
+        self.diagnostics = PacketDiagnostics {
+            search_radius_px: radius,
+            ..PacketDiagnostics::default()
+        };
+
+        // 2. The window around the prediction.
+        let half = (self.region_side / 2) as f32;
+        let region = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
+        self.diagnostics.filter = if self.config.ablation.event_filter {
+            self.window.ingest(packet, region)
+        } else {
+            self.window.ingest_unfiltered(packet, region)
+        };
+        self.fill_region(predicted, end);
+
+        if !self.initialized {
+            let count = self.extract_patch(predicted, (0.0, 0.0));
+            if count >= fast.min_template_events {
+                self.template_patch.copy_from_slice(&self.patch);
+                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
+                self.template.set(&self.spectrum);
+                self.initialized = self.template.is_valid();
+            }
+            self.position = predicted;
+            return self.estimate(end, 0.0, TrackStatus::Initializing);
+        }
+
+        // 3. Direction: the plane fit, else the Kalman velocity, else none.
+        let mut direction = None;
+        if self.config.ablation.direction {
+            let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+            let mut fit = PlaneFit::new(predicted, packet.start_micros());
+            let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
+            for i in 0..xs.len() {
+                let dx = f32::from(xs[i]) + 0.5 - predicted.0;
+                let dy = f32::from(ys[i]) + 0.5 - predicted.1;
+                if dx.abs() <= reach && dy.abs() <= reach {
+                    fit.add(xs[i], ys[i], ts[i]);
+                }
+            }
+            match fit.solve() {
+                Some(d) if d.confidence >= fast.min_direction_confidence => {
+                    direction = Some(d.unit);
+                    self.diagnostics.direction_from_plane = true;
+                }
+                _ if use_kalman => {
+                    let (vx, vy) = self.kalman.velocity_px_per_sec();
+                    let speed = vx.hypot(vy);
+                    if speed * dt_secs.max(1e-4) > 0.5 {
+                        direction = Some((vx / speed, vy / speed));
+                    }
+                }
+                _ => {}
+            }
+        }
+
+        // 4. Candidates.
+        let cos_half_angle = fast.cone_half_angle_deg.to_radians().cos();
+        candidates::generate(
+            radius,
+            fast.candidate_step_px,
+            direction,
+            cos_half_angle,
+            &mut self.candidates,
+        );
+        self.diagnostics.candidates = self.candidates.len();
+
+        // 5. Match.
+        let mut best = (f32::NEG_INFINITY, (0.0f32, 0.0f32));
+        for k in 0..self.candidates.len() {
+            let delta = self.candidates[k];
+            self.extract_patch(predicted, delta);
+            self.fft.magnitude(&self.patch, &mut self.spectrum);
+            let rho = self.template.correlate(&self.spectrum);
+            if rho > best.0 {
+                best = (rho, delta);
+                self.best_patch.copy_from_slice(&self.patch);
+            }
+        }
+
+        // 6. Measurement, template update, state.
+        let (rho, delta) = best;
+        if rho >= fast.match_threshold {
+            let mut measured = (predicted.0 + delta.0, predicted.1 + delta.1);
+            if fast.refinement == Refinement::EventCentroid {
+                if let Some((ox, oy)) = self.best_patch_centroid() {
+                    measured = (measured.0 + ox, measured.1 + oy);
+                }
+            }
+            if use_kalman {
+                self.kalman.update(measured);
+                self.position = self.kalman.position_px();
+            } else {
+                self.position = measured;
+            }
+            self.misses = 0;
+            if rho > fast.confidence_threshold {
+                let eta = fast.learning_rate;
+                for (t, c) in self.template_patch.iter_mut().zip(&self.best_patch) {
+                    *t = (1.0 - eta) * *t + eta * c;
+                }
+                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
+                self.template.set(&self.spectrum);
+            }
+            self.estimate(end, rho.max(0.0), TrackStatus::Tracking)
+        } else {
+            self.misses = self.misses.saturating_add(1);
+            self.position = predicted;
+            let status = if self.misses >= fast.lost_after_packets {
+                TrackStatus::Lost
+            } else {
+                TrackStatus::Coasting
+            };
+            self.estimate(end, 0.0, status)
+        }
+    }
+
+    /// Offset of the centroid of the on pixels of the best patch from the patch centre, px.
+    /// Unweighted: apodisation weights would pull the centroid towards the candidate, and with the
+    /// forward cone that pull only ever points ahead.
+    fn best_patch_centroid(&self) -> Option<(f32, f32)> {
+        let n = self.n;
+        let (mut count, mut sx, mut sy) = (0.0f32, 0.0f32, 0.0f32);
+        for r in 0..n {
+            for c in 0..n {
+                if self.best_patch[r * n + c] > 0.0 {
+                    count += 1.0;
+                    sx += c as f32 + 0.5;
+                    sy += r as f32 + 0.5;
+                }
+            }
+        }
+        (count > 0.0).then(|| (sx / count - n as f32 / 2.0, sy / count - n as f32 / 2.0))
+    }
+
+    /// Fills the region image with the window's occupancy around `center` at time `now`.
+    fn fill_region(&mut self, center: (f32, f32), now: i64) {
+        let side = self.region_side;
+        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
+        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
+        for r in 0..side {
+            let row = &mut self.region[r * side..(r + 1) * side];
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = f32::from(u8::from(self.window.is_on(
+                    x0 + c as i32,
+                    y0 + r as i32,
+                    now,
+                )));
+            }
+        }
+    }
+
+    /// Copies the apodised `n × n` patch centred at `center + delta` from the region image into
+    /// `self.patch`; returns the number of on pixels in it.
+    fn extract_patch(&mut self, center: (f32, f32), delta: (f32, f32)) -> usize {
+        let (side, n) = (self.region_side, self.n);
+        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
+        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
+        let px = (center.0 + delta.0 - n as f32 / 2.0).round() as i32 - x0;
+        let py = (center.1 + delta.1 - n as f32 / 2.0).round() as i32 - y0;
+        let mut count = 0;
+        for r in 0..n {
+            let ry = py + r as i32;
+            for c in 0..n {
+                let rx = px + c as i32;
+                let on = if rx >= 0 && ry >= 0 && (rx as usize) < side && (ry as usize) < side {
+                    self.region[ry as usize * side + rx as usize]
+                } else {
+                    0.0
+                };
+                count += usize::from(on > 0.0);
+                self.patch[r * n + c] = on * self.apodisation[r * n + c];
+            }
+        }
+        count
+    }
+}
+
+/// Separable window weights for an `n × n` patch.
+fn apodisation(n: usize, window: SpectralWindow) -> Vec<f32> {
+    let w1: Vec<f32> = (0..n)
+        .map(|i| match window {
+            SpectralWindow::None => 1.0,
+            SpectralWindow::Hann => {
+                let x = (i as f32 + 0.5) / n as f32;
+                (std::f32::consts::PI * x).sin().powi(2)
+            }
+        })
+        .collect();
+    let mut out = vec![0.0; n * n];
+    for r in 0..n {
+        for c in 0..n {
+            out[r * n + c] = w1[r] * w1[c];
+        }
+    }
+    out
+}
