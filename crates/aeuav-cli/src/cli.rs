@@ -23,9 +23,47 @@ pub enum Command {
     /// Render the built-in synthetic scene, write it as EVT3 and MCAP, read both back and check
     /// them: the end-to-end job on an embedded default, no input needed.
     Demo(DemoArgs),
+    /// Track a target through an event file: packetize, run FSFT, write one row per packet.
+    Track(TrackArgs),
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
     Sim(SimArgs),
+}
+
+/// Arguments of `track`.
+#[derive(Debug, Args)]
+pub struct TrackArgs {
+    /// The event file (any supported format).
+    pub file: PathBuf,
+    /// Initial box `cx,cy,w,h` in sensor pixels.
+    #[arg(
+        long,
+        value_name = "CX,CY,W,H",
+        conflicts_with = "init_from",
+        required_unless_present = "init_from"
+    )]
+    pub init: Option<String>,
+    /// Take the initial box from the first row of a keyframe CSV (`t_us,cx,cy,w,h`).
+    #[arg(long, value_name = "CSV")]
+    pub init_from: Option<PathBuf>,
+    /// Packet rate, Hz.
+    #[arg(long, default_value_t = 120.0, conflicts_with = "events_per_packet")]
+    pub hz: f64,
+    /// Packets of this many events instead of a rate.
+    #[arg(long)]
+    pub events_per_packet: Option<usize>,
+    /// Tracker configuration file (TOML or JSON; missing fields take their defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Ablation variant: full, without-kalman, without-direction, without-correction, origin.
+    #[arg(long, default_value = "full")]
+    pub variant: String,
+    /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status`) or `.json`.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// How to read the input.
+    #[command(flatten)]
+    pub input: InputArgs,
 }
 
 /// Arguments of `sim`.

@@ -176,7 +176,7 @@ mod tests {
         kf.predict(0.05);
         kf.predict(0.05);
         assert!(kf.search_radius_px(4.0, 0.1, 1e9) > r0);
-        assert_eq!(kf.search_radius_px(4.0, 0.1, 10.0), 10.0);
+        assert!((kf.search_radius_px(4.0, 0.1, 10.0) - 10.0).abs() < f32::EPSILON);
     }
 
     proptest! {

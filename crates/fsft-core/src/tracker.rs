@@ -6,7 +6,7 @@
 //!    and reactivated events ([`event_filter`](crate::fast_path::event_filter));
 //! 3. fit the normal-flow plane to the packet's events near the prediction
 //!    ([`direction`](crate::fast_path::direction));
-//! 4. generate candidates in the forward cone ([`candidates`](crate::fast_path::candidates));
+//! 4. generate candidates in the forward cone ([`crate::fast_path::candidates`]);
 //! 5. for each candidate, the occupancy patch (Hann-weighted), its FFT magnitude spectrum, and
 //!    its correlation with the template's ([`spectrum`](crate::fast_path::spectrum));
 //! 6. the best candidate above `τ_match` is the measurement (Kalman update); above `τ_conf` the
@@ -291,33 +291,7 @@ impl Tracker {
         }
 
         // 3. Direction: the plane fit, else the Kalman velocity, else none.
-        let mut direction = None;
-        if self.config.ablation.direction {
-            let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
-            let mut fit = PlaneFit::new(predicted, packet.start_micros());
-            let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
-            for i in 0..xs.len() {
-                let dx = f32::from(xs[i]) + 0.5 - predicted.0;
-                let dy = f32::from(ys[i]) + 0.5 - predicted.1;
-                if dx.abs() <= reach && dy.abs() <= reach {
-                    fit.add(xs[i], ys[i], ts[i]);
-                }
-            }
-            match fit.solve() {
-                Some(d) if d.confidence >= fast.min_direction_confidence => {
-                    direction = Some(d.unit);
-                    self.diagnostics.direction_from_plane = true;
-                }
-                _ if use_kalman => {
-                    let (vx, vy) = self.kalman.velocity_px_per_sec();
-                    let speed = vx.hypot(vy);
-                    if speed * dt_secs.max(1e-4) > 0.5 {
-                        direction = Some((vx / speed, vy / speed));
-                    }
-                }
-                _ => {}
-            }
-        }
+        let direction = self.direction(packet, predicted, radius, dt_secs);
 
         // 4. Candidates.
         let cos_half_angle = fast.cone_half_angle_deg.to_radians().cos();
@@ -331,26 +305,16 @@ impl Tracker {
         self.diagnostics.candidates = self.candidates.len();
 
         // 5. Match.
-        let mut best = (f32::NEG_INFINITY, (0.0f32, 0.0f32));
-        for k in 0..self.candidates.len() {
-            let delta = self.candidates[k];
-            self.extract_patch(predicted, delta);
-            self.fft.magnitude(&self.patch, &mut self.spectrum);
-            let rho = self.template.correlate(&self.spectrum);
-            if rho > best.0 {
-                best = (rho, delta);
-                self.best_patch.copy_from_slice(&self.patch);
-            }
-        }
+        let best = self.best_candidate(predicted);
 
         // 6. Measurement, template update, state.
         let (rho, delta) = best;
         if rho >= fast.match_threshold {
             let mut measured = (predicted.0 + delta.0, predicted.1 + delta.1);
-            if fast.refinement == Refinement::EventCentroid {
-                if let Some((ox, oy)) = self.best_patch_centroid() {
-                    measured = (measured.0 + ox, measured.1 + oy);
-                }
+            if fast.refinement == Refinement::EventCentroid
+                && let Some((ox, oy)) = self.best_patch_centroid()
+            {
+                measured = (measured.0 + ox, measured.1 + oy);
             }
             if use_kalman {
                 self.kalman.update(measured);
@@ -378,6 +342,59 @@ impl Tracker {
             };
             self.estimate(end, 0.0, status)
         }
+    }
+
+    /// The normal-flow direction near `predicted`: the plane fit when confident, else the
+    /// Kalman velocity's direction when it moves at least half a pixel per packet, else none.
+    fn direction(
+        &mut self,
+        packet: &EventPacket<'_>,
+        predicted: (f32, f32),
+        radius: f32,
+        dt_secs: f32,
+    ) -> Option<(f32, f32)> {
+        if !self.config.ablation.direction {
+            return None;
+        }
+        let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+        let mut fit = PlaneFit::new(predicted, packet.start_micros());
+        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
+        for i in 0..xs.len() {
+            let dx = f32::from(xs[i]) + 0.5 - predicted.0;
+            let dy = f32::from(ys[i]) + 0.5 - predicted.1;
+            if dx.abs() <= reach && dy.abs() <= reach {
+                fit.add(xs[i], ys[i], ts[i]);
+            }
+        }
+        match fit.solve() {
+            Some(d) if d.confidence >= self.config.fast_path.min_direction_confidence => {
+                self.diagnostics.direction_from_plane = true;
+                Some(d.unit)
+            }
+            _ if self.config.ablation.kalman => {
+                let (vx, vy) = self.kalman.velocity_px_per_sec();
+                let speed = vx.hypot(vy);
+                (speed * dt_secs.max(1e-4) > 0.5).then(|| (vx / speed, vy / speed))
+            }
+            _ => None,
+        }
+    }
+
+    /// Correlates every candidate around `predicted` with the template; returns the best `ρ` and
+    /// its offset, and leaves its patch in `best_patch`.
+    fn best_candidate(&mut self, predicted: (f32, f32)) -> (f32, (f32, f32)) {
+        let mut best = (f32::NEG_INFINITY, (0.0f32, 0.0f32));
+        for k in 0..self.candidates.len() {
+            let delta = self.candidates[k];
+            self.extract_patch(predicted, delta);
+            self.fft.magnitude(&self.patch, &mut self.spectrum);
+            let rho = self.template.correlate(&self.spectrum);
+            if rho > best.0 {
+                best = (rho, delta);
+                self.best_patch.copy_from_slice(&self.patch);
+            }
+        }
+        best
     }
 
     /// Offset of the centroid of the on pixels of the best patch from the patch centre, px.

@@ -16,7 +16,10 @@ fn track(
     let mut start = 0;
     let mut errors = Vec::new();
     for k in 0.. {
-        let (t0, t1) = ((k as f64 * period) as i64, ((k + 1) as f64 * period) as i64);
+        let (t0, t1) = (
+            (f64::from(k) * period) as i64,
+            (f64::from(k + 1) * period) as i64,
+        );
         if t0 >= duration_micros {
             break;
         }

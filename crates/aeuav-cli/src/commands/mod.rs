@@ -4,6 +4,7 @@ mod convert;
 mod demo;
 mod info;
 mod sim;
+mod track;
 
 use anyhow::Context;
 
@@ -16,6 +17,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Convert(args) => convert::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::Track(args) => track::run(args),
     }
 }
 

@@ -30,10 +30,10 @@ pub fn generate(
                 if norm > radius_px {
                     continue;
                 }
-                if let Some((ux, uy)) = direction {
-                    if (dx * ux + dy * uy) < cos_half_angle * norm - 1e-6 {
-                        continue;
-                    }
+                if let Some((ux, uy)) = direction
+                    && (dx * ux + dy * uy) < cos_half_angle * norm - 1e-6
+                {
+                    continue;
                 }
                 if out.len() == capacity {
                     overflow = true;

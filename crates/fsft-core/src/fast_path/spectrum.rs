@@ -236,6 +236,6 @@ mod tests {
         let mut template = NormalizedSpectrum::with_len(n * n);
         template.set(&vec![0.0; n * n]);
         assert!(!template.is_valid());
-        assert_eq!(template.correlate(&vec![1.0; n * n]), 0.0);
+        assert!(template.correlate(&vec![1.0; n * n]).abs() < f32::EPSILON);
     }
 }

@@ -1,0 +1,183 @@
+//! `aeuav-cli track FILE --init cx,cy,w,h`: packetize any event file and run FSFT on it.
+
+use std::io::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use aeuav_io::{PacketSpan, Packetizer};
+use anyhow::{Context, bail};
+use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
+
+use crate::cli::TrackArgs;
+
+/// Runs `track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    let options = super::open_options(&args.input)?;
+    let mut source = aeuav_io::open(&args.file, &options)?;
+    let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
+    let init = match (&args.init, &args.init_from) {
+        (Some(text), _) => parse_box(text)?,
+        (None, Some(path)) => first_keyframe(path)?,
+        (None, None) => bail!("give --init cx,cy,w,h or --init-from keyframes.csv"),
+    };
+    let config = load_config(args)?;
+    let mut tracker = Tracker::new(config, sensor, init)
+        .with_context(|| format!("starting the tracker on the {sensor} sensor"))?;
+    let span = match args.events_per_packet {
+        Some(n) => PacketSpan::Count(n),
+        None => PacketSpan::rate(args.hz),
+    };
+    let total_bytes = source.info().total_bytes;
+    let bar = super::progress_bar(total_bytes);
+    let mut packets = Packetizer::new(source.as_mut(), span)?;
+    let mut estimates: Vec<Estimate> = Vec::new();
+    let mut latencies_ns: Vec<u64> = Vec::new();
+    let (mut events, mut busy_ns) = (0u64, 0u128);
+    let started = Instant::now();
+    while let Some(packet) = packets
+        .next_packet()
+        .with_context(|| format!("reading {}", args.file.display()))?
+    {
+        let t0 = Instant::now();
+        let estimate = tracker.process(&packet);
+        let dt = t0.elapsed().as_nanos();
+        busy_ns += dt;
+        latencies_ns.push(dt as u64);
+        events += packet.len() as u64;
+        estimates.push(estimate);
+        if estimates.len().is_multiple_of(256) {
+            bar.set_position(packets.source().bytes_read());
+        }
+    }
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &args.output {
+        write_track(path, &estimates)?;
+    }
+    latencies_ns.sort_unstable();
+    let percentile = |q: f64| {
+        latencies_ns
+            .get(((latencies_ns.len() as f64 - 1.0) * q).round() as usize)
+            .map_or(0.0, |&v| v as f64 / 1000.0)
+    };
+    let busy = busy_ns as f64 * 1e-9;
+    let tracking_packets = estimates
+        .iter()
+        .filter(|e| e.status == fsft_core::TrackStatus::Tracking)
+        .count();
+    eprintln!(
+        "{} packets ({tracking_packets} tracking), {events} events; tracker {:.0} packets/s, {:.2} Mev/s; latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
+        estimates.len(),
+        estimates.len() as f64 / busy.max(1e-9),
+        events as f64 / busy.max(1e-9) * 1e-6,
+        percentile(0.5),
+        percentile(0.99),
+        percentile(1.0),
+        wall
+    );
+    Ok(())
+}
+
+/// Parses `cx,cy,w,h`.
+fn parse_box(text: &str) -> anyhow::Result<BoundingBox> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--init {text:?}: expected four numbers cx,cy,w,h"))?;
+    let [cx, cy, w, h] = values[..] else {
+        bail!(
+            "--init {text:?}: expected four numbers cx,cy,w,h, got {}",
+            values.len()
+        )
+    };
+    Ok(BoundingBox { cx, cy, w, h })
+}
+
+/// The first row of a `t_us,cx,cy,w,h` CSV.
+fn first_keyframe(path: &Path) -> anyhow::Result<BoundingBox> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let row = text
+        .lines()
+        .map(str::trim)
+        .find(|l| {
+            !l.is_empty()
+                && !l.starts_with('#')
+                && l.split(',')
+                    .next()
+                    .is_some_and(|f| f.trim().parse::<f64>().is_ok())
+        })
+        .with_context(|| format!("{} has no keyframe row t_us,cx,cy,w,h", path.display()))?;
+    let fields: Vec<&str> = row.split(',').collect();
+    if fields.len() < 5 {
+        bail!(
+            "{}: the first keyframe row {row:?} is not t_us,cx,cy,w,h",
+            path.display()
+        );
+    }
+    parse_box(&fields[1..5].join(",")).with_context(|| format!("{}", path.display()))
+}
+
+fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
+    let variant = Variant::ALL
+        .into_iter()
+        .find(|v| v.name() == args.variant)
+        .with_context(|| {
+            let names: Vec<_> = Variant::ALL.iter().map(|v| v.name()).collect();
+            format!(
+                "--variant {:?} is not one of {}",
+                args.variant,
+                names.join(", ")
+            )
+        })?;
+    let mut config = match &args.config {
+        None => TrackerConfig::default(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            if path.extension().is_some_and(|e| e == "json") {
+                serde_json::from_str(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
+            } else {
+                toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+            }
+        }
+    };
+    let switches = TrackerConfig::variant(variant).ablation;
+    if variant != Variant::Full {
+        config.ablation = switches;
+    }
+    config
+        .validate()
+        .with_context(|| "the tracker configuration")?;
+    Ok(config)
+}
+
+fn write_track(path: &Path, estimates: &[Estimate]) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    if path.extension().is_some_and(|e| e == "json") {
+        serde_json::to_writer_pretty(&mut out, estimates)?;
+    } else {
+        writeln!(out, "t_us,cx,cy,w,h,confidence,status")?;
+        for e in estimates {
+            let b = e.bbox;
+            writeln!(
+                out,
+                "{},{:.3},{:.3},{:.3},{:.3},{:.4},{}",
+                e.timestamp_micros,
+                b.cx,
+                b.cy,
+                b.w,
+                b.h,
+                e.confidence,
+                e.status.name()
+            )?;
+        }
+    }
+    out.flush()
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,135 @@
+//! The allocation contract: after `Tracker::new`, `Tracker::process` allocates nothing, over
+//! thousands of packets of real recordings and of synthetic scenes. The counting allocator
+//! (`allocation-counter`, which installs a global allocator) is binary-wide, so this file holds
+//! exactly one test.
+
+use aeuav_io::OpenOptions;
+use aeuav_tests::{read_all, real_data_dir};
+use fsft_core::{BoundingBox, EventBuffer, SensorGeometry, Tracker, TrackerConfig, Variant};
+
+/// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` only.
+fn allocations_while_tracking(
+    tracker: &mut Tracker,
+    events: &EventBuffer,
+    hz: f64,
+) -> (usize, usize) {
+    let t0 = events.timestamp_micros.first().copied().unwrap_or(0);
+    let t_end = events.timestamp_micros.last().copied().unwrap_or(0);
+    let period = 1e6 / hz;
+    let (mut start, mut packets, mut allocations) = (0, 0, 0);
+    for k in 0u32.. {
+        let a = t0 + (f64::from(k) * period) as i64;
+        let b = t0 + (f64::from(k + 1) * period) as i64;
+        if a > t_end {
+            break;
+        }
+        let end = start
+            + events.timestamp_micros[start..]
+                .iter()
+                .position(|&t| t >= b)
+                .unwrap_or(events.len() - start);
+        let packet = events.packet(start..end, a, b);
+        let mut estimate = None;
+        let info = allocation_counter::measure(|| estimate = Some(tracker.process(&packet)));
+        allocations += info.count_total as usize;
+        std::hint::black_box(estimate);
+        start = end;
+        packets += 1;
+    }
+    (packets, allocations)
+}
+
+#[test]
+fn process_never_allocates() {
+    // The counter counts: a boxed value is one allocation.
+    let probe = allocation_counter::measure(|| drop(std::hint::black_box(Box::new(7u64))));
+    assert_eq!(
+        probe.count_total, 1,
+        "the counting allocator is not installed"
+    );
+    let dir = real_data_dir();
+    let mut inputs: Vec<(String, EventBuffer, SensorGeometry, BoundingBox)> = Vec::new();
+    // Real: the EVK4 sky-like recording (its bright source near (660, 330)) and the rotating dot.
+    let (evk4, _) = read_all(&dir.join("faery/evt3.raw"), &OpenOptions::default()).unwrap();
+    inputs.push((
+        "faery/evt3.raw".into(),
+        evk4,
+        SensorGeometry::EVK4_HD,
+        BoundingBox {
+            cx: 660.0,
+            cy: 330.0,
+            w: 40.0,
+            h: 40.0,
+        },
+    ));
+    let (dot, _) = read_all(
+        &dir.join("expelliarmus/evt2_sample.raw"),
+        &OpenOptions::default(),
+    )
+    .unwrap();
+    inputs.push((
+        "expelliarmus/evt2_sample.raw".into(),
+        dot,
+        SensorGeometry {
+            width: 640,
+            height: 480,
+        },
+        BoundingBox {
+            cx: 421.0,
+            cy: 202.0,
+            w: 24.0,
+            h: 24.0,
+        },
+    ));
+    // Synthetic: an urban night scene (dense ego-motion events) and the moving square.
+    let scenario = aeuav_sim::Scenario {
+        background: aeuav_sim::Background::Urban,
+        illumination: aeuav_sim::Illumination::NightLightsOn,
+        ..aeuav_sim::Scenario::default()
+    };
+    let mut renderer = aeuav_sim::SceneRenderer::new(aeuav_sim::SceneConfig {
+        duration_s: 0.6,
+        ..aeuav_sim::SceneConfig::new(scenario)
+    })
+    .unwrap();
+    let first = renderer.truth_at(0).bbox;
+    let mut urban = EventBuffer::default();
+    while renderer.next_step(&mut urban).is_some() {}
+    inputs.push((
+        "synthetic urban night".into(),
+        urban,
+        SensorGeometry::EVK4_HD,
+        first,
+    ));
+    let square = fsft_core::synthetic::MovingSquare::default();
+    let mut square_events = EventBuffer::default();
+    square.render(3_000_000, &mut square_events);
+    inputs.push((
+        "moving square".into(),
+        square_events,
+        square.sensor,
+        square.truth_at(0),
+    ));
+
+    let mut total_packets = 0;
+    for (name, events, sensor, init) in &inputs {
+        for variant in [Variant::Full, Variant::Origin] {
+            for hz in [120.0, 500.0] {
+                let mut tracker =
+                    Tracker::new(TrackerConfig::variant(variant), *sensor, *init).unwrap();
+                let (packets, allocations) = allocations_while_tracking(&mut tracker, events, hz);
+                assert_eq!(
+                    allocations,
+                    0,
+                    "{name}, {} at {hz} Hz: {allocations} allocations in {packets} packets",
+                    variant.name()
+                );
+                total_packets += packets;
+                // reset reuses the buffers too.
+                let info = allocation_counter::measure(|| tracker.reset(*init).unwrap());
+                assert_eq!(info.count_total, 0, "{name}: reset allocated");
+            }
+        }
+    }
+    assert!(total_packets > 5000, "{total_packets} packets");
+}
