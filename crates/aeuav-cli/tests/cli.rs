@@ -96,3 +96,58 @@ fn bad_input_fails_with_a_message_naming_the_file() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("geometry"));
 }
+
+#[test]
+fn sim_then_track_writes_one_row_per_packet() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("scene.raw").display().to_string();
+    let out = cli(&["sim", "--duration", "0.25", "--seed", "3", "-o", &raw]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
+    let track = dir.path().join("track.csv").display().to_string();
+    let out = cli(&[
+        "track",
+        &raw,
+        "--init-from",
+        &keyframes,
+        "--hz",
+        "120",
+        "-o",
+        &track,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&track).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows[0], "t_us,cx,cy,w,h,confidence,status");
+    assert_eq!(rows.len() - 1, 30, "0.25 s at 120 Hz");
+    assert!(
+        rows.iter().skip(2).any(|r| r.ends_with(",tracking")),
+        "{}",
+        rows[2]
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("latency p50"));
+}
+
+#[test]
+fn bad_initial_boxes_are_refused() {
+    let raw = real("expelliarmus/evt3_test_pedestrians.raw");
+    for (init, expect) in [
+        ("2000,10,20,20", "outside"),
+        ("100,100,0,20", "not positive"),
+        ("1,2,3", "four numbers"),
+        ("a,b,c,d", "four numbers"),
+    ] {
+        let out = cli(&["track", &raw, "--init", init]);
+        assert!(!out.status.success(), "{init}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expect), "{init}: {err}");
+    }
+}

@@ -433,25 +433,33 @@ impl Tracker {
     }
 
     /// Copies the apodised `n × n` patch centred at `center + delta` from the region image into
-    /// `self.patch`; returns the number of on pixels in it.
+    /// `self.patch`; returns the number of on pixels in it. Parts of the patch outside the region
+    /// are off.
     fn extract_patch(&mut self, center: (f32, f32), delta: (f32, f32)) -> usize {
         let (side, n) = (self.region_side, self.n);
         let x0 = (center.0 - (side / 2) as f32).floor() as i32;
         let y0 = (center.1 - (side / 2) as f32).floor() as i32;
         let px = (center.0 + delta.0 - n as f32 / 2.0).round() as i32 - x0;
         let py = (center.1 + delta.1 - n as f32 / 2.0).round() as i32 - y0;
+        // Columns of the patch that fall inside the region: [c0, c1).
+        let c0 = (-px).clamp(0, n as i32) as usize;
+        let c1 = (side as i32 - px).clamp(0, n as i32) as usize;
         let mut count = 0;
         for r in 0..n {
+            let out = &mut self.patch[r * n..(r + 1) * n];
             let ry = py + r as i32;
-            for c in 0..n {
-                let rx = px + c as i32;
-                let on = if rx >= 0 && ry >= 0 && (rx as usize) < side && (ry as usize) < side {
-                    self.region[ry as usize * side + rx as usize]
-                } else {
-                    0.0
-                };
+            if ry < 0 || ry as usize >= side || c0 >= c1 {
+                out.fill(0.0);
+                continue;
+            }
+            out[..c0].fill(0.0);
+            out[c1..].fill(0.0);
+            let src_start = (ry as usize) * side + (px + c0 as i32) as usize;
+            let src = &self.region[src_start..src_start + (c1 - c0)];
+            let weights = &self.apodisation[r * n + c0..r * n + c1];
+            for ((o, &on), &w) in out[c0..c1].iter_mut().zip(src).zip(weights) {
+                *o = on * w;
                 count += usize::from(on > 0.0);
-                self.patch[r * n + c] = on * self.apodisation[r * n + c];
             }
         }
         count

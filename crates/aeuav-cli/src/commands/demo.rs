@@ -3,7 +3,9 @@
 //! Renders a synthetic air-to-air scene (by default pursuit of a small quadcopter at night with
 //! its lights on, against the sky: the most common AE-UAV case) to RAW EVT 3.0 with its truth,
 //! keyframes and preview, converts the events to ROS 2 MCAP, reads both files back through the
-//! readers, checks that they hold the same events bit for bit, and prints what `info` reports.
+//! readers, checks that they hold the same events bit for bit, prints what `info` reports, then
+//! tracks the target with FSFT from the first keyframe at 120 Hz and scores the track against
+//! the exact truth (SR-AUC, PR@20).
 
 use std::io::Write as _;
 
@@ -56,11 +58,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let mcap = args.output.join("demo.mcap");
     let mut outputs = SceneOutputs::beside(&raw);
     outputs.preview = Some(args.output.join("demo.png"));
-    let config = SceneConfig {
-        duration_s: args.duration,
-        seed: args.seed,
-        ..SceneConfig::new(scenario())
-    };
+    let config = config_for(args);
     let started = std::time::Instant::now();
     let summary = aeuav_sim::write_scene(config, &outputs)?;
     let mut out = std::io::stdout().lock();
@@ -110,6 +108,83 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         outputs.keyframes.display(),
         outputs.sidecar.display(),
         args.output.join("demo.png").display()
+    )?;
+    track_and_score(&mut out, &from_mcap, &config_for(args), &outputs)?;
+    Ok(())
+}
+
+fn config_for(args: &DemoArgs) -> SceneConfig {
+    SceneConfig {
+        duration_s: args.duration,
+        seed: args.seed,
+        ..SceneConfig::new(scenario())
+    }
+}
+
+/// Packet rate of the demo's tracking, Hz.
+const DEMO_HZ: f64 = 120.0;
+
+/// Tracks the target through `events` from the first keyframe and scores the track against the
+/// scene's exact truth.
+fn track_and_score(
+    out: &mut impl std::io::Write,
+    events: &EventBuffer,
+    scene: &SceneConfig,
+    outputs: &SceneOutputs,
+) -> anyhow::Result<()> {
+    let renderer = aeuav_sim::SceneRenderer::new(scene.clone())?;
+    let keyframes = std::fs::read_to_string(&outputs.keyframes)?;
+    let first: Vec<f32> = keyframes
+        .lines()
+        .nth(1)
+        .context("no keyframe")?
+        .split(',')
+        .skip(1)
+        .map(str::parse)
+        .collect::<Result<_, _>>()?;
+    let init = fsft_core::BoundingBox {
+        cx: first[0],
+        cy: first[1],
+        w: first[2],
+        h: first[3],
+    };
+    let mut tracker = fsft_core::Tracker::new(
+        fsft_core::TrackerConfig::default(),
+        scene.camera.sensor,
+        init,
+    )?;
+    let period = 1e6 / DEMO_HZ;
+    let end_micros = (scene.duration_s * 1e6) as i64;
+    let (mut start, mut ious, mut errors, mut busy) =
+        (0usize, Vec::new(), Vec::new(), std::time::Duration::ZERO);
+    for k in 0u32.. {
+        let (t0, t1) = (
+            (f64::from(k) * period) as i64,
+            (f64::from(k + 1) * period) as i64,
+        );
+        if t0 >= end_micros {
+            break;
+        }
+        let stop = start
+            + events.timestamp_micros[start..]
+                .iter()
+                .position(|&t| t >= t1)
+                .unwrap_or(events.len() - start);
+        let clock = std::time::Instant::now();
+        let estimate = tracker.process(&events.packet(start..stop, t0, t1));
+        busy += clock.elapsed();
+        start = stop;
+        let truth = renderer.truth_at(t1).bbox;
+        ious.push(aeuav_eval::iou(&estimate.bbox, &truth));
+        errors.push(aeuav_eval::center_error(&estimate.bbox, &truth));
+    }
+    writeln!(
+        out,
+        "\nFSFT at {DEMO_HZ} Hz from the first keyframe: {} packets, SR-AUC {:.1}, PR@20 {:.1}, tracker {:.0} packets/s",
+        ious.len(),
+        aeuav_eval::success_auc(&ious),
+        aeuav_eval::precision_at_20(&errors),
+        ious.len() as f64 / busy.as_secs_f64().max(1e-9)
     )?;
     Ok(())
 }

@@ -76,7 +76,9 @@ impl Fft2d {
         self.fft
             .process_with_scratch(&mut self.transposed, &mut self.scratch);
         for (m, c) in magnitude.iter_mut().zip(&self.transposed) {
-            *m = c.norm();
+            // `norm()` is `hypot`, careful about overflow and several times slower; patch values
+            // are at most 1 and n² at most 512², far from overflowing.
+            *m = c.norm_sqr().sqrt();
         }
     }
 }
