@@ -63,10 +63,11 @@ pub enum Refinement {
     /// The best candidate's centre is the measurement (the paper as written). Magnitude spectra
     /// carry no position, so the measurement is only as fine as the candidate grid and drifts.
     None,
-    /// The window-weighted centroid of the on pixels of the best candidate's patch. This
-    /// project's addition; it keeps the fast path locked. The centroid stands for the middle of
-    /// the sliding window, so it lags the target by about `speed × window / 2` (moving it forward
-    /// by the Kalman velocity was tried: the lead feeds back into the velocity and overshoots).
+    /// Mean shift from the best candidate: the centroid of the window's on pixels inside a
+    /// box-sized window, re-centred a few times. This project's addition; it keeps the fast path
+    /// locked. The centroid stands for the middle of the sliding window, so it lags the target by
+    /// about `speed × window / 2` (moving it forward by the Kalman velocity was tried: the lead
+    /// feeds back into the velocity and overshoots).
     EventCentroid,
 }
 

@@ -312,9 +312,9 @@ impl Tracker {
         if rho >= fast.match_threshold {
             let mut measured = (predicted.0 + delta.0, predicted.1 + delta.1);
             if fast.refinement == Refinement::EventCentroid
-                && let Some((ox, oy)) = self.best_patch_centroid()
+                && let Some(refined) = self.mean_shift(predicted, measured)
             {
-                measured = (measured.0 + ox, measured.1 + oy);
+                measured = refined;
             }
             if use_kalman {
                 self.kalman.update(measured);
@@ -397,22 +397,43 @@ impl Tracker {
         best
     }
 
-    /// Offset of the centroid of the on pixels of the best patch from the patch centre, px.
-    /// Unweighted: apodisation weights would pull the centroid towards the candidate, and with the
-    /// forward cone that pull only ever points ahead.
-    fn best_patch_centroid(&self) -> Option<(f32, f32)> {
-        let n = self.n;
-        let (mut count, mut sx, mut sy) = (0.0f32, 0.0f32, 0.0f32);
-        for r in 0..n {
-            for c in 0..n {
-                if self.best_patch[r * n + c] > 0.0 {
-                    count += 1.0;
-                    sx += c as f32 + 0.5;
-                    sy += r as f32 + 0.5;
+    /// Mean-shift refinement of `start` (sensor px) over the region image: the centroid of the on
+    /// pixels inside a box-sized window, re-centred up to [`MEAN_SHIFT_ITERATIONS`] times or until
+    /// it moves less than [`MEAN_SHIFT_TOLERANCE_PX`]. Unweighted, so the window's own position
+    /// does not bias the result; returns `None` when the window holds no event.
+    fn mean_shift(&self, region_center: (f32, f32), start: (f32, f32)) -> Option<(f32, f32)> {
+        let side = self.region_side;
+        let x0 = (region_center.0 - (side / 2) as f32).floor();
+        let y0 = (region_center.1 - (side / 2) as f32).floor();
+        let (hw, hh) = (self.box_size.0 / 2.0, self.box_size.1 / 2.0);
+        let mut at = start;
+        let mut found = false;
+        for _ in 0..MEAN_SHIFT_ITERATIONS {
+            let clip = |v: f32| (v.max(0.0) as usize).min(side);
+            let (c0, c1) = (clip((at.0 - hw - x0).floor()), clip((at.0 + hw - x0).ceil()));
+            let (r0, r1) = (clip((at.1 - hh - y0).floor()), clip((at.1 + hh - y0).ceil()));
+            let (mut count, mut sx, mut sy) = (0.0f32, 0.0f32, 0.0f32);
+            for r in r0..r1 {
+                for c in c0..c1 {
+                    if self.region[r * side + c] > 0.0 {
+                        count += 1.0;
+                        sx += c as f32 + 0.5;
+                        sy += r as f32 + 0.5;
+                    }
                 }
             }
+            if count == 0.0 {
+                break;
+            }
+            found = true;
+            let next = (x0 + sx / count, y0 + sy / count);
+            let moved = (next.0 - at.0).hypot(next.1 - at.1);
+            at = next;
+            if moved < MEAN_SHIFT_TOLERANCE_PX {
+                break;
+            }
         }
-        (count > 0.0).then(|| (sx / count - n as f32 / 2.0, sy / count - n as f32 / 2.0))
+        found.then_some(at)
     }
 
     /// Fills the region image with the window's occupancy around `center` at time `now`.
@@ -465,6 +486,11 @@ impl Tracker {
         count
     }
 }
+
+/// Most mean-shift steps of the centroid refinement.
+pub const MEAN_SHIFT_ITERATIONS: usize = 4;
+/// Mean-shift stops when a step moves less than this, px.
+pub const MEAN_SHIFT_TOLERANCE_PX: f32 = 0.25;
 
 /// Separable window weights for an `n × n` patch.
 fn apodisation(n: usize, window: SpectralWindow) -> Vec<f32> {
