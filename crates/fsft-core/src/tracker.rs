@@ -410,8 +410,14 @@ impl Tracker {
         let mut found = false;
         for _ in 0..MEAN_SHIFT_ITERATIONS {
             let clip = |v: f32| (v.max(0.0) as usize).min(side);
-            let (c0, c1) = (clip((at.0 - hw - x0).floor()), clip((at.0 + hw - x0).ceil()));
-            let (r0, r1) = (clip((at.1 - hh - y0).floor()), clip((at.1 + hh - y0).ceil()));
+            let (c0, c1) = (
+                clip((at.0 - hw - x0).floor()),
+                clip((at.0 + hw - x0).ceil()),
+            );
+            let (r0, r1) = (
+                clip((at.1 - hh - y0).floor()),
+                clip((at.1 + hh - y0).ceil()),
+            );
             let (mut count, mut sx, mut sy) = (0.0f32, 0.0f32, 0.0f32);
             for r in r0..r1 {
                 for c in c0..c1 {
