@@ -398,14 +398,18 @@ impl Tracker {
     }
 
     /// Mean-shift refinement of `start` (sensor px) over the region image: the centroid of the on
-    /// pixels inside a box-sized window, re-centred up to [`MEAN_SHIFT_ITERATIONS`] times or until
+    /// pixels inside a window of the box's size times `patch_scale`, re-centred up to [`MEAN_SHIFT_ITERATIONS`] times or until
     /// it moves less than [`MEAN_SHIFT_TOLERANCE_PX`]. Unweighted, so the window's own position
     /// does not bias the result; returns `None` when the window holds no event.
     fn mean_shift(&self, region_center: (f32, f32), start: (f32, f32)) -> Option<(f32, f32)> {
         let side = self.region_side;
         let x0 = (region_center.0 - (side / 2) as f32).floor();
         let y0 = (region_center.1 - (side / 2) as f32).floor();
-        let (hw, hh) = (self.box_size.0 / 2.0, self.box_size.1 / 2.0);
+        // The window is the box grown by the patch scale: a target whose events lie on its outline
+        // (a day silhouette) needs the whole outline inside, or each step drifts towards the
+        // nearer edges.
+        let grow = self.config.fast_path.patch_scale;
+        let (hw, hh) = (grow * self.box_size.0 / 2.0, grow * self.box_size.1 / 2.0);
         let mut at = start;
         let mut found = false;
         for _ in 0..MEAN_SHIFT_ITERATIONS {
