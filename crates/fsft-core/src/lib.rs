@@ -36,6 +36,8 @@ pub mod error;
 pub mod event;
 pub mod fast_path;
 pub mod geometry;
+pub mod image;
+pub mod imgproc;
 pub mod kalman;
 pub mod packet;
 pub mod synthetic;

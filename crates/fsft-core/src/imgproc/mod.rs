@@ -1,0 +1,11 @@
+//! Stateless image operators over caller-provided buffers: nothing here allocates per call.
+//! Each operator is one function in its own file, with its reference and border policy in the
+//! module docs. The slow pathway (drift correction) builds on them.
+
+pub mod canny;
+pub mod scharr;
+pub mod skeleton;
+
+pub use canny::{CannyScratch, canny};
+pub use scharr::{gradient_magnitude, scharr};
+pub use skeleton::{SkeletonScratch, skeletonize};
