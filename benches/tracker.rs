@@ -20,6 +20,7 @@ static ALLOC: AllocProfiler = AllocProfiler::system();
 
 /// Scene length rendered for the benches, seconds.
 const SCENE_S: f64 = 1.0;
+const SCENE_MICROS: i64 = 1_000_000;
 const RATES: [f64; 4] = [30.0, 60.0, 120.0, 200.0];
 
 struct Scene {
@@ -55,32 +56,9 @@ fn sky() -> &'static Scene {
     SCENE.get_or_init(|| render(Background::Sky))
 }
 
-/// Packet index ranges and windows at `hz`.
-fn packets(events: &EventBuffer, hz: f64) -> Vec<(std::ops::Range<usize>, i64, i64)> {
-    let mut out = Vec::new();
-    let (mut start, period) = (0, 1e6 / hz);
-    for k in 0u32.. {
-        let (t0, t1) = (
-            (f64::from(k) * period) as i64,
-            (f64::from(k + 1) * period) as i64,
-        );
-        if t0 as f64 >= SCENE_S * 1e6 {
-            break;
-        }
-        let end = start
-            + events.timestamp_micros[start..]
-                .iter()
-                .position(|&t| t >= t1)
-                .unwrap_or(events.len() - start);
-        out.push((start..end, t0, t1));
-        start = end;
-    }
-    out
-}
-
 fn report(name: &str, scene: &Scene) {
     for hz in RATES {
-        let packets = packets(&scene.events, hz);
+        let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
         let mut tracker = Tracker::new(
             TrackerConfig::default(),
             fsft_core::SensorGeometry::EVK4_HD,
@@ -89,9 +67,9 @@ fn report(name: &str, scene: &Scene) {
         .expect("valid");
         let mut latencies: Vec<f64> = Vec::with_capacity(packets.len());
         let started = Instant::now();
-        for (range, t0, t1) in &packets {
+        for packet in &packets {
             let clock = Instant::now();
-            black_box(tracker.process(&scene.events.packet(range.clone(), *t0, *t1)));
+            black_box(tracker.process(packet));
             latencies.push(clock.elapsed().as_secs_f64() * 1e6);
         }
         let total = started.elapsed().as_secs_f64();
@@ -116,7 +94,7 @@ fn main() {
 }
 
 fn bench_rate(bencher: Bencher<'_, '_>, scene: &'static Scene, hz: f64) {
-    let packets = packets(&scene.events, hz);
+    let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
     let mut tracker = Tracker::new(
         TrackerConfig::default(),
         fsft_core::SensorGeometry::EVK4_HD,
@@ -129,9 +107,8 @@ fn bench_rate(bencher: Bencher<'_, '_>, scene: &'static Scene, hz: f64) {
             k = 0;
             tracker.reset(scene.init).expect("valid box");
         }
-        let (range, t0, t1) = &packets[k];
         k += 1;
-        black_box(tracker.process(&scene.events.packet(range.clone(), *t0, *t1)))
+        black_box(tracker.process(&packets[k - 1]))
     });
 }
 

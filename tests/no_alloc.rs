@@ -14,26 +14,13 @@ fn allocations_while_tracking(
     hz: f64,
 ) -> (usize, usize) {
     let t0 = events.timestamp_micros.first().copied().unwrap_or(0);
-    let t_end = events.timestamp_micros.last().copied().unwrap_or(0);
-    let period = 1e6 / hz;
-    let (mut start, mut packets, mut allocations) = (0, 0, 0);
-    for k in 0u32.. {
-        let a = t0 + (f64::from(k) * period) as i64;
-        let b = t0 + (f64::from(k + 1) * period) as i64;
-        if a > t_end {
-            break;
-        }
-        let end = start
-            + events.timestamp_micros[start..]
-                .iter()
-                .position(|&t| t >= b)
-                .unwrap_or(events.len() - start);
-        let packet = events.packet(start..end, a, b);
+    let t_end = events.timestamp_micros.last().copied().unwrap_or(0) + 1;
+    let (mut packets, mut allocations) = (0, 0);
+    for packet in events.packets_at_rate(hz, t0, t_end) {
         let mut estimate = None;
         let info = allocation_counter::measure(|| estimate = Some(tracker.process(&packet)));
         allocations += info.count_total as usize;
         std::hint::black_box(estimate);
-        start = end;
         packets += 1;
     }
     (packets, allocations)

@@ -49,5 +49,5 @@ pub use config::{
 pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
-pub use packet::{EventBuffer, EventPacket};
+pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use tracker::{Estimate, PacketDiagnostics, TrackStatus, Tracker};

@@ -318,6 +318,53 @@ impl EventBuffer {
     }
 }
 
+impl EventBuffer {
+    /// The events cut into windows of `1/hz` seconds from `start_micros` until `end_micros`
+    /// (exclusive): window `k` is `[start + ⌊k·10⁶/hz⌋, start + ⌊(k+1)·10⁶/hz⌋)`, the boundaries
+    /// `aeuav-io`'s packetizer uses. Events must be in time order; windows with no events are
+    /// yielded too. Nothing allocates.
+    #[must_use]
+    pub fn packets_at_rate(&self, hz: f64, start_micros: i64, end_micros: i64) -> RatePackets<'_> {
+        RatePackets {
+            events: self,
+            period_micros: 1e6 / hz,
+            start_micros,
+            end_micros,
+            k: 0,
+            next: 0,
+        }
+    }
+}
+
+/// Iterator of [`EventBuffer::packets_at_rate`].
+#[derive(Clone, Debug)]
+pub struct RatePackets<'a> {
+    events: &'a EventBuffer,
+    period_micros: f64,
+    start_micros: i64,
+    end_micros: i64,
+    k: u64,
+    next: usize,
+}
+
+impl<'a> Iterator for RatePackets<'a> {
+    type Item = EventPacket<'a>;
+
+    fn next(&mut self) -> Option<EventPacket<'a>> {
+        let t0 = self.start_micros + (self.k as f64 * self.period_micros) as i64;
+        if t0 >= self.end_micros || !self.period_micros.is_finite() || self.period_micros <= 0.0 {
+            return None;
+        }
+        let t1 = self.start_micros + ((self.k + 1) as f64 * self.period_micros) as i64;
+        let rest = &self.events.timestamp_micros[self.next..];
+        let end = self.next + rest.iter().position(|&t| t >= t1).unwrap_or(rest.len());
+        let packet = self.events.packet(self.next..end, t0, t1.max(t0));
+        self.next = end;
+        self.k += 1;
+        Some(packet)
+    }
+}
+
 impl FromIterator<Event> for EventBuffer {
     fn from_iter<I: IntoIterator<Item = Event>>(iter: I) -> Self {
         let mut buffer = Self::default();
@@ -350,6 +397,27 @@ mod tests {
     fn reversed_window_rejected() {
         let err = EventPacket::new(&[], &[], &[], &[], 5, 4).unwrap_err();
         assert!(matches!(err, PacketError::WindowReversed { .. }));
+    }
+
+    #[test]
+    fn rate_packets_partition_the_events() {
+        let events: EventBuffer = [0i64, 10, 999, 1000, 2500, 2999]
+            .iter()
+            .map(|&t| Event {
+                x: 0,
+                y: 0,
+                timestamp_micros: t,
+                polarity: Polarity::On,
+            })
+            .collect();
+        let packets: Vec<(i64, i64, usize)> = events
+            .packets_at_rate(1000.0, 0, 3000)
+            .map(|p| (p.start_micros(), p.end_micros(), p.len()))
+            .collect();
+        assert_eq!(
+            packets,
+            vec![(0, 1000, 3), (1000, 2000, 1), (2000, 3000, 2)]
+        );
     }
 
     #[test]

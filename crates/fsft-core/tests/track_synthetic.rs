@@ -12,24 +12,10 @@ fn track(
     let mut events = EventBuffer::default();
     scene.render(duration_micros, &mut events);
     let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
-    let period = 1e6 / hz;
-    let mut start = 0;
     let mut errors = Vec::new();
-    for k in 0.. {
-        let (t0, t1) = (
-            (f64::from(k) * period) as i64,
-            (f64::from(k + 1) * period) as i64,
-        );
-        if t0 >= duration_micros {
-            break;
-        }
-        let end = start
-            + events.timestamp_micros[start..]
-                .iter()
-                .position(|&t| t >= t1)
-                .unwrap_or(events.len() - start);
-        let estimate = tracker.process(&events.packet(start..end, t0, t1));
-        start = end;
+    for packet in events.packets_at_rate(hz, 0, duration_micros) {
+        let estimate = tracker.process(&packet);
+        let t1 = packet.end_micros();
         let truth = scene.truth_at(t1);
         if estimate.status != TrackStatus::Initializing {
             errors.push((

@@ -153,27 +153,13 @@ fn track_and_score(
         scene.camera.sensor,
         init,
     )?;
-    let period = 1e6 / DEMO_HZ;
     let end_micros = (scene.duration_s * 1e6) as i64;
-    let (mut start, mut ious, mut errors, mut busy) =
-        (0usize, Vec::new(), Vec::new(), std::time::Duration::ZERO);
-    for k in 0u32.. {
-        let (t0, t1) = (
-            (f64::from(k) * period) as i64,
-            (f64::from(k + 1) * period) as i64,
-        );
-        if t0 >= end_micros {
-            break;
-        }
-        let stop = start
-            + events.timestamp_micros[start..]
-                .iter()
-                .position(|&t| t >= t1)
-                .unwrap_or(events.len() - start);
+    let (mut ious, mut errors, mut busy) = (Vec::new(), Vec::new(), std::time::Duration::ZERO);
+    for packet in events.packets_at_rate(DEMO_HZ, 0, end_micros) {
         let clock = std::time::Instant::now();
-        let estimate = tracker.process(&events.packet(start..stop, t0, t1));
+        let estimate = tracker.process(&packet);
         busy += clock.elapsed();
-        start = stop;
+        let t1 = packet.end_micros();
         let truth = renderer.truth_at(t1).bbox;
         ious.push(aeuav_eval::iou(&estimate.bbox, &truth));
         errors.push(aeuav_eval::center_error(&estimate.bbox, &truth));

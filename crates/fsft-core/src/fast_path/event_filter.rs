@@ -109,6 +109,13 @@ impl EventWindow {
         self.window_micros
     }
 
+    /// The plane index of `(x, y)` when it lies in `region` and on the sensor.
+    #[inline]
+    fn pixel(&self, region: PixelRegion, x: u16, y: u16) -> Option<usize> {
+        let on_sensor = usize::from(x) < self.width && usize::from(y) < self.height;
+        (region.contains(x, y) && on_sensor).then(|| usize::from(y) * self.width + usize::from(x))
+    }
+
     /// Ingests the events of `packet` that fall in `region`.
     pub fn ingest(&mut self, packet: &EventPacket<'_>, region: PixelRegion) -> FilterStats {
         self.packet = self.packet.wrapping_add(1).max(1);
@@ -117,15 +124,10 @@ impl EventWindow {
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         for i in 0..xs.len() {
-            let (x, y) = (xs[i], ys[i]);
-            if !region.contains(x, y)
-                || usize::from(x) >= self.width
-                || usize::from(y) >= self.height
-            {
+            let Some(p) = self.pixel(region, xs[i], ys[i]) else {
                 stats.outside += 1;
                 continue;
-            }
-            let p = usize::from(y) * self.width + usize::from(x);
+            };
             if self.packet_stamp[p] == self.packet {
                 self.last_micros[p] = self.last_micros[p].max(ts[i]);
                 stats.repeated += 1;
@@ -153,15 +155,10 @@ impl EventWindow {
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         for i in 0..xs.len() {
-            let (x, y) = (xs[i], ys[i]);
-            if !region.contains(x, y)
-                || usize::from(x) >= self.width
-                || usize::from(y) >= self.height
-            {
+            let Some(p) = self.pixel(region, xs[i], ys[i]) else {
                 stats.outside += 1;
                 continue;
-            }
-            let p = usize::from(y) * self.width + usize::from(x);
+            };
             self.last_micros[p] = self.last_micros[p].max(ts[i]);
             stats.accepted += 1;
         }
