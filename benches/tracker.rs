@@ -1,4 +1,4 @@
-//! The tracker per packet on a dense urban night scene (about 8 Mev/s of ego-motion events) and
+//! The tracker per packet on a dense urban night scene (about 2.5 Mev/s of ego-motion events) and
 //! on a sparse sky scene, at 30, 60, 120 and 200 Hz packets.
 //!
 //! Before divan's timings, `main` replays every packet of each scene once per rate and prints the
