@@ -310,6 +310,7 @@ impl<R> Aedat4Reader<R> {
             Compression::Lz4 => {
                 self.plain.clear();
                 lz4_flex::frame::FrameDecoder::new(&self.packet[..])
+                    .take(MAX_PACKET_BYTES as u64 + 1)
                     .read_to_end(&mut self.plain)
                     .map_err(|e| format!("LZ4 packet does not decompress: {e}"))?;
                 &self.plain
@@ -317,7 +318,10 @@ impl<R> Aedat4Reader<R> {
             Compression::Zstd => {
                 self.plain.clear();
                 zstd::stream::read::Decoder::new(&self.packet[..])
-                    .and_then(|mut d| d.read_to_end(&mut self.plain))
+                    .and_then(|d| {
+                        d.take(MAX_PACKET_BYTES as u64 + 1)
+                            .read_to_end(&mut self.plain)
+                    })
                     .map_err(|e| format!("zstd packet does not decompress: {e}"))?;
                 &self.plain
             }
@@ -327,6 +331,11 @@ impl<R> Aedat4Reader<R> {
             Some(len) if len as usize == buf.len() - 4 => &buf[4..],
             _ => buf,
         };
+        if buf.len() > MAX_PACKET_BYTES {
+            return Err(format!(
+                "a packet decompresses to more than {MAX_PACKET_BYTES} bytes"
+            ));
+        }
         let bad = || "EVTS flatbuffer is corrupt".to_owned();
         let root = follow(buf, 0).ok_or_else(bad)?;
         let Some(elements) = field(buf, root, 0) else {

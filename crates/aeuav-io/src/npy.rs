@@ -21,6 +21,8 @@ use crate::source::{EventSource, StreamInfo, Trigger};
 pub const RECORDS_PER_CHUNK: usize = 65_536;
 /// The largest header accepted, bytes.
 pub const MAX_HEADER_BYTES: usize = 64 * 1024;
+/// The largest record accepted, bytes (event records are 8 to 40 bytes).
+pub const MAX_RECORD_BYTES: usize = 4096;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Scalar {
