@@ -563,6 +563,12 @@ mod tests {
     }
 
     #[test]
+    fn oversized_records_refused() {
+        let err = parse_header("{'descr': [('t', '<i8'), ('x', '<u2'), ('y', '<u2'), ('p', '<i2'), ('', '|V1000000')], 'fortran_order': False, 'shape': (2,), }").unwrap_err();
+        assert!(err.contains("not event records"), "{err}");
+    }
+
+    #[test]
     fn unstructured_and_float_time_refused() {
         assert!(
             parse_header("{'descr': '<f8', 'fortran_order': False, 'shape': (3, 4), }").is_err()
