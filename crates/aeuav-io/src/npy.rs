@@ -300,6 +300,11 @@ fn parse_header(text: &str) -> std::result::Result<Layout, String> {
             )
         })?;
     }
+    if offset > MAX_RECORD_BYTES {
+        return Err(format!(
+            "records of {offset} bytes are not event records (at most {MAX_RECORD_BYTES})"
+        ));
+    }
     Ok(Layout {
         record_bytes: offset,
         t: fields[0],
