@@ -213,9 +213,12 @@ fn parse_header(text: &str) -> std::result::Result<Layout, String> {
         return Err("Fortran-ordered arrays are not supported".into());
     }
     let shape = after("shape").ok_or("header has no shape")?;
-    let shape = shape.trim_start_matches([':', ' ']);
+    let shape = shape
+        .trim_start_matches([':', ' '])
+        .strip_prefix('(')
+        .ok_or("shape is not a tuple")?;
     let close = shape.find(')').ok_or("unreadable shape")?;
-    let dims: Vec<&str> = shape[1..close]
+    let dims: Vec<&str> = shape[..close]
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
@@ -565,6 +568,18 @@ mod tests {
         assert_eq!((dv.record_bytes, dv.p.scalar), (16, Scalar::Bool));
         let faery = parse_header("{'descr': [('t', '<u8'), ('x', '<u2'), ('y', '<u2'), ('on', '?')], 'fortran_order': False, 'shape': (2,), }").unwrap();
         assert_eq!(faery.record_bytes, 13);
+    }
+
+    #[test]
+    fn malformed_shapes_are_errors_not_panics() {
+        // Found by the npy fuzz target: a multi-byte character where the shape tuple opens.
+        for header in [
+            "{'descr': [('t', '<i8')], 'fortran_order': False, 'shape': \u{fffd}2,), }",
+            "{'descr': [('t', '<i8')], 'fortran_order': False, 'shape': )(, }",
+            "{'descr': [('t', '<i8')], 'fortran_order': False, 'shape': ",
+        ] {
+            assert!(parse_header(header).is_err(), "{header}");
+        }
     }
 
     #[test]
