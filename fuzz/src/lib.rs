@@ -1,0 +1,17 @@
+//! What every fuzz target does: open the bytes as one format and read to the end or the first
+//! error. A panic, a hang or an allocation past the RSS limit is a finding.
+
+/// Reads all of `data` as `format`, discarding events and errors.
+pub fn drain(format: aeuav_io::Format, data: &[u8]) {
+    let options = aeuav_io::OpenOptions { format: Some(format), geometry: None, topic: None };
+    let reader = std::io::Cursor::new(data.to_vec());
+    let Ok(mut source) = aeuav_io::open_reader(reader, std::path::Path::new("fuzz"), &options) else {
+        return;
+    };
+    let mut events = fsft_core::EventBuffer::default();
+    let mut triggers = Vec::new();
+    while let Ok(true) = source.read_chunk(&mut events, &mut triggers) {
+        events.clear();
+        triggers.clear();
+    }
+}
