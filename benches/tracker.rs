@@ -56,15 +56,20 @@ fn sky() -> &'static Scene {
     SCENE.get_or_init(|| render(Background::Sky))
 }
 
+/// The default tracker, started at the scene's first box.
+fn tracker_for(scene: &Scene) -> Tracker {
+    Tracker::new(
+        TrackerConfig::default(),
+        fsft_core::SensorGeometry::EVK4_HD,
+        scene.init,
+    )
+    .expect("valid box")
+}
+
 fn report(name: &str, scene: &Scene) {
     for hz in RATES {
         let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
-        let mut tracker = Tracker::new(
-            TrackerConfig::default(),
-            fsft_core::SensorGeometry::EVK4_HD,
-            scene.init,
-        )
-        .expect("valid");
+        let mut tracker = tracker_for(scene);
         let mut latencies: Vec<f64> = Vec::with_capacity(packets.len());
         let started = Instant::now();
         for packet in &packets {
@@ -95,12 +100,7 @@ fn main() {
 
 fn bench_rate(bencher: Bencher<'_, '_>, scene: &'static Scene, hz: f64) {
     let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
-    let mut tracker = Tracker::new(
-        TrackerConfig::default(),
-        fsft_core::SensorGeometry::EVK4_HD,
-        scene.init,
-    )
-    .expect("valid");
+    let mut tracker = tracker_for(scene);
     let mut k = 0;
     bencher.bench_local(|| {
         if k == packets.len() {

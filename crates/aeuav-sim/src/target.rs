@@ -110,14 +110,9 @@ pub struct Coverage {
 }
 
 impl Silhouette {
+    /// Rotor hubs: above the arm tips.
     fn hubs(&self) -> [V2; 4] {
-        let dy = ARM_DEPTH_M * self.sin_elevation;
-        [
-            (-ARM_TIP_X_M, dy - HUB_RISE_M),
-            (ARM_TIP_X_M, dy - HUB_RISE_M),
-            (-ARM_TIP_X_M, -dy - HUB_RISE_M),
-            (ARM_TIP_X_M, -dy - HUB_RISE_M),
-        ]
+        self.arm_tips().map(|(x, y)| (x, y - HUB_RISE_M))
     }
 
     fn arm_tips(&self) -> [V2; 4] {
