@@ -44,12 +44,16 @@ enum Separator {
 }
 
 impl Separator {
+    /// The fields of `line`, trimmed (no allocation).
     fn split(self, line: &str) -> impl Iterator<Item = &str> {
-        let parts: Box<dyn Iterator<Item = &str>> = match self {
-            Self::Char(c) => Box::new(line.split(c).map(str::trim)),
-            Self::Whitespace => Box::new(line.split_whitespace()),
+        let (by_char, by_space) = match self {
+            Self::Char(c) => (Some(line.split(c).map(str::trim)), None),
+            Self::Whitespace => (None, Some(line.split_whitespace())),
         };
-        parts
+        by_char
+            .into_iter()
+            .flatten()
+            .chain(by_space.into_iter().flatten())
     }
 }
 

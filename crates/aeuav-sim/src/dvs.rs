@@ -96,6 +96,16 @@ impl Dvs {
         }
     }
 
+    /// Adapts every pixel to `frame` (reference and previous level), as a sensor left to settle
+    /// on a still scene; thresholds, noise state and hot pixels are kept.
+    ///
+    /// # Panics
+    /// When `frame` is not one sensor frame.
+    pub fn adapt(&mut self, frame: &[f32]) {
+        self.reference.copy_from_slice(frame);
+        self.previous.copy_from_slice(frame);
+    }
+
     /// Advances from the previous frame to `frame` over `[t0, t0 + dt)` µs, appending the events
     /// (unsorted) to `out`.
     ///
@@ -159,38 +169,37 @@ impl Dvs {
     fn add_noise(&mut self, t0: i64, dt: i64, out: &mut Vec<Event>) {
         let pixels = self.width * self.height;
         let lambda = self.config.background_rate_hz * pixels as f64 * dt as f64 * 1e-6;
-        let count = self.noise.poisson(lambda);
-        let hot_lambda = self.config.hot_pixel_rate_hz * dt as f64 * 1e-6;
-        let hot_counts: Vec<(usize, u64)> = self
-            .hot
-            .iter()
-            .map(|&idx| (idx, self.noise.poisson(hot_lambda)))
-            .collect();
-        let draws = (0..count)
-            .map(|_| self.noise.below(pixels as u64) as usize)
-            .collect::<Vec<_>>();
-        for idx in draws.into_iter().chain(
-            hot_counts
-                .into_iter()
-                .flat_map(|(idx, n)| std::iter::repeat_n(idx, n as usize)),
-        ) {
-            let t = t0 + self.noise.below(dt.max(1) as u64) as i64;
-            if t - self.last_event_micros[idx] < self.config.refractory_micros {
-                continue;
-            }
-            self.last_event_micros[idx] = t;
-            let polarity = if self.noise.next_u64() & 1 == 0 {
-                Polarity::Off
-            } else {
-                Polarity::On
-            };
-            out.push(Event {
-                x: (idx % self.width) as u16,
-                y: (idx / self.width) as u16,
-                timestamp_micros: t,
-                polarity,
-            });
+        for _ in 0..self.noise.poisson(lambda) {
+            let idx = self.noise.below(pixels as u64) as usize;
+            self.noise_event(idx, t0, dt, out);
         }
+        let hot_lambda = self.config.hot_pixel_rate_hz * dt as f64 * 1e-6;
+        for k in 0..self.hot.len() {
+            let idx = self.hot[k];
+            for _ in 0..self.noise.poisson(hot_lambda) {
+                self.noise_event(idx, t0, dt, out);
+            }
+        }
+    }
+
+    /// One noise event at pixel `idx`, at a uniform time in the step, unless refractory.
+    fn noise_event(&mut self, idx: usize, t0: i64, dt: i64, out: &mut Vec<Event>) {
+        let t = t0 + self.noise.below(dt.max(1) as u64) as i64;
+        if t - self.last_event_micros[idx] < self.config.refractory_micros {
+            return;
+        }
+        self.last_event_micros[idx] = t;
+        let polarity = if self.noise.next_u64() & 1 == 0 {
+            Polarity::Off
+        } else {
+            Polarity::On
+        };
+        out.push(Event {
+            x: (idx % self.width) as u16,
+            y: (idx / self.width) as u16,
+            timestamp_micros: t,
+            polarity,
+        });
     }
 }
 

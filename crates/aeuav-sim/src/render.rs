@@ -200,6 +200,7 @@ impl SceneRenderer {
         let mut renderer = Self {
             plan,
             texture,
+            // Adapted to the first frame once it is drawn, below.
             dvs: Dvs::new(
                 width,
                 height,
@@ -220,21 +221,8 @@ impl SceneRenderer {
         let (_, _, w, h) = renderer.silhouette_at(0).bounding_box();
         renderer.plan.calibrate((w * h).sqrt());
         renderer.draw(0);
-        renderer.dvs = Dvs::new(
-            width,
-            height,
-            renderer.dvs_config(),
-            &renderer.frame,
-            renderer.config.seed,
-        );
+        renderer.dvs.adapt(&renderer.frame);
         Ok(renderer)
-    }
-
-    fn dvs_config(&self) -> DvsConfig {
-        self.config
-            .dvs
-            .clone()
-            .unwrap_or_else(|| default_dvs(self.config.scenario.illumination))
     }
 
     /// The scene's configuration.
