@@ -5,39 +5,38 @@
 
 use aeuav_io::OpenOptions;
 use aeuav_tests::{read_all, real_data_dir};
-use fsft_core::{BoundingBox, EventBuffer, SensorGeometry, Tracker, TrackerConfig, Variant};
+use fsft_core::{
+    BoundingBox, EventBuffer, MotionModel, SensorGeometry, Tracker, TrackerConfig, Variant,
+};
 
-/// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` only.
+/// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` only;
+/// returns the packets, the allocations and the slow pathway's activations.
 fn allocations_while_tracking(
     tracker: &mut Tracker,
     events: &EventBuffer,
     hz: f64,
-) -> (usize, usize) {
+) -> (usize, usize, usize) {
     let t0 = events.timestamp_micros.first().copied().unwrap_or(0);
     let t_end = events.timestamp_micros.last().copied().unwrap_or(0) + 1;
-    let (mut packets, mut allocations) = (0, 0);
+    let (mut packets, mut allocations, mut activations) = (0, 0, 0);
     for packet in events.packets_at_rate(hz, t0, t_end) {
         let mut estimate = None;
         let info = allocation_counter::measure(|| estimate = Some(tracker.process(&packet)));
         allocations += info.count_total as usize;
         std::hint::black_box(estimate);
         packets += 1;
+        activations += usize::from(tracker.diagnostics().correction.is_some());
     }
-    (packets, allocations)
+    (packets, allocations, activations)
 }
 
-#[test]
-fn process_never_allocates() {
-    // The counter counts: a boxed value is one allocation.
-    let probe = allocation_counter::measure(|| drop(std::hint::black_box(Box::new(7u64))));
-    assert_eq!(
-        probe.count_total, 1,
-        "the counting allocator is not installed"
-    );
+/// Real recordings and synthetic scenes, with their sensors and initial boxes.
+fn inputs() -> Vec<(String, EventBuffer, SensorGeometry, BoundingBox)> {
     let dir = real_data_dir();
     let mut inputs: Vec<(String, EventBuffer, SensorGeometry, BoundingBox)> = Vec::new();
     // Real: the EVK4 sky-like recording (its bright source near (660, 330)) and the rotating dot.
-    let (evk4, _) = read_all(&dir.join("faery/evt3.raw"), &OpenOptions::default()).unwrap();
+    let (evk4, _) =
+        read_all(&dir.join("faery/evt3.raw"), &OpenOptions::default()).expect("faery/evt3.raw");
     inputs.push((
         "faery/evt3.raw".into(),
         evk4,
@@ -53,7 +52,7 @@ fn process_never_allocates() {
         &dir.join("expelliarmus/evt2_sample.raw"),
         &OpenOptions::default(),
     )
-    .unwrap();
+    .expect("expelliarmus/evt2_sample.raw");
     inputs.push((
         "expelliarmus/evt2_sample.raw".into(),
         dot,
@@ -78,7 +77,7 @@ fn process_never_allocates() {
         duration_s: 0.6,
         ..aeuav_sim::SceneConfig::new(scenario)
     })
-    .unwrap();
+    .expect("a valid scene");
     let first = renderer.truth_at(0).bbox;
     let mut urban = EventBuffer::default();
     while renderer.next_step(&mut urban).is_some() {}
@@ -98,19 +97,42 @@ fn process_never_allocates() {
         square.truth_at(0),
     ));
 
-    let mut total_packets = 0;
+    inputs
+}
+
+#[test]
+fn process_never_allocates() {
+    // The counter counts: a boxed value is one allocation.
+    let probe = allocation_counter::measure(|| drop(std::hint::black_box(Box::new(7u64))));
+    assert_eq!(
+        probe.count_total, 1,
+        "the counting allocator is not installed"
+    );
+    let inputs = inputs();
+    let (mut total_packets, mut total_activations) = (0, 0);
     for (name, events, sensor, init) in &inputs {
-        for variant in [Variant::Full, Variant::Origin] {
+        let mut accelerating = TrackerConfig::default();
+        accelerating.kalman.motion_model = MotionModel::ConstantAcceleration;
+        let configs = [
+            ("full", TrackerConfig::variant(Variant::Full)),
+            ("origin", TrackerConfig::variant(Variant::Origin)),
+            ("constant acceleration", accelerating),
+        ];
+        for (label, config) in configs {
             for hz in [120.0, 500.0] {
-                let mut tracker =
-                    Tracker::new(TrackerConfig::variant(variant), *sensor, *init).unwrap();
-                let (packets, allocations) = allocations_while_tracking(&mut tracker, events, hz);
+                let correcting = config.ablation.correction;
+                let mut tracker = Tracker::new(config.clone(), *sensor, *init).unwrap();
+                let (packets, allocations, activations) =
+                    allocations_while_tracking(&mut tracker, events, hz);
                 assert_eq!(
-                    allocations,
-                    0,
-                    "{name}, {} at {hz} Hz: {allocations} allocations in {packets} packets",
-                    variant.name()
+                    allocations, 0,
+                    "{name}, {label} at {hz} Hz: {allocations} allocations in {packets} packets"
                 );
+                assert!(
+                    correcting || activations == 0,
+                    "{name}, {label}: the slow pathway ran while switched off"
+                );
+                total_activations += activations;
                 total_packets += packets;
                 // reset reuses the buffers too.
                 let info = allocation_counter::measure(|| tracker.reset(*init).unwrap());
@@ -119,4 +141,8 @@ fn process_never_allocates() {
         }
     }
     assert!(total_packets > 5000, "{total_packets} packets");
+    assert!(
+        total_activations > 200,
+        "{total_activations} slow-pathway activations"
+    );
 }

@@ -19,28 +19,13 @@ pub const SUCCESS_THRESHOLDS: usize = 21;
 pub const PRECISION_THRESHOLD_PX: f64 = 20.0;
 
 fn valid(b: &BoundingBox) -> bool {
-    [b.cx, b.cy, b.w, b.h].iter().all(|v| v.is_finite()) && b.w > 0.0 && b.h > 0.0
+    b.is_valid()
 }
 
 /// Intersection over union of two boxes, in `[0, 1]`; 0 when either is invalid.
 #[must_use]
 pub fn iou(a: &BoundingBox, b: &BoundingBox) -> f64 {
-    if !valid(a) || !valid(b) {
-        return 0.0;
-    }
-    let (ax0, ax1) = (f64::from(a.cx - a.w / 2.0), f64::from(a.cx + a.w / 2.0));
-    let (ay0, ay1) = (f64::from(a.cy - a.h / 2.0), f64::from(a.cy + a.h / 2.0));
-    let (bx0, bx1) = (f64::from(b.cx - b.w / 2.0), f64::from(b.cx + b.w / 2.0));
-    let (by0, by1) = (f64::from(b.cy - b.h / 2.0), f64::from(b.cy + b.h / 2.0));
-    let iw = (ax1.min(bx1) - ax0.max(bx0)).max(0.0);
-    let ih = (ay1.min(by1) - ay0.max(by0)).max(0.0);
-    let inter = iw * ih;
-    let union = f64::from(a.w) * f64::from(a.h) + f64::from(b.w) * f64::from(b.h) - inter;
-    if union > 0.0 {
-        (inter / union).clamp(0.0, 1.0)
-    } else {
-        0.0
-    }
+    a.iou(b)
 }
 
 /// Distance between box centres, pixels; infinite when either box is invalid.

@@ -84,6 +84,38 @@ pub struct BoundingBox {
 }
 
 impl BoundingBox {
+    /// Whether every field is finite and the size positive.
+    #[must_use]
+    pub fn is_valid(&self) -> bool {
+        [self.cx, self.cy, self.w, self.h]
+            .iter()
+            .all(|v| v.is_finite())
+            && self.w > 0.0
+            && self.h > 0.0
+    }
+
+    /// Intersection over union with `other`, in `[0, 1]` (continuous coordinates, no "+1"
+    /// pixel convention); 0 when either box is not [valid](Self::is_valid).
+    #[must_use]
+    pub fn iou(&self, other: &Self) -> f64 {
+        if !self.is_valid() || !other.is_valid() {
+            return 0.0;
+        }
+        let span = |c: f32, s: f32| (f64::from(c - s / 2.0), f64::from(c + s / 2.0));
+        let ((ax0, ax1), (ay0, ay1)) = (span(self.cx, self.w), span(self.cy, self.h));
+        let ((bx0, bx1), (by0, by1)) = (span(other.cx, other.w), span(other.cy, other.h));
+        let iw = (ax1.min(bx1) - ax0.max(bx0)).max(0.0);
+        let ih = (ay1.min(by1) - ay0.max(by0)).max(0.0);
+        let inter = iw * ih;
+        let union =
+            f64::from(self.w) * f64::from(self.h) + f64::from(other.w) * f64::from(other.h) - inter;
+        if union > 0.0 {
+            (inter / union).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
     /// Checks that the box is finite, has a positive size and overlaps the sensor.
     ///
     /// # Errors

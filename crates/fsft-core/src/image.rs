@@ -36,6 +36,23 @@ impl<T: Copy + Default> Image<T> {
     pub fn fill(&mut self, value: T) {
         self.data.fill(value);
     }
+
+    /// Makes this a `width × height` plane within the storage allocated at construction (no
+    /// allocation), so one buffer serves regions of varying size. Values are unspecified after.
+    ///
+    /// # Panics
+    /// When `width × height` exceeds the pixels the plane was built with.
+    pub fn reshape(&mut self, width: usize, height: usize) {
+        let n = width * height;
+        assert!(
+            n <= self.data.capacity(),
+            "Image::reshape: {width}×{height} exceeds the {} pixels allocated",
+            self.data.capacity()
+        );
+        self.data.resize(n, T::default());
+        self.width = width;
+        self.height = height;
+    }
 }
 
 impl<T> Image<T> {

@@ -40,14 +40,16 @@ pub mod image;
 pub mod imgproc;
 pub mod kalman;
 pub mod packet;
+pub mod slow_path;
 pub mod synthetic;
 pub mod tracker;
 
 pub use config::{
-    Ablation, FastPathConfig, KalmanConfig, Refinement, SpectralWindow, TrackerConfig, Variant,
+    Ablation, DetectionMode, FastPathConfig, KalmanConfig, MotionModel, Refinement, SlowPathConfig,
+    SpectralWindow, TrackerConfig, Variant,
 };
 pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
-pub use tracker::{Estimate, PacketDiagnostics, TrackStatus, Tracker};
+pub use tracker::{CorrectionDiagnostics, Estimate, PacketDiagnostics, TrackStatus, Tracker};

@@ -12,11 +12,17 @@
 //! 6. the best candidate above `τ_match` is the measurement (Kalman update); above `τ_conf` the
 //!    template moves towards it (EMA with rate `η`).
 //!
+//! Every `N` packets, the slow pathway ([`crate::slow_path`]): the detector runs in the ROI
+//! extrapolated from recent positions; a valid detection resets the Kalman position, moves the
+//! box size towards the detection's and rebuilds the template there. When the target is lost
+//! the ROI is the largest configured, centred on the extrapolation (re-acquisition).
+//!
 //! Allocation contract: [`Tracker::new`] allocates every buffer (the window planes, the FFT plan
-//! and its scratch, the patches, the candidate list at its capacity); [`Tracker::process`]
-//! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
+//! and its scratch, the patches, the candidate list at its capacity, the event history and the
+//! detector's planes); [`Tracker::process`] allocates nothing, whatever the packet (proven by
+//! `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::{Refinement, SpectralWindow, TrackerConfig};
+use crate::config::{DetectionMode, Refinement, SpectralWindow, TrackerConfig};
 use crate::error::ConfigError;
 use crate::fast_path::candidates;
 use crate::fast_path::direction::PlaneFit;
@@ -24,8 +30,11 @@ use crate::fast_path::event_filter::{EventWindow, FilterStats, PixelRegion};
 use crate::fast_path::fast_fft_size;
 use crate::fast_path::spectrum::{Fft2d, NormalizedSpectrum};
 use crate::geometry::{BoundingBox, SensorGeometry};
-use crate::kalman::ConstantVelocityKalman;
+use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
+use crate::slow_path::{
+    ActivationStats, Detector, EventHistory, Expectation, PositionHistory, roi_side, square_roi,
+};
 
 /// What the tracker knows about the target after a packet.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -86,6 +95,21 @@ pub struct PacketDiagnostics {
     pub search_radius_px: f32,
     /// Whether the plane fit gave the direction.
     pub direction_from_plane: bool,
+    /// The slow pathway's activation this packet, if it ran.
+    pub correction: Option<CorrectionDiagnostics>,
+}
+
+/// What the slow pathway did on a packet where it ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CorrectionDiagnostics {
+    /// The mode it ran in.
+    pub mode: DetectionMode,
+    /// The ROI side, px.
+    pub roi_side_px: usize,
+    /// Accumulation, components and valid components.
+    pub stats: ActivationStats,
+    /// Whether a detection reset the state.
+    pub accepted: bool,
 }
 
 /// The tracker.
@@ -93,7 +117,7 @@ pub struct PacketDiagnostics {
 pub struct Tracker {
     config: TrackerConfig,
     sensor: SensorGeometry,
-    kalman: ConstantVelocityKalman,
+    kalman: MotionFilter,
     window: EventWindow,
     fft: Fft2d,
     n: usize,
@@ -113,6 +137,14 @@ pub struct Tracker {
     misses: u32,
     initialized: bool,
     diagnostics: PacketDiagnostics,
+    history: EventHistory,
+    positions: PositionHistory,
+    detector: Detector,
+    /// The slow pathway's mode, resolved from `Auto` at initialisation.
+    mode: DetectionMode,
+    packets_since_correction: u32,
+    /// Activations in a row without an accepted detection.
+    failed_activations: u32,
 }
 
 impl Tracker {
@@ -134,14 +166,7 @@ impl Tracker {
         let max_radius = f.max_search_radius_px.max(f.fixed_search_radius_px).ceil() as usize;
         let region_side = n + 2 * max_radius + 4;
         let apodisation = apodisation(n, f.spectral_window);
-        let k = &config.kalman;
-        let kalman = ConstantVelocityKalman::new(
-            (init_box.cx, init_box.cy),
-            k.initial_position_std_px,
-            k.initial_velocity_std_px_per_s,
-            k.acceleration_std_px_per_s2,
-            k.measurement_std_px,
-        );
+        let kalman = config.kalman.filter((init_box.cx, init_box.cy));
         Ok(Self {
             window: EventWindow::new(sensor, f.window_micros),
             fft: Fft2d::new(n),
@@ -160,6 +185,15 @@ impl Tracker {
             misses: 0,
             initialized: false,
             diagnostics: PacketDiagnostics::default(),
+            history: EventHistory::new(config.slow_path.history_capacity),
+            positions: PositionHistory::new(config.slow_path.extrapolation_positions),
+            detector: Detector::new(
+                config.slow_path.roi_px_range.1,
+                config.slow_path.roi_px_range.1,
+            ),
+            mode: config.slow_path.mode,
+            packets_since_correction: 0,
+            failed_activations: 0,
             kalman,
             n,
             sensor,
@@ -174,12 +208,8 @@ impl Tracker {
     pub fn reset(&mut self, init_box: BoundingBox) -> Result<(), ConfigError> {
         init_box.validate_in(self.sensor)?;
         let k = &self.config.kalman;
-        self.kalman.reset(
-            (init_box.cx, init_box.cy),
-            (0.0, 0.0),
-            k.initial_position_std_px,
-            k.initial_velocity_std_px_per_s,
-        );
+        self.kalman
+            .reset((init_box.cx, init_box.cy), &k.initial_stds());
         self.window.clear();
         self.box_size = (init_box.w, init_box.h);
         self.position = (init_box.cx, init_box.cy);
@@ -187,6 +217,11 @@ impl Tracker {
         self.misses = 0;
         self.initialized = false;
         self.template.clear();
+        self.history.clear();
+        self.positions.clear();
+        self.mode = self.config.slow_path.mode;
+        self.packets_since_correction = 0;
+        self.failed_activations = 0;
         Ok(())
     }
 
@@ -268,6 +303,13 @@ impl Tracker {
             ..PacketDiagnostics::default()
         };
 
+        // The slow pathway keeps the events near the target (a region twice its ROI).
+        if self.config.ablation.correction {
+            let side = self.roi_side(true);
+            self.history
+                .push_region(packet, square_roi(predicted, side, self.sensor));
+        }
+
         // 2. The window around the prediction.
         let half = (self.region_side / 2) as f32;
         let region = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
@@ -287,9 +329,36 @@ impl Tracker {
                 self.initialized = self.template.is_valid();
             }
             self.position = predicted;
+            self.positions.push(end, predicted.0, predicted.1);
             return self.estimate(end, 0.0, TrackStatus::Initializing);
         }
 
+        let (confidence, mut status) = self.fast_step(packet, predicted, radius, dt_secs);
+        self.keep_on_sensor();
+        self.positions.push(end, self.position.0, self.position.1);
+
+        if self.config.ablation.correction {
+            self.packets_since_correction += 1;
+            if self.packets_since_correction >= self.config.slow_path.interval_packets {
+                self.packets_since_correction = 0;
+                if self.correct(end, predicted, status) {
+                    status = TrackStatus::Tracking;
+                }
+            }
+        }
+        self.estimate(end, confidence, status)
+    }
+
+    /// Steps 3 to 6 of the fast pathway; updates the position and returns the confidence and
+    /// the status.
+    fn fast_step(
+        &mut self,
+        packet: &EventPacket<'_>,
+        predicted: (f32, f32),
+        radius: f32,
+        dt_secs: f32,
+    ) -> (f32, TrackStatus) {
+        let fast = self.config.fast_path;
         // 3. Direction: the plane fit, else the Kalman velocity, else none.
         let direction = self.direction(packet, predicted, radius, dt_secs);
 
@@ -305,18 +374,20 @@ impl Tracker {
         self.diagnostics.candidates = self.candidates.len();
 
         // 5. Match.
-        let best = self.best_candidate(predicted);
+        let (rho, delta) = self.best_candidate(predicted);
 
         // 6. Measurement, template update, state.
-        let (rho, delta) = best;
         if rho >= fast.match_threshold {
             let mut measured = (predicted.0 + delta.0, predicted.1 + delta.1);
             if fast.refinement == Refinement::EventCentroid
-                && let Some(refined) = self.mean_shift(predicted, measured)
+                && let Some(refined) = self.mean_shift(
+                    predicted,
+                    (self.position.0 + delta.0, self.position.1 + delta.1),
+                )
             {
                 measured = refined;
             }
-            if use_kalman {
+            if self.config.ablation.kalman {
                 self.kalman.update(measured);
                 self.position = self.kalman.position_px();
             } else {
@@ -331,16 +402,153 @@ impl Tracker {
                 self.fft.magnitude(&self.template_patch, &mut self.spectrum);
                 self.template.set(&self.spectrum);
             }
-            self.estimate(end, rho.max(0.0), TrackStatus::Tracking)
+            (rho.max(0.0), TrackStatus::Tracking)
         } else {
             self.misses = self.misses.saturating_add(1);
+            if self.config.ablation.kalman {
+                let decay = (-dt_secs * 1e6 / fast.coast_velocity_tau_micros).exp();
+                self.kalman.damp_velocity(decay);
+            }
             self.position = predicted;
             let status = if self.misses >= fast.lost_after_packets {
                 TrackStatus::Lost
             } else {
                 TrackStatus::Coasting
             };
-            self.estimate(end, 0.0, status)
+            (0.0, status)
+        }
+    }
+
+    /// The slow pathway's ROI side for the current box and speed; `gather` gives the region the
+    /// history keeps (twice the ROI, so the next activation finds its events wherever the
+    /// extrapolation puts it). Lost targets search the largest ROI.
+    fn roi_side(&self, gather: bool) -> usize {
+        let slow = &self.config.slow_path;
+        let (lo, hi) = slow.roi_px_range;
+        if self.misses >= self.config.fast_path.lost_after_packets {
+            return hi;
+        }
+        let (vx, vy) = if self.config.ablation.kalman {
+            self.kalman.velocity_px_per_sec()
+        } else {
+            (0.0, 0.0)
+        };
+        let side = roi_side(
+            self.box_size.0.max(self.box_size.1),
+            vx.hypot(vy),
+            slow.accumulation_micros as f32 * 1e-6,
+            slow.roi_scale,
+            (lo, hi),
+        );
+        if gather { (2 * side).min(hi) } else { side }
+    }
+
+    /// One activation of the slow pathway at `now`; returns whether a detection reset the state.
+    fn correct(&mut self, now: i64, predicted: (f32, f32), status: TrackStatus) -> bool {
+        let slow = self.config.slow_path;
+        let (center, _) = self
+            .positions
+            .extrapolate(now)
+            .unwrap_or((self.position, (0.0, 0.0)));
+        let side = self.roi_side(false);
+        let region = square_roi(center, side, self.sensor);
+        let current = self.current_box();
+        let expect = Expectation::like(current);
+        let (mut detection, mut activation) = (None, ActivationStats::default());
+        if self.mode == DetectionMode::Auto {
+            // First activation: the mode whose detection overlaps the initial box most.
+            let mut best = (f64::NEG_INFINITY, DetectionMode::Contour);
+            for mode in [DetectionMode::Contour, DetectionMode::Density] {
+                let (d, s) = self
+                    .detector
+                    .detect(&self.history, region, now, mode, expect, &slow);
+                let overlap = d.map_or(-1.0, |d| d.bbox.iou(&current));
+                if overlap > best.0 {
+                    best = (overlap, mode);
+                    (detection, activation) = (d, s);
+                }
+            }
+            self.mode = best.1;
+        } else {
+            (detection, activation) =
+                self.detector
+                    .detect(&self.history, region, now, self.mode, expect, &slow);
+            if detection.is_none()
+                && slow.mode == DetectionMode::Auto
+                && self.failed_activations + 1 >= slow.mode_recheck_after
+            {
+                let other = match self.mode {
+                    DetectionMode::Density => DetectionMode::Contour,
+                    _ => DetectionMode::Density,
+                };
+                let (d, s) = self
+                    .detector
+                    .detect(&self.history, region, now, other, expect, &slow);
+                if d.is_some() {
+                    (detection, activation, self.mode) = (d, s, other);
+                }
+            }
+        }
+        let mut diagnostics = CorrectionDiagnostics {
+            mode: self.mode,
+            roi_side_px: side,
+            stats: activation,
+            accepted: false,
+        };
+        let accepted = detection.filter(|d| {
+            let box_side = self.box_size.0.max(self.box_size.1);
+            let jump = (d.bbox.cx - self.position.0).hypot(d.bbox.cy - self.position.1) / box_side;
+            status != TrackStatus::Tracking || jump <= slow.max_jump_box_sides
+        });
+        let Some(detection) = accepted else {
+            self.failed_activations = self.failed_activations.saturating_add(1);
+            self.diagnostics.correction = Some(diagnostics);
+            return false;
+        };
+        self.failed_activations = 0;
+        diagnostics.accepted = true;
+        self.diagnostics.correction = Some(diagnostics);
+        let d = detection.bbox;
+        let rate = slow.scale_learning_rate;
+        self.box_size = (
+            (1.0 - rate) * self.box_size.0 + rate * d.w,
+            (1.0 - rate) * self.box_size.1 + rate * d.h,
+        );
+        if self.config.ablation.kalman {
+            self.kalman
+                .reset_position((d.cx, d.cy), self.config.kalman.initial_position_std_px);
+        }
+        self.position = (d.cx, d.cy);
+        self.misses = 0;
+        self.positions.clear();
+        self.positions.push(now, d.cx, d.cy);
+        if slow.reseed_template {
+            let delta = (d.cx - predicted.0, d.cy - predicted.1);
+            if self.extract_patch(predicted, delta) >= self.config.fast_path.min_template_events {
+                self.template_patch.copy_from_slice(&self.patch);
+                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
+                self.template.set(&self.spectrum);
+            }
+        }
+        true
+    }
+
+    /// Clamps the position (and the Kalman state) to the sensor: an estimate never leaves it.
+    fn keep_on_sensor(&mut self) {
+        let (w, h) = (f32::from(self.sensor.width), f32::from(self.sensor.height));
+        self.position = (self.position.0.clamp(0.0, w), self.position.1.clamp(0.0, h));
+        if self.config.ablation.kalman {
+            self.kalman.clamp_position((0.0, w), (0.0, h));
+        }
+    }
+
+    /// The current box.
+    fn current_box(&self) -> BoundingBox {
+        BoundingBox {
+            cx: self.position.0,
+            cy: self.position.1,
+            w: self.box_size.0,
+            h: self.box_size.1,
         }
     }
 

@@ -64,3 +64,92 @@ fn tracker_is_send() {
     fn assert_send<T: Send>() {}
     assert_send::<Tracker>();
 }
+
+/// IoU of the last estimate of each packet after `from_micros`, averaged.
+fn late_iou(
+    config: TrackerConfig,
+    scene: &MovingSquare,
+    init: fsft_core::BoundingBox,
+    from_micros: i64,
+) -> f64 {
+    let duration = 1_500_000;
+    let mut events = EventBuffer::default();
+    scene.render(duration, &mut events);
+    let mut tracker = Tracker::new(config, scene.sensor, init).expect("valid");
+    let mut ious = Vec::new();
+    for packet in events.packets_at_rate(120.0, 0, duration) {
+        let estimate = tracker.process(&packet);
+        if packet.end_micros() > from_micros {
+            ious.push(estimate.bbox.iou(&scene.truth_at(packet.end_micros())));
+        }
+    }
+    ious.iter().sum::<f64>() / ious.len() as f64
+}
+
+#[test]
+fn the_slow_pathway_corrects_a_wrong_initial_size() {
+    let scene = MovingSquare::default();
+    let truth = scene.truth_at(0);
+    let init = fsft_core::BoundingBox {
+        w: truth.w * 1.45,
+        h: truth.h * 1.45,
+        ..truth
+    };
+    let with = late_iou(TrackerConfig::default(), &scene, init, 800_000);
+    let without = late_iou(
+        TrackerConfig::variant(Variant::WithoutCorrection),
+        &scene,
+        init,
+        800_000,
+    );
+    // The box stays 1.45 times too large without correction: IoU at most 1/1.45² ≈ 0.48.
+    assert!(without < 0.5, "without correction {without}");
+    assert!(
+        with > 0.65 && with > without + 0.15,
+        "with {with}, without {without}"
+    );
+}
+
+#[test]
+fn a_lost_target_is_reacquired_by_the_slow_pathway() {
+    // The square flies for 0.4 s, vanishes for 0.7 s (longer than `lost_after_packets`), then
+    // reappears 90 px further on (beyond the fast path's largest search radius) and flies on.
+    let first = MovingSquare {
+        noise_events_per_sec: 5_000.0,
+        ..MovingSquare::default()
+    };
+    let gap_start = 400_000;
+    let gap_end = 1_100_000;
+    let end_of_first = first.truth_at(gap_start);
+    let second = MovingSquare {
+        start_center_in_sensor: (end_of_first.cx + 90.0, end_of_first.cy),
+        seed: 99,
+        ..first
+    };
+    let mut events = EventBuffer::default();
+    first.render(gap_start, &mut events);
+    let mut later = EventBuffer::default();
+    second.render(900_000, &mut later);
+    for e in later.as_packet().iter() {
+        events.push(fsft_core::Event {
+            timestamp_micros: e.timestamp_micros + gap_end,
+            ..e
+        });
+    }
+    let mut tracker =
+        Tracker::new(TrackerConfig::default(), first.sensor, first.truth_at(0)).expect("valid");
+    let mut lost = false;
+    let mut errors = Vec::new();
+    for packet in events.packets_at_rate(120.0, 0, 2_000_000) {
+        let estimate = tracker.process(&packet);
+        lost |= estimate.status == TrackStatus::Lost;
+        let t = packet.end_micros();
+        if t > gap_end + 500_000 {
+            let truth = second.truth_at(t - gap_end);
+            errors.push((estimate.bbox.cx - truth.cx).hypot(estimate.bbox.cy - truth.cy));
+        }
+    }
+    assert!(lost, "the gap is long enough to lose the target");
+    let worst = errors.iter().copied().fold(0.0f32, f32::max);
+    assert!(worst < 6.0, "worst error {worst} px after re-acquisition");
+}

@@ -33,6 +33,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let mut estimates: Vec<Estimate> = Vec::new();
     let mut latencies_ns: Vec<u64> = Vec::new();
     let (mut events, mut busy_ns) = (0u64, 0u128);
+    let mut corrections = Corrections::default();
     let started = Instant::now();
     while let Some(packet) = packets
         .next_packet()
@@ -45,6 +46,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         latencies_ns.push(dt as u64);
         events += packet.len() as u64;
         estimates.push(estimate);
+        corrections.add(tracker.diagnostics().correction);
         if estimates.len().is_multiple_of(256) {
             bar.set_position(packets.source().bytes_read());
         }
@@ -75,7 +77,43 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         percentile(1.0),
         wall
     );
+    if corrections.activations > 0 {
+        eprintln!("{corrections}");
+    }
     Ok(())
+}
+
+/// The slow pathway's activity over a run.
+#[derive(Debug, Default)]
+struct Corrections {
+    activations: usize,
+    accepted: usize,
+    density: usize,
+    events: usize,
+}
+
+impl Corrections {
+    fn add(&mut self, c: Option<fsft_core::CorrectionDiagnostics>) {
+        let Some(c) = c else { return };
+        self.activations += 1;
+        self.accepted += usize::from(c.accepted);
+        self.density += usize::from(c.mode == fsft_core::DetectionMode::Density);
+        self.events += c.stats.events;
+    }
+}
+
+impl std::fmt::Display for Corrections {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "correction: {} activations, {} accepted ({:.0}%), {} in density mode, {:.0} events per activation",
+            self.activations,
+            self.accepted,
+            100.0 * self.accepted as f64 / self.activations as f64,
+            self.density,
+            self.events as f64 / self.activations as f64
+        )
+    }
 }
 
 /// Parses `cx,cy,w,h`.

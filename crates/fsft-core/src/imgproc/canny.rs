@@ -44,6 +44,16 @@ impl CannyScratch {
         }
     }
 
+    /// Resizes the buffers to `width × height` within what [`CannyScratch::new`] allocated.
+    ///
+    /// # Panics
+    /// When `width × height` exceeds it.
+    pub fn reshape(&mut self, width: usize, height: usize) {
+        self.dx.reshape(width, height);
+        self.dy.reshape(width, height);
+        self.magnitude.reshape(width, height);
+    }
+
     /// The gradient magnitude of the last call (for callers that also want it).
     #[must_use]
     pub fn magnitude(&self) -> &Image<f32> {

@@ -9,28 +9,12 @@
 //! parity test with `cv2.Scharr` matches to rounding. `f32` in and out; O(width·height).
 
 use crate::image::Image;
+use crate::imgproc::reflect101;
 
 /// The x kernel (rows top to bottom).
 pub const SCHARR_X: [[i32; 3]; 3] = [[-3, 0, 3], [-10, 0, 10], [-3, 0, 3]];
 /// The y kernel.
 pub const SCHARR_Y: [[i32; 3]; 3] = [[-3, -10, -3], [0, 0, 0], [3, 10, 3]];
-
-/// Reflect-101 index into `0..n` (`n ≥ 2`; `n == 1` maps everything to 0).
-#[inline]
-fn reflect101(i: isize, n: usize) -> usize {
-    if n == 1 {
-        return 0;
-    }
-    let n = n as isize;
-    let mut i = i;
-    if i < 0 {
-        i = -i;
-    }
-    if i >= n {
-        i = 2 * n - 2 - i;
-    }
-    i as usize
-}
 
 /// Writes the x and y Scharr derivatives of `input` into `dx` and `dy`.
 ///

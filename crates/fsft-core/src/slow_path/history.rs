@@ -1,0 +1,121 @@
+//! The events the slow pathway accumulates: a fixed-capacity ring of `(x, y, t)` over the events
+//! that fell near the target, oldest overwritten first.
+//!
+//! The fast pathway keeps only the latest time per pixel; the density map `D` (the paper's
+//! Eq. `density`) needs counts, so the slow pathway keeps the events themselves. Only events
+//! inside the gathering region are kept (the tracker passes the ROI it expects to search), so a
+//! dense background far from the target costs one comparison per event and no storage.
+
+use crate::fast_path::event_filter::PixelRegion;
+use crate::packet::EventPacket;
+
+/// The ring.
+#[derive(Clone, Debug)]
+pub struct EventHistory {
+    x: Vec<u16>,
+    y: Vec<u16>,
+    t: Vec<i64>,
+    /// Next slot to write.
+    head: usize,
+    /// Valid slots (at most the capacity).
+    len: usize,
+}
+
+impl EventHistory {
+    /// A ring of `capacity` events (allocated here, once).
+    #[must_use]
+    pub fn new(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        Self {
+            x: vec![0; capacity],
+            y: vec![0; capacity],
+            t: vec![0; capacity],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    /// Forgets every event.
+    pub fn clear(&mut self) {
+        self.head = 0;
+        self.len = 0;
+    }
+
+    /// Events held.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no event is held.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Keeps the events of `packet` inside `region`; returns how many.
+    pub fn push_region(&mut self, packet: &EventPacket<'_>, region: PixelRegion) -> usize {
+        let cap = self.x.len();
+        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
+        let mut kept = 0;
+        for i in 0..xs.len() {
+            if region.contains(xs[i], ys[i]) {
+                self.x[self.head] = xs[i];
+                self.y[self.head] = ys[i];
+                self.t[self.head] = ts[i];
+                self.head = if self.head + 1 == cap {
+                    0
+                } else {
+                    self.head + 1
+                };
+                kept += 1;
+            }
+        }
+        self.len = (self.len + kept).min(cap);
+        kept
+    }
+
+    /// Calls `f(x, y, t)` for every held event with `t ≥ since_micros`, oldest first.
+    pub fn for_each_since(&self, since_micros: i64, mut f: impl FnMut(u16, u16, i64)) {
+        let cap = self.x.len();
+        let start = (self.head + cap - self.len) % cap;
+        let (first, second) = if start + self.len <= cap {
+            (start..start + self.len, 0..0)
+        } else {
+            (start..cap, 0..(start + self.len - cap))
+        };
+        for i in first.chain(second) {
+            if self.t[i] >= since_micros {
+                f(self.x[i], self.y[i], self.t[i]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::SensorGeometry;
+
+    #[test]
+    fn keeps_the_newest_events_in_order_and_only_in_the_region() {
+        let sensor = SensorGeometry::new(64, 64).unwrap();
+        let xs: Vec<u16> = (0..10).map(|i| i * 5).collect();
+        let ys = vec![10u16; 10];
+        let ts: Vec<i64> = (0..10).map(|i| i * 100).collect();
+        let ps = vec![1u8; 10];
+        let packet = EventPacket::new(&xs, &ys, &ts, &ps, 0, 1000).unwrap();
+        let mut history = EventHistory::new(4);
+        let region = PixelRegion::around(20.0, 10.0, 12.0, sensor);
+        assert_eq!(history.push_region(&packet, region), 5, "x in [8, 32)");
+        assert_eq!(history.len(), 4, "capacity");
+        let mut seen = Vec::new();
+        history.for_each_since(i64::MIN, |x, _, t| seen.push((x, t)));
+        assert_eq!(seen, [(15, 300), (20, 400), (25, 500), (30, 600)]);
+        seen.clear();
+        history.for_each_since(450, |x, _, t| seen.push((x, t)));
+        assert_eq!(seen, [(25, 500), (30, 600)]);
+        history.clear();
+        assert!(history.is_empty());
+    }
+}
