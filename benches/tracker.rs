@@ -5,15 +5,24 @@
 //! latency percentiles (p50, p99, max) and packets/s: divan reports medians, the targets are on
 //! p99. Divan's allocation profiler shows allocations per `process` call (must be 0).
 //!
-//! Targets (fast-path issue): p99 under 0.5 ms per packet and at least 4200 packets/s at 120 Hz on
-//! one core, on the dense urban scene.
+//! The report also splits the packets where the slow pathway ran from the others, and divan
+//! times one slow-pathway activation alone (`slow_path_activation`, both modes, the ROI the
+//! tracker would use on the urban scene).
+//!
+//! Targets: fast path alone (fast-path issue), p99 under 0.5 ms per packet and at least 4200
+//! packets/s at 120 Hz on one core on the dense urban scene; one slow-pathway activation under
+//! 0.5 ms, and the full tracker's p99 under 1 ms at 120 Hz there (slow-pathway issue).
 
 use std::sync::OnceLock;
 use std::time::Instant;
 
 use aeuav_sim::{Background, Illumination, Scenario, SceneConfig, SceneRenderer};
 use divan::{AllocProfiler, Bencher, black_box};
-use fsft_core::{BoundingBox, EventBuffer, Tracker, TrackerConfig};
+use fsft_core::fast_path::event_filter::PixelRegion;
+use fsft_core::slow_path::{Detector, EventHistory, Expectation};
+use fsft_core::{
+    BoundingBox, DetectionMode, EventBuffer, SensorGeometry, Tracker, TrackerConfig, Variant,
+};
 
 #[global_allocator]
 static ALLOC: AllocProfiler = AllocProfiler::system();
@@ -26,7 +35,12 @@ const RATES: [f64; 4] = [30.0, 60.0, 120.0, 200.0];
 struct Scene {
     events: EventBuffer,
     init: BoundingBox,
+    /// The true box at [`ACTIVATION_MICROS`].
+    at_activation: BoundingBox,
 }
+
+/// When the standalone activation bench runs its detector, µs.
+const ACTIVATION_MICROS: i64 = 500_000;
 
 fn render(background: Background) -> Scene {
     let scenario = Scenario {
@@ -41,9 +55,14 @@ fn render(background: Background) -> Scene {
     })
     .expect("valid scene");
     let init = renderer.truth_at(0).bbox;
+    let at_activation = renderer.truth_at(ACTIVATION_MICROS).bbox;
     let mut events = EventBuffer::default();
     while renderer.next_step(&mut events).is_some() {}
-    Scene { events, init }
+    Scene {
+        events,
+        init,
+        at_activation,
+    }
 }
 
 fn urban() -> &'static Scene {
@@ -56,51 +75,112 @@ fn sky() -> &'static Scene {
     SCENE.get_or_init(|| render(Background::Sky))
 }
 
-/// The default tracker, started at the scene's first box.
-fn tracker_for(scene: &Scene) -> Tracker {
+/// A tracker of `variant`, started at the scene's first box.
+fn tracker_for(scene: &Scene, variant: Variant) -> Tracker {
     Tracker::new(
-        TrackerConfig::default(),
-        fsft_core::SensorGeometry::EVK4_HD,
+        TrackerConfig::variant(variant),
+        SensorGeometry::EVK4_HD,
         scene.init,
     )
     .expect("valid box")
 }
 
-fn report(name: &str, scene: &Scene) {
+/// `p50 … µs, p99 … µs, max … µs` of sorted latencies (µs).
+fn percentiles(sorted: &[f64]) -> String {
+    if sorted.is_empty() {
+        return "none".into();
+    }
+    let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+    format!(
+        "p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs",
+        at(0.5),
+        at(0.99),
+        at(1.0)
+    )
+}
+
+fn report(name: &str, scene: &Scene, variant: Variant) {
     for hz in RATES {
         let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
-        let mut tracker = tracker_for(scene);
+        let mut tracker = tracker_for(scene, variant);
         let mut latencies: Vec<f64> = Vec::with_capacity(packets.len());
+        let mut activations: Vec<f64> = Vec::new();
+        let (mut roi_px, mut roi_events) = (0usize, 0usize);
         let started = Instant::now();
         for packet in &packets {
             let clock = Instant::now();
             black_box(tracker.process(packet));
-            latencies.push(clock.elapsed().as_secs_f64() * 1e6);
+            let us = clock.elapsed().as_secs_f64() * 1e6;
+            latencies.push(us);
+            if let Some(c) = tracker.diagnostics().correction {
+                activations.push(us);
+                roi_px += c.roi_side_px;
+                roi_events += c.stats.events;
+            }
         }
         let total = started.elapsed().as_secs_f64();
         latencies.sort_by(f64::total_cmp);
-        let at = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize];
+        activations.sort_by(f64::total_cmp);
         println!(
-            "{name} {hz:>5} Hz: {} packets, {:.0} events/packet; p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; {:.0} packets/s",
+            "{name} {:<18} {hz:>5} Hz: {} packets, {:.0} events/packet; {}; {:.0} packets/s; packets with a correction: {} (mean ROI {} px, {} events)",
+            variant.name(),
             packets.len(),
             scene.events.len() as f64 / packets.len() as f64,
-            at(0.5),
-            at(0.99),
-            at(1.0),
-            packets.len() as f64 / total
+            percentiles(&latencies),
+            packets.len() as f64 / total,
+            percentiles(&activations),
+            roi_px / activations.len().max(1),
+            roi_events / activations.len().max(1),
         );
     }
 }
 
 fn main() {
-    report("urban night", urban());
-    report("sky night  ", sky());
+    for variant in [Variant::Full, Variant::WithoutCorrection] {
+        report("urban night", urban(), variant);
+        report("sky night  ", sky(), variant);
+    }
     divan::main();
+}
+
+/// One slow-pathway activation: the urban scene's events up to [`ACTIVATION_MICROS`] near the
+/// target in the history, the ROI the tracker would choose around the true box.
+#[divan::bench(args = [DetectionMode::Contour, DetectionMode::Density])]
+fn slow_path_activation(bencher: Bencher<'_, '_>, mode: DetectionMode) {
+    let scene = urban();
+    let config = TrackerConfig::default().slow_path;
+    let target = scene.at_activation;
+    let side = fsft_core::slow_path::roi_side(
+        target.w.max(target.h),
+        0.0,
+        config.accumulation_micros as f32 * 1e-6,
+        config.roi_scale,
+        config.roi_px_range,
+    );
+    let gather = PixelRegion::around(target.cx, target.cy, side as f32, SensorGeometry::EVK4_HD);
+    let mut history = EventHistory::new(config.history_capacity);
+    let packets = scene.events.packets_at_rate(120.0, 0, ACTIVATION_MICROS);
+    for packet in packets {
+        history.push_region(&packet, gather);
+    }
+    let roi =
+        fsft_core::slow_path::square_roi((target.cx, target.cy), side, SensorGeometry::EVK4_HD);
+    let mut detector = Detector::new(config.roi_px_range.1, config.roi_px_range.1);
+    bencher.bench_local(|| {
+        black_box(detector.detect(
+            &history,
+            roi,
+            ACTIVATION_MICROS,
+            mode,
+            Expectation::like(target),
+            &config,
+        ))
+    });
 }
 
 fn bench_rate(bencher: Bencher<'_, '_>, scene: &'static Scene, hz: f64) {
     let packets: Vec<_> = scene.events.packets_at_rate(hz, 0, SCENE_MICROS).collect();
-    let mut tracker = tracker_for(scene);
+    let mut tracker = tracker_for(scene, Variant::Full);
     let mut k = 0;
     bencher.bench_local(|| {
         if k == packets.len() {

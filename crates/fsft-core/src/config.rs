@@ -218,7 +218,7 @@ impl Default for FastPathConfig {
 )]
 pub enum DetectionMode {
     /// Chosen at the first activation: both modes run around the initial box and the one whose
-    /// detection overlaps it most wins; re-checked after repeated failures.
+    /// detection overlaps it most wins; after repeated failures the other mode takes over.
     Auto,
     /// Night with the target's lights on: density, direction consistency, compactness, gradient.
     Density,
@@ -300,7 +300,7 @@ pub struct SlowPathConfig {
     /// Feature set. Default auto.
     pub mode: DetectionMode,
     /// In auto mode, after this many activations in a row without an accepted detection the
-    /// other mode is tried too, and taken when it detects. Default 5.
+    /// pathway switches to the other mode (and back after as many more). Default 5.
     pub mode_recheck_after: u32,
 }
 

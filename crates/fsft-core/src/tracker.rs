@@ -303,8 +303,9 @@ impl Tracker {
             ..PacketDiagnostics::default()
         };
 
-        // The slow pathway keeps the events near the target (a region twice its ROI).
-        if self.config.ablation.correction {
+        // The slow pathway keeps the events near the target (a region twice its ROI), from the
+        // packets that can fall inside the next activation's accumulation.
+        if self.config.ablation.correction && self.gathers(packet) {
             let side = self.roi_side(true);
             self.history
                 .push_region(packet, square_roi(predicted, side, self.sensor));
@@ -419,6 +420,20 @@ impl Tracker {
         }
     }
 
+    /// Whether `packet` can hold events of the next activation's accumulation: the packets after
+    /// it until the activation span less than `accumulation_micros` (at this packet's length).
+    fn gathers(&self, packet: &EventPacket<'_>) -> bool {
+        let slow = &self.config.slow_path;
+        if !self.initialized {
+            return true;
+        }
+        let after = slow
+            .interval_packets
+            .saturating_sub(self.packets_since_correction + 1);
+        let length = packet.end_micros() - packet.start_micros();
+        i64::from(after) * length < slow.accumulation_micros
+    }
+
     /// The slow pathway's ROI side for the current box and speed; `gather` gives the region the
     /// history keeps (twice the ROI, so the next activation finds its events wherever the
     /// extrapolation puts it). Lost targets search the largest ROI.
@@ -477,16 +492,13 @@ impl Tracker {
                 && slow.mode == DetectionMode::Auto
                 && self.failed_activations + 1 >= slow.mode_recheck_after
             {
-                let other = match self.mode {
+                // Re-check: the next activations run the other mode (one detection per
+                // activation, so the cost stays bounded); it keeps the lead while it detects.
+                self.mode = match self.mode {
                     DetectionMode::Density => DetectionMode::Contour,
                     _ => DetectionMode::Density,
                 };
-                let (d, s) = self
-                    .detector
-                    .detect(&self.history, region, now, other, expect, &slow);
-                if d.is_some() {
-                    (detection, activation, self.mode) = (d, s, other);
-                }
+                self.failed_activations = 0;
             }
         }
         let mut diagnostics = CorrectionDiagnostics {

@@ -21,14 +21,34 @@ pub fn box_mean(input: &Image<f32>, window: usize, out: &mut Image<f32>, scratch
     let scale = 1.0 / (2 * r + 1) as f32;
     let src = input.as_slice();
     let rows = scratch.as_mut_slice();
+    let ru = r as usize;
     for y in 0..h {
         let line = &src[y * w..(y + 1) * w];
-        for x in 0..w {
-            let mut acc = 0.0;
-            for k in -r..=r {
-                acc += line[reflect101(x as isize + k, w)];
+        let out = &mut rows[y * w..(y + 1) * w];
+        let border = |x: usize| -> f32 {
+            (-r..=r)
+                .map(|k| line[reflect101(x as isize + k, w)])
+                .sum::<f32>()
+                * scale
+        };
+        if w > 2 * ru {
+            let inner = &mut out[ru..w - ru];
+            inner.fill(0.0);
+            for k in 0..=2 * ru {
+                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * ru]) {
+                    *o += v;
+                }
             }
-            rows[y * w + x] = acc * scale;
+            for o in inner.iter_mut() {
+                *o *= scale;
+            }
+            for x in (0..ru).chain(w - ru..w) {
+                out[x] = border(x);
+            }
+        } else {
+            for (x, o) in out.iter_mut().enumerate() {
+                *o = border(x);
+            }
         }
     }
     let dst = out.as_mut_slice();

@@ -81,14 +81,63 @@ pub fn canny(
         low <= high,
         "canny: thresholds reversed or NaN ({low} > {high})"
     );
-    let (w, h) = (input.width(), input.height());
     scharr(input, &mut scratch.dx, &mut scratch.dy);
     gradient_magnitude(&scratch.dx, &scratch.dy, &mut scratch.magnitude);
+    let CannyScratch {
+        dx,
+        dy,
+        magnitude,
+        stack,
+    } = scratch;
+    suppress_and_link(dx, dy, magnitude, low, high, edges, stack);
+}
+
+/// Steps 2 and 3 of [`canny`] on Scharr derivatives the caller already has (`dx`, `dy` and
+/// their magnitude, as [`scharr`] and [`gradient_magnitude`] give them): the same edges,
+/// without computing the gradient twice. `scratch` lends its stack only.
+///
+/// # Panics
+/// As [`canny`].
+pub fn canny_from_gradients(
+    dx: &Image<f32>,
+    dy: &Image<f32>,
+    magnitude: &Image<f32>,
+    low: f32,
+    high: f32,
+    edges: &mut Image<u8>,
+    scratch: &mut CannyScratch,
+) {
+    assert!(
+        dx.same_size(dy) && dx.same_size(magnitude) && dx.same_size(edges),
+        "canny: image sizes differ"
+    );
+    assert!(
+        low <= high,
+        "canny: thresholds reversed or NaN ({low} > {high})"
+    );
+    assert!(
+        scratch.stack.capacity() >= dx.as_slice().len(),
+        "canny: scratch too small"
+    );
+    suppress_and_link(dx, dy, magnitude, low, high, edges, &mut scratch.stack);
+}
+
+/// Non-maximum suppression and hysteresis.
+fn suppress_and_link(
+    dx: &Image<f32>,
+    dy: &Image<f32>,
+    magnitude: &Image<f32>,
+    low: f32,
+    high: f32,
+    edges: &mut Image<u8>,
+    stack: &mut Vec<usize>,
+) {
+    let (w, h) = (dx.width(), dx.height());
     edges.fill(0);
-    let mag = scratch.magnitude.as_slice();
+    let mag = magnitude.as_slice();
     // Candidates (non-maxima suppressed, above low) marked CANDIDATE; strong ones pushed.
     let out = edges.as_mut_slice();
-    scratch.stack.clear();
+    stack.clear();
     for y in 1..h.saturating_sub(1) {
         for x in 1..w.saturating_sub(1) {
             let i = y * w + x;
@@ -96,7 +145,7 @@ pub fn canny(
             if m <= low {
                 continue;
             }
-            let (gx, gy) = (scratch.dx.as_slice()[i], scratch.dy.as_slice()[i]);
+            let (gx, gy) = (dx.as_slice()[i], dy.as_slice()[i]);
             let (ax, ay) = (gx.abs(), gy.abs());
             let (before, after) = if ay <= TAN_22_5 * ax {
                 (mag[i - 1], mag[i + 1])
@@ -110,8 +159,8 @@ pub fn canny(
             if m > before && m >= after {
                 if m > high {
                     out[i] = EDGE;
-                    debug_assert!(scratch.stack.len() < scratch.stack.capacity());
-                    scratch.stack.push(i);
+                    debug_assert!(stack.len() < stack.capacity());
+                    stack.push(i);
                 } else {
                     out[i] = CANDIDATE;
                 }
@@ -120,15 +169,15 @@ pub fn canny(
     }
     // Hysteresis: grow edges into 8-connected candidates. Each pixel is pushed once: when it
     // turns from CANDIDATE (or strong) to EDGE.
-    while let Some(i) = scratch.stack.pop() {
+    while let Some(i) = stack.pop() {
         let (x, y) = (i % w, i / w);
         for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
             for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
                 let j = ny * w + nx;
                 if out[j] == CANDIDATE {
                     out[j] = EDGE;
-                    debug_assert!(scratch.stack.len() < scratch.stack.capacity());
-                    scratch.stack.push(j);
+                    debug_assert!(stack.len() < stack.capacity());
+                    stack.push(j);
                 }
             }
         }
@@ -143,6 +192,20 @@ pub fn canny(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn from_gradients_gives_the_same_edges() {
+        let img = disc(32, 9.0);
+        let (mut a, mut b) = (Image::new(32, 32), Image::new(32, 32));
+        let mut scratch = CannyScratch::new(32, 32);
+        canny(&img, 4.0, 10.0, &mut a, &mut scratch);
+        let (mut dx, mut dy, mut m) = (Image::new(32, 32), Image::new(32, 32), Image::new(32, 32));
+        scharr(&img, &mut dx, &mut dy);
+        gradient_magnitude(&dx, &dy, &mut m);
+        canny_from_gradients(&dx, &dy, &m, 4.0, 10.0, &mut b, &mut scratch);
+        assert_eq!(a, b);
+        assert!(a.as_slice().iter().any(|&v| v != 0));
+    }
 
     fn disc(n: usize, r: f32) -> Image<f32> {
         let mut img = Image::new(n, n);

@@ -67,12 +67,30 @@ pub fn gaussian_blur(
     let rows = scratch.rows.as_mut_slice();
     for y in 0..h {
         let line = &src[y * w..(y + 1) * w];
-        for x in 0..w {
-            let mut acc = 0.0;
+        let out = &mut rows[y * w..(y + 1) * w];
+        let border = |x: usize| -> f32 {
+            kernel
+                .iter()
+                .enumerate()
+                .map(|(k, g)| g * line[reflect101(x as isize + k as isize - r as isize, w)])
+                .sum()
+        };
+        if w > 2 * r {
+            // Inside: one tap at a time over the whole run, which vectorises.
+            let inner = &mut out[r..w - r];
+            inner.fill(0.0);
             for (k, &g) in kernel.iter().enumerate() {
-                acc += g * line[reflect101(x as isize + k as isize - r as isize, w)];
+                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * r]) {
+                    *o += g * v;
+                }
             }
-            rows[y * w + x] = acc;
+            for x in (0..r).chain(w - r..w) {
+                out[x] = border(x);
+            }
+        } else {
+            for (x, o) in out.iter_mut().enumerate() {
+                *o = border(x);
+            }
         }
     }
     let dst = out.as_mut_slice();

@@ -24,9 +24,29 @@ pub fn max_filter(
     let rows = scratch.as_mut_slice();
     for y in 0..h {
         let line = &src[y * w..(y + 1) * w];
-        for x in 0..w {
-            let window = &line[x.saturating_sub(r)..(x + r + 1).min(w)];
-            rows[y * w + x] = window.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let out = &mut rows[y * w..(y + 1) * w];
+        let clipped = |x: usize| -> f32 {
+            line[x.saturating_sub(r)..(x + r + 1).min(w)]
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        if w > 2 * r {
+            // Inside: one offset at a time over the whole run, which vectorises.
+            let inner = &mut out[r..w - r];
+            inner.fill(f32::NEG_INFINITY);
+            for k in 0..=2 * r {
+                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * r]) {
+                    *o = o.max(v);
+                }
+            }
+            for x in (0..r).chain(w - r..w) {
+                out[x] = clipped(x);
+            }
+        } else {
+            for (x, o) in out.iter_mut().enumerate() {
+                *o = clipped(x);
+            }
         }
     }
     let dst = out.as_mut_slice();

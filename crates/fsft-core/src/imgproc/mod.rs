@@ -14,7 +14,7 @@ pub mod scharr;
 pub mod skeleton;
 
 pub use box_filter::box_mean;
-pub use canny::{CannyScratch, canny};
+pub use canny::{CannyScratch, canny, canny_from_gradients};
 pub use components::{Component, ComponentScratch, connected_components};
 pub use gaussian::{GaussianScratch, gaussian_blur};
 pub use max_filter::max_filter;

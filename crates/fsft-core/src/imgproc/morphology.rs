@@ -15,27 +15,38 @@ enum Operation {
 }
 
 fn apply(input: &Image<u8>, out: &mut Image<u8>, operation: Operation) {
-    let erode = operation == Operation::Erode;
     assert!(input.same_size(out), "morphology: image sizes differ");
     let (w, h) = (input.width(), input.height());
     let src = input.as_slice();
+    let dst = out.as_mut_slice();
+    // On a binary image, erosion is "the window's minimum is non-zero", dilation "its maximum
+    // is". The window is clipped to the image, so outside pixels never change the result.
+    // Separable: the column extreme over the (up to) three rows into the output row, then the
+    // extreme of each pixel's left, own and right column values, in place with a carry.
+    let pick: fn(u8, u8) -> u8 = match operation {
+        Operation::Erode => u8::min,
+        Operation::Dilate => u8::max,
+    };
     for y in 0..h {
-        for x in 0..w {
-            let mut hit = erode;
-            'window: for ny in y.saturating_sub(1)..=(y + 1).min(h.saturating_sub(1)) {
-                for nx in x.saturating_sub(1)..=(x + 1).min(w.saturating_sub(1)) {
-                    let on = src[ny * w + nx] != 0;
-                    if erode && !on {
-                        hit = false;
-                        break 'window;
-                    }
-                    if !erode && on {
-                        hit = true;
-                        break 'window;
-                    }
+        let row = &mut dst[y * w..(y + 1) * w];
+        row.copy_from_slice(&src[y * w..(y + 1) * w]);
+        for ny in [y.wrapping_sub(1), y + 1] {
+            if ny < h {
+                for (o, &v) in row.iter_mut().zip(&src[ny * w..(ny + 1) * w]) {
+                    *o = pick(*o, v);
                 }
             }
-            out.set(x, y, if hit { 255 } else { 0 });
+        }
+        let mut previous = row.first().copied().unwrap_or(0);
+        for x in 0..w {
+            let here = row[x];
+            let next = if x + 1 < w { row[x + 1] } else { here };
+            row[x] = if pick(pick(previous, here), next) != 0 {
+                255
+            } else {
+                0
+            };
+            previous = here;
         }
     }
 }

@@ -30,13 +30,48 @@ pub fn scharr(input: &Image<f32>, dx: &mut Image<f32>, dy: &mut Image<f32>) {
         return;
     }
     let src = input.as_slice();
+    // Inside, without the border index arithmetic.
+    if w >= 3 && h >= 3 {
+        let (x_derivative, y_derivative) = (dx.as_mut_slice(), dy.as_mut_slice());
+        for y in 1..h - 1 {
+            let (a, b, c) = (
+                &src[(y - 1) * w..y * w],
+                &src[y * w..(y + 1) * w],
+                &src[(y + 1) * w..(y + 2) * w],
+            );
+            let n = w - 2;
+            let (a0, a1, a2) = (&a[..n], &a[1..=n], &a[2..]);
+            let (b0, b2) = (&b[..n], &b[2..]);
+            let (c0, c1, c2) = (&c[..n], &c[1..=n], &c[2..]);
+            let gx = &mut x_derivative[y * w + 1..y * w + 1 + n];
+            for (o, ((&l, &r), ((&ml, &mr), (&bl, &br)))) in gx.iter_mut().zip(
+                a0.iter()
+                    .zip(a2)
+                    .zip(b0.iter().zip(b2).zip(c0.iter().zip(c2))),
+            ) {
+                *o = 3.0 * (r - l + br - bl) + 10.0 * (mr - ml);
+            }
+            let gy = &mut y_derivative[y * w + 1..y * w + 1 + n];
+            for (o, ((&tl, &bl), ((&tm, &bm), (&tr, &br)))) in gy.iter_mut().zip(
+                a0.iter()
+                    .zip(c0)
+                    .zip(a1.iter().zip(c1).zip(a2.iter().zip(c2))),
+            ) {
+                *o = 3.0 * (bl - tl + br - tr) + 10.0 * (bm - tm);
+            }
+        }
+    }
     for y in 0..h {
+        let border_row = y == 0 || y + 1 >= h;
         let rows = [
             reflect101(y as isize - 1, h),
             y,
             reflect101(y as isize + 1, h),
         ];
         for x in 0..w {
+            if !border_row && x > 0 && x + 1 < w {
+                continue;
+            }
             let cols = [
                 reflect101(x as isize - 1, w),
                 x,
@@ -71,7 +106,8 @@ pub fn gradient_magnitude(dx: &Image<f32>, dy: &Image<f32>, magnitude: &mut Imag
         .zip(dx.as_slice())
         .zip(dy.as_slice())
     {
-        *m = a.hypot(b);
+        // `hypot`'s overflow care is not needed at these magnitudes, and it is slow.
+        *m = (a * a + b * b).sqrt();
     }
 }
 

@@ -29,9 +29,9 @@ use crate::fast_path::event_filter::PixelRegion;
 use crate::geometry::BoundingBox;
 use crate::image::Image;
 use crate::imgproc::{
-    CannyScratch, Component, ComponentScratch, GaussianScratch, SkeletonScratch, box_mean, canny,
-    close, connected_components, gaussian_blur, gradient_magnitude, max_filter, min_max_normalize,
-    open, percentile, scharr, skeletonize,
+    CannyScratch, Component, ComponentScratch, GaussianScratch, SkeletonScratch, box_mean,
+    canny_from_gradients, close, connected_components, gaussian_blur, gradient_magnitude,
+    max_filter, min_max_normalize, open, percentile, scharr, skeletonize,
 };
 use crate::slow_path::history::EventHistory;
 
@@ -240,7 +240,6 @@ impl Detector {
         for plane in [&mut self.mask, &mut self.mask_tmp, &mut self.mask_out] {
             plane.reshape(w, h);
         }
-        self.canny.reshape(w, h);
 
         self.primary_features(now_micros, config);
 
@@ -326,16 +325,27 @@ impl Detector {
             * expect
                 .size
                 .map_or(w.max(h) as f32 / 2.0, |(bw, bh)| bw.max(bh));
-        // Components by score times the centre prior, best first (in place: no allocation).
+        // Components by score times the centre prior: the best MAX_SEEDS, by repeated scans.
         let weight = |c: &Component| {
             let (l, t, r, b) = c.bounds;
             let cx = (l + r) as f32 / 2.0 - center.0;
             let cy = (t + b) as f32 / 2.0 - center.1;
             c.score * (-(cx * cx + cy * cy) / (2.0 * prior_sigma * prior_sigma)).exp()
         };
-        self.found
-            .sort_unstable_by(|a, b| weight(b).total_cmp(&weight(a)));
-        for k in 0..self.found.len().min(MAX_SEEDS) {
+        let mut tried = [usize::MAX; MAX_SEEDS];
+        for slot in 0..MAX_SEEDS {
+            let mut best = None;
+            for (i, c) in self.found.iter().enumerate() {
+                if tried[..slot].contains(&i) {
+                    continue;
+                }
+                let w = weight(c);
+                if best.is_none_or(|(_, bw)| w > bw) {
+                    best = Some((i, w));
+                }
+            }
+            let Some((k, _)) = best else { break };
+            tried[slot] = k;
             let Component {
                 bounds,
                 area,
@@ -416,7 +426,7 @@ impl Detector {
             .iter_mut()
             .zip(self.aux.as_slice())
         {
-            *f = mx.hypot(*f);
+            *f = (mx * mx + *f * *f).sqrt();
         }
         self.fuse(weights[1], total);
         // Φ = D / (max_N D + ε).
@@ -467,7 +477,15 @@ impl Detector {
             config.canny_fractions.0 * SCHARR_UNIT_STEP * median,
             config.canny_fractions.1 * SCHARR_UNIT_STEP * median,
         );
-        canny(&self.surface, low, high, &mut self.mask, &mut self.canny);
+        canny_from_gradients(
+            &self.dx,
+            &self.dy,
+            &self.gradient,
+            low,
+            high,
+            &mut self.mask,
+            &mut self.canny,
+        );
         for (f, &e) in self.aux.as_mut_slice().iter_mut().zip(self.mask.as_slice()) {
             *f = f32::from(u8::from(e != 0));
         }

@@ -1,5 +1,5 @@
 //! The events the slow pathway accumulates: a fixed-capacity ring of `(x, y, t)` over the events
-//! that fell near the target, oldest overwritten first.
+//! that fell near the target, oldest overwritten first, in arrival (time) order.
 //!
 //! The fast pathway keeps only the latest time per pixel; the density map `D` (the paper's
 //! Eq. `density`) needs counts, so the slow pathway keeps the events themselves. Only events
@@ -75,19 +75,18 @@ impl EventHistory {
         kept
     }
 
-    /// Calls `f(x, y, t)` for every held event with `t ≥ since_micros`, oldest first.
+    /// Calls `f(x, y, t)` for every held event with `t ≥ since_micros`, newest first. Packets
+    /// arrive in time order, so the walk stops at the first older event: the cost is the events
+    /// visited, not the capacity.
     pub fn for_each_since(&self, since_micros: i64, mut f: impl FnMut(u16, u16, i64)) {
         let cap = self.x.len();
-        let start = (self.head + cap - self.len) % cap;
-        let (first, second) = if start + self.len <= cap {
-            (start..start + self.len, 0..0)
-        } else {
-            (start..cap, 0..(start + self.len - cap))
-        };
-        for i in first.chain(second) {
-            if self.t[i] >= since_micros {
-                f(self.x[i], self.y[i], self.t[i]);
+        let mut i = self.head;
+        for _ in 0..self.len {
+            i = if i == 0 { cap - 1 } else { i - 1 };
+            if self.t[i] < since_micros {
+                break;
             }
+            f(self.x[i], self.y[i], self.t[i]);
         }
     }
 }
@@ -111,10 +110,10 @@ mod tests {
         assert_eq!(history.len(), 4, "capacity");
         let mut seen = Vec::new();
         history.for_each_since(i64::MIN, |x, _, t| seen.push((x, t)));
-        assert_eq!(seen, [(15, 300), (20, 400), (25, 500), (30, 600)]);
+        assert_eq!(seen, [(30, 600), (25, 500), (20, 400), (15, 300)]);
         seen.clear();
         history.for_each_since(450, |x, _, t| seen.push((x, t)));
-        assert_eq!(seen, [(25, 500), (30, 600)]);
+        assert_eq!(seen, [(30, 600), (25, 500)]);
         history.clear();
         assert!(history.is_empty());
     }
