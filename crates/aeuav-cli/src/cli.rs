@@ -35,10 +35,11 @@ pub enum Command {
 pub struct TrackArgs {
     /// The event file (any supported format).
     pub file: PathBuf,
-    /// Initial box `cx,cy,w,h` in sensor pixels.
+    /// Initial box `cx,cy,w,h` in sensor pixels, or `auto`: the slow pathway's detector over
+    /// the whole view (or `--search-region`) finds the target in the first packets.
     #[arg(
         long,
-        value_name = "CX,CY,W,H",
+        value_name = "CX,CY,W,H|auto",
         conflicts_with = "init_from",
         required_unless_present = "init_from"
     )]
@@ -46,6 +47,15 @@ pub struct TrackArgs {
     /// Take the initial box from the first row of a keyframe CSV (`t_us,cx,cy,w,h`).
     #[arg(long, value_name = "CSV")]
     pub init_from: Option<PathBuf>,
+    /// With `--init auto`: search only this region `cx,cy,w,h` (sensor pixels).
+    #[arg(long, value_name = "CX,CY,W,H")]
+    pub search_region: Option<String>,
+    /// With `--init auto`: the target's sides lie in `MIN,MAX` pixels.
+    #[arg(long, value_name = "MIN,MAX", default_value = "6,128")]
+    pub target_px: String,
+    /// With `--init auto`: give up when nothing is found within this many seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 2.0)]
+    pub acquire_within: f64,
     /// Packet rate, Hz.
     #[arg(long, default_value_t = 120.0, conflicts_with = "events_per_packet")]
     pub hz: f64,

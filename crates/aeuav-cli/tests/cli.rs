@@ -151,3 +151,64 @@ fn bad_initial_boxes_are_refused() {
         assert!(err.contains(expect), "{init}: {err}");
     }
 }
+
+#[test]
+fn init_auto_finds_the_target_of_a_sky_scene_or_says_why_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("scene.raw").display().to_string();
+    // A lit target at night against the sky (the demo's scene), the case a free search suits.
+    let out = cli(&[
+        "sim",
+        "--light",
+        "night-on",
+        "--trajectory",
+        "straight",
+        "--duration",
+        "0.5",
+        "--seed",
+        "4",
+        "-o",
+        &raw,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = cli(&["track", &raw, "--init", "auto"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    // "acquired a target at T s: box cx,cy,w,h", compared with the truth at T.
+    let line = err.lines().find(|l| l.starts_with("acquired")).unwrap();
+    let (t, b) = line
+        .trim_start_matches("acquired a target at ")
+        .split_once(" s: box ")
+        .unwrap();
+    let t_us = (t.parse::<f64>().unwrap() * 1e6).round() as i64;
+    let b: Vec<f64> = b.split(',').map(|v| v.parse().unwrap()).collect();
+    let truth = std::fs::read_to_string(dir.path().join("scene.gt.csv")).unwrap();
+    let row: Vec<f64> = truth
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .min_by_key(|r| (r[0] as i64 - t_us).abs())
+        .unwrap();
+    let error = (b[0] - row[1]).hypot(b[1] - row[2]);
+    assert!(
+        error < row[3].max(row[4]) / 2.0,
+        "{line} against the truth {row:?}"
+    );
+
+    // Too short a search to accumulate anything: a clear failure naming what to do.
+    let out = cli(&["track", &raw, "--init", "auto", "--acquire-within", "0.005"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no target") && err.contains("--init cx,cy,w,h"),
+        "{err}"
+    );
+}

@@ -6,6 +6,8 @@ use std::time::Instant;
 
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::{Context, bail};
+use fsft_core::fast_path::event_filter::PixelRegion;
+use fsft_core::slow_path::Acquirer;
 use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
 
 use crate::cli::TrackArgs;
@@ -15,14 +17,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
-    let init = match (&args.init, &args.init_from) {
-        (Some(text), _) => parse_box(text)?,
-        (None, Some(path)) => first_keyframe(path)?,
-        (None, None) => bail!("give --init cx,cy,w,h or --init-from keyframes.csv"),
-    };
     let config = load_config(args)?;
-    let mut tracker = Tracker::new(config, sensor, init)
-        .with_context(|| format!("starting the tracker on the {sensor} sensor"))?;
     let span = match args.events_per_packet {
         Some(n) => PacketSpan::Count(n),
         None => PacketSpan::rate(args.hz),
@@ -30,6 +25,14 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let total_bytes = source.info().total_bytes;
     let bar = super::progress_bar(total_bytes);
     let mut packets = Packetizer::new(source.as_mut(), span)?;
+    let init = match (&args.init, &args.init_from) {
+        (Some(text), _) if text.trim() == "auto" => acquire(args, &mut packets, sensor, &config)?,
+        (Some(text), _) => parse_box(text)?,
+        (None, Some(path)) => first_keyframe(path)?,
+        (None, None) => bail!("give --init cx,cy,w,h, --init auto or --init-from keyframes.csv"),
+    };
+    let mut tracker = Tracker::new(config, sensor, init)
+        .with_context(|| format!("starting the tracker on the {sensor} sensor"))?;
     let mut estimates: Vec<Estimate> = Vec::new();
     let mut latencies_ns: Vec<u64> = Vec::new();
     let (mut events, mut busy_ns) = (0u64, 0u128);
@@ -114,6 +117,69 @@ impl std::fmt::Display for Corrections {
             self.events as f64 / self.activations as f64
         )
     }
+}
+
+/// `--init auto`: reads packets until the detector finds a target, within `--acquire-within`.
+fn acquire(
+    args: &TrackArgs,
+    packets: &mut Packetizer<'_>,
+    sensor: SensorGeometry,
+    config: &TrackerConfig,
+) -> anyhow::Result<BoundingBox> {
+    let (min_side, max_side) = parse_pair(&args.target_px)
+        .with_context(|| format!("--target-px {:?}: expected MIN,MAX pixels", args.target_px))?;
+    if !(min_side > 0.0 && max_side >= min_side) {
+        bail!("--target-px {:?}: need 0 < MIN <= MAX", args.target_px);
+    }
+    let region = match &args.search_region {
+        None => None,
+        Some(text) => {
+            let b = parse_box(text).context("--search-region")?;
+            b.validate_in(sensor).context("--search-region")?;
+            Some(PixelRegion::around(b.cx, b.cy, 0.5 * b.w.max(b.h), sensor))
+        }
+    };
+    let mut acquirer = Acquirer::new(sensor, region, min_side, max_side, config.slow_path);
+    let mut start = None;
+    while let Some(packet) = packets
+        .next_packet()
+        .with_context(|| format!("reading {}", args.file.display()))?
+    {
+        let t0 = *start.get_or_insert(packet.start_micros());
+        if let Some(found) = acquirer.acquire(&packet) {
+            let b = found.bbox;
+            eprintln!(
+                "acquired a target at {:.3} s: box {:.1},{:.1},{:.1},{:.1}",
+                packet.end_micros() as f64 * 1e-6,
+                b.cx,
+                b.cy,
+                b.w,
+                b.h
+            );
+            return Ok(b);
+        }
+        if (packet.end_micros() - t0) as f64 * 1e-6 > args.acquire_within {
+            break;
+        }
+    }
+    bail!(
+        "--init auto: no target of {} px found in the first {} s of {} (give --init cx,cy,w,h, or widen --target-px / --acquire-within)",
+        args.target_px,
+        args.acquire_within,
+        args.file.display()
+    )
+}
+
+/// Parses `a,b`.
+fn parse_pair(text: &str) -> anyhow::Result<(f32, f32)> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>())
+        .collect::<Result<_, _>>()?;
+    let [a, b] = values[..] else {
+        bail!("expected two numbers, got {}", values.len())
+    };
+    Ok((a, b))
 }
 
 /// Parses `cx,cy,w,h`.

@@ -48,10 +48,13 @@ const NEVER: i64 = i64::MIN;
 /// validation compares with), or none for a free search (`--init auto`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Expectation {
-    /// Expected size `(w, h)`, px; `None` accepts any size of at least `min_side_px`.
+    /// Expected size `(w, h)`, px; `None` accepts any size between the sides below.
     pub size: Option<(f32, f32)>,
     /// Smallest side accepted without an expected size, px.
     pub min_side_px: f32,
+    /// Largest side accepted without an expected size, px (it also sets the threshold
+    /// quantile, as the expected size does).
+    pub max_side_px: f32,
     /// Largest aspect ratio accepted without an expected size.
     pub max_aspect: f32,
 }
@@ -63,16 +66,18 @@ impl Expectation {
         Self {
             size: Some((bbox.w, bbox.h)),
             min_side_px: 2.0,
+            max_side_px: bbox.w.max(bbox.h),
             max_aspect: 4.0,
         }
     }
 
-    /// Any box at least `min_side_px` on each side, aspect at most 4.
+    /// Any box with sides in `[min_side_px, max_side_px]`, aspect at most 4.
     #[must_use]
-    pub fn any(min_side_px: f32) -> Self {
+    pub fn any(min_side_px: f32, max_side_px: f32) -> Self {
         Self {
             size: None,
             min_side_px,
+            max_side_px,
             max_aspect: 4.0,
         }
     }
@@ -288,10 +293,11 @@ impl Detector {
     /// threshold.
     fn segment(&mut self, expect: Expectation, config: &SlowPathConfig) {
         let (w, h) = (self.score.width(), self.score.height());
-        let quantile = expect.size.map_or(config.score_quantile, |(bw, bh)| {
-            let share = config.score_area_factor * bw * bh / (w * h) as f32;
-            config.score_quantile.max(1.0 - share)
-        });
+        let expected_area = expect
+            .size
+            .map_or(expect.max_side_px * expect.max_side_px, |(bw, bh)| bw * bh);
+        let share = config.score_area_factor * expected_area / (w * h) as f32;
+        let quantile = config.score_quantile.max(1.0 - share);
         let q = percentile(self.score.as_slice(), quantile, &mut self.quantile).unwrap_or(0.0);
         for (m, &s) in self
             .mask
@@ -582,6 +588,7 @@ fn valid(w: f32, h: f32, area: usize, expect: Expectation, config: &SlowPathConf
         None => {
             compact
                 && w.min(h) >= expect.min_side_px
+                && w.max(h) <= expect.max_side_px
                 && aspect.max(1.0 / aspect) <= expect.max_aspect
         }
     }
@@ -661,7 +668,7 @@ mod tests {
             region,
             now,
             DetectionMode::Contour,
-            Expectation::any(6.0),
+            Expectation::any(6.0, 64.0),
             &SlowPathConfig::default(),
         );
         let found = found.expect("the square");
@@ -729,8 +736,15 @@ mod tests {
         );
         assert!(!valid(6.0, 6.0, 36, expect, &config), "a third of the size");
         assert!(!valid(20.0, 20.0, 20, expect, &config), "compactness 0.05");
-        assert!(valid(10.0, 10.0, 60, Expectation::any(4.0), &config));
-        assert!(!valid(3.0, 3.0, 9, Expectation::any(4.0), &config));
+        assert!(valid(10.0, 10.0, 60, Expectation::any(4.0, 64.0), &config));
+        assert!(!valid(3.0, 3.0, 9, Expectation::any(4.0, 64.0), &config));
+        assert!(!valid(
+            80.0,
+            80.0,
+            3000,
+            Expectation::any(4.0, 64.0),
+            &config
+        ));
     }
 
     #[test]
