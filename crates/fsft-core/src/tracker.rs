@@ -325,8 +325,7 @@ impl Tracker {
             let count = self.extract_patch(predicted, (0.0, 0.0));
             if count >= fast.min_template_events {
                 self.template_patch.copy_from_slice(&self.patch);
-                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
-                self.template.set(&self.spectrum);
+                self.refresh_template();
                 self.initialized = self.template.is_valid();
             }
             self.position = predicted;
@@ -400,8 +399,7 @@ impl Tracker {
                 for (t, c) in self.template_patch.iter_mut().zip(&self.best_patch) {
                     *t = (1.0 - eta) * *t + eta * c;
                 }
-                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
-                self.template.set(&self.spectrum);
+                self.refresh_template();
             }
             (rho.max(0.0), TrackStatus::Tracking)
         } else {
@@ -538,8 +536,7 @@ impl Tracker {
             let delta = (d.cx - predicted.0, d.cy - predicted.1);
             if self.extract_patch(predicted, delta) >= self.config.fast_path.min_template_events {
                 self.template_patch.copy_from_slice(&self.patch);
-                self.fft.magnitude(&self.template_patch, &mut self.spectrum);
-                self.template.set(&self.spectrum);
+                self.refresh_template();
             }
         }
         true
@@ -552,6 +549,12 @@ impl Tracker {
         if self.config.ablation.kalman {
             self.kalman.clamp_position((0.0, w), (0.0, h));
         }
+    }
+
+    /// Recomputes the template's spectrum from `template_patch`.
+    fn refresh_template(&mut self) {
+        self.fft.magnitude(&self.template_patch, &mut self.spectrum);
+        self.template.set(&self.spectrum);
     }
 
     /// The current box.

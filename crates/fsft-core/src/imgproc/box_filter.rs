@@ -4,7 +4,7 @@
 //! vertical one; O(width·height·W).
 
 use crate::image::Image;
-use crate::imgproc::reflect101;
+use crate::imgproc::{filter_rows, reflect101};
 
 /// Writes the `window × window` mean of `input` into `out` (`window` even is rounded up to odd).
 ///
@@ -21,36 +21,24 @@ pub fn box_mean(input: &Image<f32>, window: usize, out: &mut Image<f32>, scratch
     let scale = 1.0 / (2 * r + 1) as f32;
     let src = input.as_slice();
     let rows = scratch.as_mut_slice();
-    let ru = r as usize;
-    for y in 0..h {
-        let line = &src[y * w..(y + 1) * w];
-        let out = &mut rows[y * w..(y + 1) * w];
-        let border = |x: usize| -> f32 {
+    filter_rows(
+        src,
+        rows,
+        w,
+        r as usize,
+        0.0,
+        |_, out, line| {
+            for (o, &v) in out.iter_mut().zip(line) {
+                *o += v * scale;
+            }
+        },
+        |line, x| {
             (-r..=r)
                 .map(|k| line[reflect101(x as isize + k, w)])
                 .sum::<f32>()
                 * scale
-        };
-        if w > 2 * ru {
-            let inner = &mut out[ru..w - ru];
-            inner.fill(0.0);
-            for k in 0..=2 * ru {
-                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * ru]) {
-                    *o += v;
-                }
-            }
-            for o in inner.iter_mut() {
-                *o *= scale;
-            }
-            for x in (0..ru).chain(w - ru..w) {
-                out[x] = border(x);
-            }
-        } else {
-            for (x, o) in out.iter_mut().enumerate() {
-                *o = border(x);
-            }
-        }
-    }
+        },
+    );
     let dst = out.as_mut_slice();
     for y in 0..h {
         let row = &mut dst[y * w..(y + 1) * w];

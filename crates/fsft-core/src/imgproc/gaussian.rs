@@ -5,7 +5,7 @@
 //! scratch, then a vertical pass into `out`: O(width·height·σ).
 
 use crate::image::Image;
-use crate::imgproc::reflect101;
+use crate::imgproc::{filter_rows, reflect101};
 
 /// The largest kernel radius a [`GaussianScratch`] holds, px.
 pub const MAX_RADIUS: usize = 32;
@@ -65,34 +65,26 @@ pub fn gaussian_blur(
     scratch.rows.reshape(w, h);
     let src = input.as_slice();
     let rows = scratch.rows.as_mut_slice();
-    for y in 0..h {
-        let line = &src[y * w..(y + 1) * w];
-        let out = &mut rows[y * w..(y + 1) * w];
-        let border = |x: usize| -> f32 {
+    filter_rows(
+        src,
+        rows,
+        w,
+        r,
+        0.0,
+        |k, out, line| {
+            let g = kernel[k];
+            for (o, &v) in out.iter_mut().zip(line) {
+                *o += g * v;
+            }
+        },
+        |line, x| {
             kernel
                 .iter()
                 .enumerate()
                 .map(|(k, g)| g * line[reflect101(x as isize + k as isize - r as isize, w)])
                 .sum()
-        };
-        if w > 2 * r {
-            // Inside: one tap at a time over the whole run, which vectorises.
-            let inner = &mut out[r..w - r];
-            inner.fill(0.0);
-            for (k, &g) in kernel.iter().enumerate() {
-                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * r]) {
-                    *o += g * v;
-                }
-            }
-            for x in (0..r).chain(w - r..w) {
-                out[x] = border(x);
-            }
-        } else {
-            for (x, o) in out.iter_mut().enumerate() {
-                *o = border(x);
-            }
-        }
-    }
+        },
+    );
     let dst = out.as_mut_slice();
     for y in 0..h {
         let row = &mut dst[y * w..(y + 1) * w];

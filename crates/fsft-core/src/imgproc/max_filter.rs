@@ -5,6 +5,7 @@
 //! O(width·height·W).
 
 use crate::image::Image;
+use crate::imgproc::filter_rows;
 
 /// Writes the `window × window` maximum of `input` into `out` (`window` even is rounded up).
 ///
@@ -22,33 +23,24 @@ pub fn max_filter(
     let r = window / 2;
     let src = input.as_slice();
     let rows = scratch.as_mut_slice();
-    for y in 0..h {
-        let line = &src[y * w..(y + 1) * w];
-        let out = &mut rows[y * w..(y + 1) * w];
-        let clipped = |x: usize| -> f32 {
+    filter_rows(
+        src,
+        rows,
+        w,
+        r,
+        f32::NEG_INFINITY,
+        |_, out, line| {
+            for (o, &v) in out.iter_mut().zip(line) {
+                *o = o.max(v);
+            }
+        },
+        |line, x| {
             line[x.saturating_sub(r)..(x + r + 1).min(w)]
                 .iter()
                 .copied()
                 .fold(f32::NEG_INFINITY, f32::max)
-        };
-        if w > 2 * r {
-            // Inside: one offset at a time over the whole run, which vectorises.
-            let inner = &mut out[r..w - r];
-            inner.fill(f32::NEG_INFINITY);
-            for k in 0..=2 * r {
-                for (o, &v) in inner.iter_mut().zip(&line[k..k + w - 2 * r]) {
-                    *o = o.max(v);
-                }
-            }
-            for x in (0..r).chain(w - r..w) {
-                out[x] = clipped(x);
-            }
-        } else {
-            for (x, o) in out.iter_mut().enumerate() {
-                *o = clipped(x);
-            }
-        }
-    }
+        },
+    );
     let dst = out.as_mut_slice();
     for y in 0..h {
         let row = &mut dst[y * w..(y + 1) * w];

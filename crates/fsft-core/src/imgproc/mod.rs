@@ -12,6 +12,7 @@ pub mod normalize;
 pub mod percentile;
 pub mod scharr;
 pub mod skeleton;
+pub mod threshold;
 
 pub use box_filter::box_mean;
 pub use canny::{CannyScratch, canny, canny_from_gradients};
@@ -23,6 +24,41 @@ pub use normalize::min_max_normalize;
 pub use percentile::percentile;
 pub use scharr::{gradient_magnitude, scharr};
 pub use skeleton::{SkeletonScratch, skeletonize};
+pub use threshold::threshold;
+
+/// Runs a horizontal window filter of radius `r` over the rows of `src` (`w` wide) into `dst`.
+/// Inside a row, the output run starts at `init` and `tap(k, out_run, in_run)` folds tap `k` in
+/// over the whole run at once (which vectorises); the `r` pixels at each end, where the window
+/// leaves the row, come from `border(row, x)`.
+pub(crate) fn filter_rows(
+    src: &[f32],
+    dst: &mut [f32],
+    w: usize,
+    r: usize,
+    init: f32,
+    tap: impl Fn(usize, &mut [f32], &[f32]),
+    border: impl Fn(&[f32], usize) -> f32,
+) {
+    if w == 0 {
+        return;
+    }
+    for (line, out) in src.chunks_exact(w).zip(dst.chunks_exact_mut(w)) {
+        if w > 2 * r {
+            let inner = &mut out[r..w - r];
+            inner.fill(init);
+            for k in 0..=2 * r {
+                tap(k, inner, &line[k..k + w - 2 * r]);
+            }
+            for x in (0..r).chain(w - r..w) {
+                out[x] = border(line, x);
+            }
+        } else {
+            for (x, o) in out.iter_mut().enumerate() {
+                *o = border(line, x);
+            }
+        }
+    }
+}
 
 /// Reflect-101 index into `0..n` (`gfedcb|abcdefgh|gfedcba`, OpenCV's `BORDER_DEFAULT`),
 /// periodic with period `2n − 2` so any offset maps inside; `n == 1` maps everything to 0.

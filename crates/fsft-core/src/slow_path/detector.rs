@@ -31,7 +31,7 @@ use crate::image::Image;
 use crate::imgproc::{
     CannyScratch, Component, ComponentScratch, GaussianScratch, SkeletonScratch, box_mean,
     canny_from_gradients, close, connected_components, gaussian_blur, gradient_magnitude,
-    max_filter, min_max_normalize, open, percentile, scharr, skeletonize,
+    max_filter, min_max_normalize, open, percentile, scharr, skeletonize, threshold,
 };
 use crate::slow_path::history::EventHistory;
 
@@ -299,14 +299,8 @@ impl Detector {
         let share = config.score_area_factor * expected_area / (w * h) as f32;
         let quantile = config.score_quantile.max(1.0 - share);
         let q = percentile(self.score.as_slice(), quantile, &mut self.quantile).unwrap_or(0.0);
-        for (m, &s) in self
-            .mask
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.score.as_slice())
-        {
-            *m = if s > q && s > 0.0 { 255 } else { 0 };
-        }
+        // Zero scores (no feature at all) never pass, whatever the quantile.
+        threshold(&self.score, q.max(0.0), &mut self.mask);
         close(&self.mask, &mut self.mask_out, &mut self.mask_tmp);
         open(&self.mask_out, &mut self.mask, &mut self.mask_tmp);
         connected_components(
@@ -503,15 +497,7 @@ impl Detector {
         );
         self.fuse(weights[0], total);
         // Ψ on the skeleton of the binarised time surface.
-        let threshold = config.binarize_threshold;
-        for (m, &s) in self
-            .mask_tmp
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.surface.as_slice())
-        {
-            *m = if s > threshold { 255 } else { 0 };
-        }
+        threshold(&self.surface, config.binarize_threshold, &mut self.mask_tmp);
         skeletonize(&self.mask_tmp, &mut self.mask_out, &mut self.skeleton);
         coherence(&self.mask_out, config.coherence_decay, &mut self.feature);
         self.fuse(weights[1], total);
