@@ -12,6 +12,8 @@
 use fsft_core::{EventBuffer, EventPacket};
 
 use crate::error::{Error, ErrorKind, Result};
+use std::ops::DerefMut;
+
 use crate::source::{EventSource, Trigger};
 
 /// How packets are cut.
@@ -50,9 +52,15 @@ impl PacketSpan {
     }
 }
 
-/// Pulls chunks from a source and hands out packets.
-pub struct Packetizer<'s> {
-    source: &'s mut dyn EventSource,
+/// Pulls chunks from a source and hands out packets. `S` is how it holds the source: borrowed
+/// (`&mut dyn EventSource`) or owned (`Box<dyn EventSource>`, for callers that keep the
+/// packetizer, such as the Python iterator).
+pub struct Packetizer<S>
+where
+    S: DerefMut,
+    S::Target: EventSource,
+{
+    source: S,
     span: PacketSpan,
     staging: EventBuffer,
     triggers: Vec<Trigger>,
@@ -64,12 +72,16 @@ pub struct Packetizer<'s> {
     exhausted: bool,
 }
 
-impl<'s> Packetizer<'s> {
+impl<S> Packetizer<S>
+where
+    S: DerefMut,
+    S::Target: EventSource,
+{
     /// A packetizer over `source`.
     ///
     /// # Errors
     /// A rate that is not positive and finite, or a count of zero.
-    pub fn new(source: &'s mut dyn EventSource, span: PacketSpan) -> Result<Self> {
+    pub fn new(source: S, span: PacketSpan) -> Result<Self> {
         let span = span.validate()?;
         let origin_micros = match span {
             PacketSpan::Rate { start_micros, .. } => start_micros,
@@ -96,8 +108,8 @@ impl<'s> Packetizer<'s> {
 
     /// The source being read.
     #[must_use]
-    pub fn source(&self) -> &dyn EventSource {
-        self.source
+    pub fn source(&self) -> &S::Target {
+        &self.source
     }
 
     /// Reads one more chunk into the staging buffer; false once the source is exhausted.

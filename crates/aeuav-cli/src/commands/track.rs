@@ -122,7 +122,7 @@ impl std::fmt::Display for Corrections {
 /// `--init auto`: reads packets until the detector finds a target, within `--acquire-within`.
 fn acquire(
     args: &TrackArgs,
-    packets: &mut Packetizer<'_>,
+    packets: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
     sensor: SensorGeometry,
     config: &TrackerConfig,
 ) -> anyhow::Result<BoundingBox> {

@@ -1,0 +1,140 @@
+"""pyfsft: the FSFT event-camera UAV tracker and the AE-UAV readers, from a Rust core.
+
+Events travel as numpy arrays. ``read`` and ``iter_packets`` give structured arrays in
+Prophesee's ``EventCD`` layout (``EVENTS_DTYPE``: x ``<u2``, y ``<u2``, p ``<i2``, t ``<i8``,
+16 bytes); ``Tracker.process`` takes four contiguous columns and borrows them without copying.
+``columns`` turns any structured layout in use (tonic, faery, dv-processing, Metavision) into
+those columns.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator, Optional, Tuple
+
+import numpy as np
+
+from ._pyfsft import (
+    EVK4_HD,
+    STATUSES,
+    ConfigError,
+    Estimate,
+    FormatError,
+    PacketReader,
+    PyfsftError,
+    Tracker,
+    TrackerConfig,
+    __version__,
+    canny,
+    read_columns,
+    scharr,
+    skeletonize,
+)
+
+__all__ = [
+    "EVENTS_DTYPE",
+    "EVK4_HD",
+    "STATUSES",
+    "ConfigError",
+    "Estimate",
+    "FormatError",
+    "PyfsftError",
+    "Tracker",
+    "TrackerConfig",
+    "__version__",
+    "canny",
+    "columns",
+    "iter_packets",
+    "read",
+    "scharr",
+    "skeletonize",
+    "track",
+]
+
+#: Prophesee's ``EventCD`` record: 16 bytes, little-endian.
+EVENTS_DTYPE = np.dtype(
+    {
+        "names": ["x", "y", "p", "t"],
+        "formats": ["<u2", "<u2", "<i2", "<i8"],
+        "offsets": [0, 2, 4, 8],
+        "itemsize": 16,
+    }
+)
+
+# Field names each column goes by in the layouts in use.
+_ALIASES = {
+    "x": ("x",),
+    "y": ("y",),
+    "t": ("t", "timestamp", "ts"),
+    "p": ("p", "on", "polarity", "pol"),
+}
+
+
+def _structured(x: np.ndarray, y: np.ndarray, t: np.ndarray, p: np.ndarray) -> np.ndarray:
+    events = np.empty(len(x), dtype=EVENTS_DTYPE)
+    events["x"], events["y"], events["t"], events["p"] = x, y, t, p
+    return events
+
+
+def read(
+    path,
+    *,
+    format: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+    topic: Optional[str] = None,
+) -> np.ndarray:
+    """Every event of ``path`` (EVT 3.0, EVT 2.0, DAT, MCAP, AEDAT 4, CSV, NPY) as an
+    ``EVENTS_DTYPE`` array. Raises ``FormatError`` for unknown, truncated or corrupt files."""
+    (x, y, t, p), _ = read_columns(str(path), format=format, geometry=geometry, topic=topic)
+    return _structured(x, y, t, p)
+
+
+def iter_packets(
+    path,
+    *,
+    hz: Optional[float] = None,
+    n_events: Optional[int] = None,
+    format: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+    topic: Optional[str] = None,
+) -> Iterator[Tuple[np.ndarray, int, int]]:
+    """Packets of ``path`` at ``hz`` (default 120) or of ``n_events`` events, read as needed
+    (constant memory): yields ``(events, start_us, end_us)`` with ``EVENTS_DTYPE`` events."""
+    reader = PacketReader(
+        str(path), hz=hz, n_events=n_events, format=format, geometry=geometry, topic=topic
+    )
+    for (x, y, t, p), start, end in reader:
+        yield _structured(x, y, t, p), start, end
+
+
+def columns(events: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contiguous ``x, y`` (``uint16``), ``t`` (``int64`` µs) and ``p`` (``uint8``, 1 for ON)
+    of a structured event array in any layout in use (field names ``t``/``timestamp``,
+    ``p``/``on``/``polarity``; polarity 0/1, -1/+1 or bool). Copies: the fields of a
+    structured array are interleaved."""
+    names = events.dtype.names or ()
+
+    def field(key: str) -> np.ndarray:
+        for name in _ALIASES[key]:
+            if name in names:
+                return events[name]
+        raise ValueError(f"events have no {key!r} field (fields: {', '.join(names) or 'none'})")
+
+    x = np.ascontiguousarray(field("x"), dtype=np.uint16)
+    y = np.ascontiguousarray(field("y"), dtype=np.uint16)
+    t = np.ascontiguousarray(field("t"), dtype=np.int64)
+    p = np.ascontiguousarray(field("p") > 0, dtype=np.uint8)
+    return x, y, t, p
+
+
+def track(
+    events: np.ndarray,
+    init_box: Tuple[float, float, float, float],
+    *,
+    hz: float = 120.0,
+    config: Optional[TrackerConfig] = None,
+    sensor: Tuple[int, int] = EVK4_HD,
+):
+    """Tracks a structured event array from ``init_box`` in packets at ``hz``: returns an
+    ``(n, 6)`` array of ``t_us, cx, cy, w, h, confidence`` and the statuses."""
+    tracker = Tracker(config, sensor=sensor, init_box=init_box)
+    return tracker.track(*columns(events), hz=hz)

@@ -1,0 +1,119 @@
+from typing import Iterator, List, Optional, Tuple, final
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import TypeAlias
+
+_Columns: TypeAlias = Tuple[
+    npt.NDArray[np.uint16],
+    npt.NDArray[np.uint16],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.uint8],
+]
+
+__all__ = [
+    "__version__",
+    "EVK4_HD",
+    "STATUSES",
+    "PyfsftError",
+    "FormatError",
+    "ConfigError",
+    "TrackerConfig",
+    "Estimate",
+    "Tracker",
+    "PacketReader",
+    "read_columns",
+    "scharr",
+    "canny",
+    "skeletonize",
+]
+__version__: str
+EVK4_HD: Tuple[int, int]
+STATUSES: List[str]
+
+class PyfsftError(Exception): ...
+class FormatError(PyfsftError): ...
+class ConfigError(PyfsftError): ...
+
+@final
+class TrackerConfig:
+    def __new__(cls, variant: str = "full") -> "TrackerConfig": ...
+    @staticmethod
+    def from_dict(values: dict) -> "TrackerConfig": ...
+    @staticmethod
+    def from_json(text: str) -> "TrackerConfig": ...
+    @staticmethod
+    def from_toml(text: str) -> "TrackerConfig": ...
+    def to_dict(self) -> dict: ...
+    def to_toml(self) -> str: ...
+
+@final
+class Estimate:
+    @property
+    def t_us(self) -> int: ...
+    @property
+    def box(self) -> Tuple[float, float, float, float]: ...
+    @property
+    def velocity(self) -> Tuple[float, float]: ...
+    @property
+    def confidence(self) -> float: ...
+    @property
+    def status(self) -> str: ...
+
+@final
+class Tracker:
+    def __new__(
+        cls,
+        config: Optional[TrackerConfig] = None,
+        *,
+        sensor: Tuple[int, int] = ...,
+        init_box: Tuple[float, float, float, float],
+    ) -> "Tracker": ...
+    def process(
+        self,
+        x: npt.NDArray[np.uint16],
+        y: npt.NDArray[np.uint16],
+        t: npt.NDArray[np.int64],
+        p: npt.ArrayLike,
+        *,
+        start_us: Optional[int] = None,
+        end_us: Optional[int] = None,
+    ) -> Estimate: ...
+    def track(
+        self,
+        x: npt.NDArray[np.uint16],
+        y: npt.NDArray[np.uint16],
+        t: npt.NDArray[np.int64],
+        p: npt.ArrayLike,
+        *,
+        hz: float = 120.0,
+    ) -> Tuple[npt.NDArray[np.float64], List[str]]: ...
+    def reset(self, init_box: Tuple[float, float, float, float]) -> None: ...
+    @property
+    def config(self) -> TrackerConfig: ...
+
+@final
+class PacketReader:
+    def __new__(
+        cls,
+        path: str,
+        *,
+        hz: Optional[float] = None,
+        n_events: Optional[int] = None,
+        format: Optional[str] = None,
+        geometry: Optional[Tuple[int, int]] = None,
+        topic: Optional[str] = None,
+    ) -> "PacketReader": ...
+    def __iter__(self) -> Iterator[Tuple[_Columns, int, int]]: ...
+    def __next__(self) -> Tuple[_Columns, int, int]: ...
+
+def read_columns(
+    path: str,
+    *,
+    format: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+    topic: Optional[str] = None,
+) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def scharr(image: npt.NDArray[np.float32]) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+def canny(image: npt.NDArray[np.float32], low: float, high: float) -> npt.NDArray[np.uint8]: ...
+def skeletonize(mask: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]: ...
