@@ -24,7 +24,7 @@ use numpy::{
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 /// A numpy column as Python receives it.
 type Column<'py, T> = Bound<'py, PyArray1<T>>;
@@ -194,6 +194,8 @@ struct PyTracker {
     inner: fsft_core::Tracker,
     /// Polarity converted to `uint8` when the caller's is another type (reused).
     polarity: Vec<u8>,
+    /// Time spent inside `fsft_core::Tracker::process`, s (for the overhead bench).
+    core_seconds: f64,
 }
 
 /// Borrows a 1-D contiguous array, or says which argument is wrong and why.
@@ -282,6 +284,7 @@ impl PyTracker {
         Ok(Self {
             inner,
             polarity: Vec::new(),
+            core_seconds: 0.0,
         })
     }
 
@@ -317,28 +320,51 @@ impl PyTracker {
         let end = end_us
             .or_else(|| ts.last().map(|&t| t + 1))
             .ok_or_else(|| value_error("an empty packet needs start_us and end_us"))?;
-        let tracker = &mut self.inner;
+        let (tracker, core) = (&mut self.inner, &mut self.core_seconds);
         with_polarity(p, &mut self.polarity, xs.len(), |ps| {
             let packet = EventPacket::new(xs, ys, ts, ps, start, end).map_err(value_error)?;
-            Ok(tracker.process(&packet).into())
+            let clock = std::time::Instant::now();
+            let estimate = tracker.process(&packet);
+            *core += clock.elapsed().as_secs_f64();
+            Ok(estimate.into())
         })
     }
 
-    /// Tracks a whole recording cut into packets at `hz`; returns an `(n, 6)` float64 array of
-    /// `t_us, cx, cy, w, h, confidence` and the list of statuses. Releases the GIL.
-    #[pyo3(signature = (x, y, t, p, *, hz = 120.0))]
+    /// Tracks a whole recording cut into packets at `hz`: `track(x, y, t, p)` on four columns
+    /// (borrowed), or `track(events)` on one structured array in any layout `pyfsft.columns`
+    /// reads (copied once into columns). Returns an `(n, 6)` float64 array of `t_us, cx, cy, w,
+    /// h, confidence` and the list of statuses. Releases the GIL while tracking.
+    #[pyo3(signature = (*events, hz = 120.0))]
     fn track<'py>(
         &mut self,
         py: Python<'py>,
-        x: PyReadonlyArray1<'py, u16>,
-        y: PyReadonlyArray1<'py, u16>,
-        t: PyReadonlyArray1<'py, i64>,
-        p: &Bound<'py, PyAny>,
+        events: &Bound<'py, PyTuple>,
         hz: f64,
     ) -> PyResult<(Plane<'py, f64>, Vec<&'static str>)> {
         if !(hz.is_finite() && hz > 0.0) {
             return Err(value_error(format!("hz must be positive, not {hz}")));
         }
+        let columns = match events.len() {
+            4 => events.clone(),
+            1 => py
+                .import("pyfsft")?
+                .call_method1("columns", (events.get_item(0)?,))?
+                .cast_into::<PyTuple>()?,
+            n => {
+                return Err(value_error(format!(
+                    "track takes x, y, t, p or one structured array, not {n} arguments"
+                )));
+            }
+        };
+        let array = |k: usize, name: &str| -> PyResult<Bound<'py, PyAny>> {
+            columns
+                .get_item(k)
+                .map_err(|_| value_error(format!("missing {name}")))
+        };
+        let x: PyReadonlyArray1<'py, u16> = array(0, "x")?.extract()?;
+        let y: PyReadonlyArray1<'py, u16> = array(1, "y")?.extract()?;
+        let t: PyReadonlyArray1<'py, i64> = array(2, "t")?.extract()?;
+        let p = array(3, "p")?;
         let (xs, ys, ts) = (
             contiguous(&x, "x")?,
             contiguous(&y, "y")?,
@@ -348,13 +374,20 @@ impl PyTracker {
             return Err(value_error("x, y and t differ in length"));
         }
         let tracker = &mut self.inner;
-        let (rows, statuses) = with_polarity(p, &mut self.polarity, xs.len(), |ps| {
+        let (rows, statuses) = with_polarity(&p, &mut self.polarity, xs.len(), |ps| {
             let (rows, statuses) = py.detach(|| track_all(tracker, xs, ys, ts, ps, hz));
             Ok((rows?, statuses))
         })?;
         let n = rows.len() / 6;
         let array = PyArray1::from_vec(py, rows).reshape([n, 6])?;
         Ok((array, statuses))
+    }
+
+    /// Seconds spent inside the Rust tracker's `process` by this object's `process` calls: the
+    /// rest of a call's wall time is the Python-side overhead.
+    #[getter]
+    fn core_seconds(&self) -> f64 {
+        self.core_seconds
     }
 
     /// Starts again at `init_box`, reusing every buffer.

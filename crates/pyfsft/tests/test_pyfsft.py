@@ -107,6 +107,8 @@ def test_process_per_packet_agrees_with_track(scene):
     x, y, t, p = pyfsft.columns(events)
     init = first_keyframe(scene)
     whole, _ = pyfsft.Tracker(init_box=init).track(x, y, t, p, hz=120)
+    structured, _ = pyfsft.Tracker(init_box=init).track(events, hz=120)
+    np.testing.assert_array_equal(whole, structured)
     tracker = pyfsft.Tracker(init_box=init)
     for k, (packet, start, end) in enumerate(pyfsft.iter_packets(scene, hz=120)):
         px, py_, pt, pp = pyfsft.columns(packet)
@@ -150,6 +152,8 @@ def test_wrong_arrays_are_clear_errors():
         tracker.process(empty, empty, np.empty(0, dtype=np.int64), np.empty(0, dtype=np.uint8))
     with pytest.raises(ValueError, match="integers or bools"):
         tracker.process(x, x, t, p.astype(np.float64))
+    with pytest.raises(ValueError, match="structured array"):
+        tracker.track(x, x)
     # Other polarity conventions are accepted: -1/+1 and bool.
     tracker.process(x, x, t, np.where(p > 0, 1, -1).astype(np.int16))
     tracker.process(x, x, t, p.astype(bool))

@@ -137,4 +137,4 @@ def track(
     """Tracks a structured event array from ``init_box`` in packets at ``hz``: returns an
     ``(n, 6)`` array of ``t_us, cx, cy, w, h, confidence`` and the statuses."""
     tracker = Tracker(config, sensor=sensor, init_box=init_box)
-    return tracker.track(*columns(events), hz=hz)
+    return tracker.track(events, hz=hz)

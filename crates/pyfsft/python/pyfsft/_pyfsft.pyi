@@ -80,15 +80,11 @@ class Tracker:
         end_us: Optional[int] = None,
     ) -> Estimate: ...
     def track(
-        self,
-        x: npt.NDArray[np.uint16],
-        y: npt.NDArray[np.uint16],
-        t: npt.NDArray[np.int64],
-        p: npt.ArrayLike,
-        *,
-        hz: float = 120.0,
+        self, *events: npt.ArrayLike, hz: float = 120.0
     ) -> Tuple[npt.NDArray[np.float64], List[str]]: ...
     def reset(self, init_box: Tuple[float, float, float, float]) -> None: ...
+    @property
+    def core_seconds(self) -> float: ...
     @property
     def config(self) -> TrackerConfig: ...
 
