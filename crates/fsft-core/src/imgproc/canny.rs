@@ -77,10 +77,6 @@ pub fn canny(
         input.same_size(edges) && input.same_size(&scratch.magnitude),
         "canny: image sizes differ"
     );
-    assert!(
-        low <= high,
-        "canny: thresholds reversed or NaN ({low} > {high})"
-    );
     scharr(input, &mut scratch.dx, &mut scratch.dy);
     gradient_magnitude(&scratch.dx, &scratch.dy, &mut scratch.magnitude);
     let CannyScratch {
@@ -111,14 +107,6 @@ pub fn canny_from_gradients(
         dx.same_size(dy) && dx.same_size(magnitude) && dx.same_size(edges),
         "canny: image sizes differ"
     );
-    assert!(
-        low <= high,
-        "canny: thresholds reversed or NaN ({low} > {high})"
-    );
-    assert!(
-        scratch.stack.capacity() >= dx.as_slice().len(),
-        "canny: scratch too small"
-    );
     suppress_and_link(dx, dy, magnitude, low, high, edges, &mut scratch.stack);
 }
 
@@ -132,6 +120,14 @@ fn suppress_and_link(
     edges: &mut Image<u8>,
     stack: &mut Vec<usize>,
 ) {
+    assert!(
+        low <= high,
+        "canny: thresholds reversed or NaN ({low} > {high})"
+    );
+    assert!(
+        stack.capacity() >= dx.as_slice().len(),
+        "canny: scratch too small"
+    );
     let (w, h) = (dx.width(), dx.height());
     edges.fill(0);
     let mag = magnitude.as_slice();
