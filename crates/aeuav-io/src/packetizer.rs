@@ -132,11 +132,6 @@ where
         Ok(more)
     }
 
-    fn window(k: u64, hz: f64, origin: i64) -> (i64, i64) {
-        let at = |k: u64| origin + (k as f64 * 1e6 / hz).floor() as i64;
-        (at(k), at(k + 1))
-    }
-
     /// The next packet, or `None` at the end of the stream.
     ///
     /// # Errors
@@ -168,7 +163,7 @@ where
                     }
                 }
                 let origin = self.origin_micros.unwrap_or_default();
-                let (start, end) = Self::window(self.index, hz, origin);
+                let (start, end) = fsft_core::packet::rate_window(origin, hz, self.index);
                 // Make sure the staging buffer reaches past the window end (or the stream ends).
                 while self
                     .staging

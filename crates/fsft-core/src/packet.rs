@@ -318,16 +318,35 @@ impl EventBuffer {
     }
 }
 
+/// Window `k` of packets at `hz` from `origin_micros`: `[origin + ⌊k·10⁶/hz⌋, origin +
+/// ⌊(k+1)·10⁶/hz⌋)`. The one definition of rate packets: [`RatePackets`] and `aeuav-io`'s
+/// packetizer both cut with it, so a recording cut in memory and one cut while streaming give
+/// the same packets.
+#[must_use]
+pub fn rate_window(origin_micros: i64, hz: f64, k: u64) -> (i64, i64) {
+    let at = |k: u64| origin_micros + (k as f64 * 1e6 / hz).floor() as i64;
+    (at(k), at(k + 1))
+}
+
 impl EventBuffer {
     /// The events cut into windows of `1/hz` seconds from `start_micros` until `end_micros`
-    /// (exclusive): window `k` is `[start + ⌊k·10⁶/hz⌋, start + ⌊(k+1)·10⁶/hz⌋)`, the boundaries
-    /// `aeuav-io`'s packetizer uses. Events must be in time order; windows with no events are
-    /// yielded too. Nothing allocates.
+    /// (exclusive), as [`EventPacket::packets_at_rate`] does.
     #[must_use]
     pub fn packets_at_rate(&self, hz: f64, start_micros: i64, end_micros: i64) -> RatePackets<'_> {
+        self.packet(0..self.len(), start_micros, end_micros)
+            .packets_at_rate(hz, start_micros, end_micros)
+    }
+}
+
+impl<'a> EventPacket<'a> {
+    /// This packet's events cut into windows of `1/hz` seconds from `start_micros` until
+    /// `end_micros` (exclusive), window `k` being [`rate_window`]`(start_micros, hz, k)`.
+    /// Events must be in time order; windows with no events are yielded too. Nothing allocates.
+    #[must_use]
+    pub fn packets_at_rate(&self, hz: f64, start_micros: i64, end_micros: i64) -> RatePackets<'a> {
         RatePackets {
-            events: self,
-            period_micros: 1e6 / hz,
+            events: *self,
+            hz,
             start_micros,
             end_micros,
             k: 0,
@@ -336,11 +355,11 @@ impl EventBuffer {
     }
 }
 
-/// Iterator of [`EventBuffer::packets_at_rate`].
+/// Iterator of [`EventPacket::packets_at_rate`].
 #[derive(Clone, Debug)]
 pub struct RatePackets<'a> {
-    events: &'a EventBuffer,
-    period_micros: f64,
+    events: EventPacket<'a>,
+    hz: f64,
     start_micros: i64,
     end_micros: i64,
     k: u64,
@@ -351,14 +370,25 @@ impl<'a> Iterator for RatePackets<'a> {
     type Item = EventPacket<'a>;
 
     fn next(&mut self) -> Option<EventPacket<'a>> {
-        let t0 = self.start_micros + (self.k as f64 * self.period_micros) as i64;
-        if t0 >= self.end_micros || !self.period_micros.is_finite() || self.period_micros <= 0.0 {
+        if !(self.hz.is_finite() && self.hz > 0.0) {
             return None;
         }
-        let t1 = self.start_micros + ((self.k + 1) as f64 * self.period_micros) as i64;
-        let rest = &self.events.timestamp_micros[self.next..];
-        let end = self.next + rest.iter().position(|&t| t >= t1).unwrap_or(rest.len());
-        let packet = self.events.packet(self.next..end, t0, t1.max(t0));
+        let (t0, t1) = rate_window(self.start_micros, self.hz, self.k);
+        if t0 >= self.end_micros {
+            return None;
+        }
+        let e = &self.events;
+        let rest = &e.timestamp_micros[self.next..];
+        let end = self.next + rest.partition_point(|&t| t < t1);
+        let range = self.next..end;
+        let packet = EventPacket {
+            x: &e.x[range.clone()],
+            y: &e.y[range.clone()],
+            timestamp_micros: &e.timestamp_micros[range.clone()],
+            polarity: &e.polarity[range],
+            start_micros: t0,
+            end_micros: t1.max(t0),
+        };
         self.next = end;
         self.k += 1;
         Some(packet)

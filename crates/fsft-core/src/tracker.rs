@@ -258,12 +258,7 @@ impl Tracker {
         };
         Estimate {
             timestamp_micros,
-            bbox: BoundingBox {
-                cx: self.position.0,
-                cy: self.position.1,
-                w: self.box_size.0,
-                h: self.box_size.1,
-            },
+            bbox: self.current_box(),
             velocity_px_per_sec: v,
             confidence,
             status,

@@ -419,28 +419,13 @@ fn track_all(
     let (Some(&t0), Some(&t1)) = (ts.first(), ts.last()) else {
         return (Ok(Vec::new()), Vec::new());
     };
+    let all = match EventPacket::new(xs, ys, ts, ps, t0, t1 + 1) {
+        Ok(p) => p,
+        Err(e) => return (Err(value_error(e)), Vec::new()),
+    };
     let mut rows = Vec::new();
     let mut statuses = Vec::new();
-    let mut k = 0u64;
-    let mut lo = 0usize;
-    loop {
-        let at = |k: u64| t0 + (k as f64 * 1e6 / hz).floor() as i64;
-        let (start, end) = (at(k), at(k + 1));
-        if start > t1 {
-            break;
-        }
-        let hi = lo + ts[lo..].partition_point(|&t| t < end);
-        let packet = match EventPacket::new(
-            &xs[lo..hi],
-            &ys[lo..hi],
-            &ts[lo..hi],
-            &ps[lo..hi],
-            start,
-            end,
-        ) {
-            Ok(p) => p,
-            Err(e) => return (Err(value_error(e)), statuses),
-        };
+    for packet in all.packets_at_rate(hz, t0, t1 + 1) {
         let e = tracker.process(&packet);
         let b = e.bbox;
         rows.extend([
@@ -452,8 +437,6 @@ fn track_all(
             f64::from(e.confidence),
         ]);
         statuses.push(e.status.name());
-        lo = hi;
-        k += 1;
     }
     (Ok(rows), statuses)
 }
