@@ -3,6 +3,7 @@
 // Helpers outside #[test] functions unwrap too: a failing fixture should fail the test.
 #![allow(clippy::unwrap_used)]
 
+mod annotate;
 mod bad_input;
 mod real_data;
 mod round_trip;

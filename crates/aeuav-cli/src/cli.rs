@@ -25,9 +25,70 @@ pub enum Command {
     Demo(DemoArgs),
     /// Track a target through an event file: packetize, run FSFT, write one row per packet.
     Track(TrackArgs),
+    /// Fit the continuous-time B-spline ground truth to sparse keyframe boxes: frame-level truth
+    /// at any rate, per-event labels of a recording, comparison with dense truth.
+    Annotate(AnnotateArgs),
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
     Sim(SimArgs),
+}
+
+/// Arguments of `annotate`.
+#[derive(Debug, Args)]
+pub struct AnnotateArgs {
+    /// Keyframes: CSV `t_us,cx,cy,w,h` (or `t_us,x,y,w,h` corner boxes, by header; optional
+    /// `weight` column), or an AE-UAV `<record>.txt` (frame indices at `--fps`).
+    pub keyframes: PathBuf,
+    /// Keyframe file layout; by default `.txt` is the AE-UAV layout and anything else CSV.
+    #[arg(long, value_name = "csv|aeuav")]
+    pub keyframe_format: Option<String>,
+    /// A headerless CSV holds top-left corner boxes `t_us,x,y,w,h`, not centres.
+    #[arg(long)]
+    pub corner: bool,
+    /// AE-UAV layout: the column order (not published; this default is an assumption).
+    #[arg(long, value_name = "LIST", default_value = "frame,x,y,w,h")]
+    pub columns: String,
+    /// AE-UAV layout: annotation frame rate, frames/s.
+    #[arg(long, default_value_t = 15.0)]
+    pub fps: f64,
+    /// AE-UAV layout: time of frame 0 on the event clock, µs.
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    pub origin_us: i64,
+    /// Curvature penalty λ, s³ (time in seconds, as AE-UAV).
+    #[arg(long, default_value_t = aeuav_annotate::DEFAULT_LAMBDA)]
+    pub lambda: f64,
+    /// Breakpoints: `keyframes` (one at every keyframe), `not-a-knot`, or a spacing in seconds.
+    #[arg(long, value_name = "keyframes|not-a-knot|SECONDS", default_value = "keyframes")]
+    pub knots: String,
+    /// Trajectory: `bspline` (the paper's), or `linear` (EV-UAV's piecewise-constant extension).
+    #[arg(long, value_name = "bspline|linear", default_value = "bspline")]
+    pub method: String,
+    /// Hold the end boxes outside the keyframe span instead of refusing those times (events
+    /// there are then labelled against the held box, not 0).
+    #[arg(long)]
+    pub clamp: bool,
+    /// Write frame-level ground truth at this rate, Hz (to `-o`, or stdout).
+    #[arg(long, value_name = "HZ")]
+    pub frames: Option<f64>,
+    /// Where the frame-level ground truth goes (CSV `t_us,cx,cy,w,h`).
+    #[arg(short, long, value_name = "CSV", requires = "frames")]
+    pub output: Option<PathBuf>,
+    /// Label every event of this recording (needs `--labels`).
+    #[arg(long, value_name = "FILE", requires = "labels")]
+    pub events: Option<PathBuf>,
+    /// Where the per-event labels go: `.npy` of `u8`, 1 on the target.
+    #[arg(long, value_name = "NPY", requires = "events")]
+    pub labels: Option<PathBuf>,
+    /// Dense truth CSV `t_us,cx,cy,w,h` (a synthetic scene's `.gt.csv`): report the mean IoU of
+    /// the B-spline and of the piecewise-constant baseline against it.
+    #[arg(long, value_name = "CSV")]
+    pub truth: Option<PathBuf>,
+    /// Rates of the truth comparison, Hz.
+    #[arg(long, value_name = "HZ,..", default_value = "30,200", value_delimiter = ',')]
+    pub compare_hz: Vec<f64>,
+    /// How to read `--events`.
+    #[command(flatten)]
+    pub input: InputArgs,
 }
 
 /// Arguments of `track`.

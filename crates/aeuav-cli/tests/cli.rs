@@ -212,3 +212,80 @@ fn init_auto_finds_the_target_of_a_sky_scene_or_says_why_not() {
         "{err}"
     );
 }
+
+/// The body of a `.npy` of `u8` (the header's length is in bytes 8..10 of a version-1 file).
+fn npy_u8(path: &std::path::Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let header = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    let dict = String::from_utf8_lossy(&bytes[10..10 + header]).to_string();
+    assert!(dict.contains("'|u1'"), "{dict}");
+    bytes[10 + header..].to_vec()
+}
+
+#[test]
+fn annotate_writes_frames_and_one_label_per_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("scene.raw").display().to_string();
+    let out = cli(&["sim", "--duration", "0.5", "--seed", "5", "-o", &raw]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
+    let truth = dir.path().join("scene.gt.csv").display().to_string();
+    let (gt, labels) = (dir.path().join("gt120.csv"), dir.path().join("labels.npy"));
+    let out = cli(&[
+        "annotate",
+        &keyframes,
+        "--events",
+        &raw,
+        "--labels",
+        &labels.display().to_string(),
+        "--frames",
+        "120",
+        "-o",
+        &gt.display().to_string(),
+        "--truth",
+        &truth,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let text = std::fs::read_to_string(&gt).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows[0], "t_us,cx,cy,w,h");
+    // 0.5 s of keyframes at 15 fps span 0..466 667 µs: frames at ⌊k·10⁶/120⌋ up to there.
+    assert_eq!(rows.len() - 1, 57, "{}", rows[rows.len() - 1]);
+    assert!(rows[1].starts_with("0,"), "{}", rows[1]);
+    let info = cli(&["info", "--json", &raw]);
+    let report: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let labels = npy_u8(&labels);
+    assert_eq!(serde_json::json!(labels.len()), report["events"]);
+    let on_target = labels.iter().filter(|&&l| l == 1).count();
+    assert!(labels.iter().all(|&l| l <= 1) && on_target > 0, "{on_target}");
+    assert!(stderr.contains(&format!("{on_target} on the target")), "{stderr}");
+    assert!(stderr.contains("mean IoU") && stderr.contains("at 200 Hz"), "{stderr}");
+}
+
+#[test]
+fn annotate_names_the_bad_keyframe() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("k.csv");
+    let run = |text: &str, extra: &[&str]| {
+        std::fs::write(&path, text).unwrap();
+        let mut args = vec!["annotate", path.to_str().unwrap(), "--frames", "30"];
+        args.extend_from_slice(extra);
+        let out = cli(&args);
+        assert!(!out.status.success(), "accepted {text:?}");
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let rows = "t_us,cx,cy,w,h\n0,1,1,4,4\n66667,2,1,4,4\n133333,3,1,4,4\n";
+    assert!(run(rows, &[]).contains("3 keyframes"));
+    let unsorted = format!("{rows}100000,4,1,4,4\n");
+    assert!(run(&unsorted, &[]).contains("keyframe 3 at 100000 µs is not after keyframe 2"));
+    let nan = format!("{rows}200000,NaN,1,4,4\n");
+    assert!(run(&nan, &[]).contains("keyframe 3: cx is NaN"));
+    let text = format!("{rows}200000,x,1,4,4\n");
+    assert!(run(&text, &[]).contains("k.csv:5"));
+    let good = format!("{rows}200000,4,1,4,4\n");
+    assert!(run(&good, &["--lambda=-1"]).contains("lambda"));
+    assert!(run(&good, &["--lambda", "0"]).contains("not-a-knot"));
+    assert!(run(&good, &["--knots", "often"]).contains("--knots"));
+}

@@ -1,5 +1,6 @@
 //! One module per command; each exposes `run`.
 
+mod annotate;
 mod convert;
 mod demo;
 mod info;
@@ -14,6 +15,7 @@ use crate::cli::{Cli, Command, InputArgs};
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Info(args) => info::run(args),
+        Command::Annotate(args) => annotate::run(args),
         Command::Convert(args) => convert::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Sim(args) => sim::run(args),
