@@ -4,8 +4,8 @@
 
 use aeuav_annotate::frames::{DenseTruth, mean_iou};
 use aeuav_annotate::{FitOptions, Keyframe, Labeller, PiecewiseConstant, Trajectory, fit};
-use aeuav_sim::render::noisy_keyframes;
 use aeuav_sim::output::{ANNOTATOR_NOISE, KEYFRAME_HZ};
+use aeuav_sim::render::noisy_keyframes;
 use aeuav_sim::{Scenario, SceneConfig, SceneRenderer};
 use fsft_core::{BoundingBox, EventBuffer};
 
@@ -57,7 +57,10 @@ fn spline_truth_beats_the_piecewise_constant_baseline() {
         for hz in [30.0, 200.0] {
             let (ours, frames) = mean_iou(&spline, &truth, hz).unwrap().unwrap();
             let (theirs, _) = mean_iou(&baseline, &truth, hz).unwrap().unwrap();
-            assert!(frames >= (4.0 * hz) as usize, "{kind:?} at {hz} Hz: {frames} frames");
+            assert!(
+                frames >= (4.0 * hz) as usize,
+                "{kind:?} at {hz} Hz: {frames} frames"
+            );
             assert!(
                 ours > theirs && ours > 0.8,
                 "{kind:?} at {hz} Hz: B-spline mean IoU {ours:.4}, piecewise-constant {theirs:.4}"
@@ -87,7 +90,12 @@ fn spline_labels_agree_with_the_exact_labels_better_than_the_baseline() {
     }
     let score = |trajectory: &dyn Trajectory| {
         let mut labels = vec![0u8; events.len()];
-        Labeller::new(trajectory).label(&events.x, &events.y, &events.timestamp_micros, &mut labels);
+        Labeller::new(trajectory).label(
+            &events.x,
+            &events.y,
+            &events.timestamp_micros,
+            &mut labels,
+        );
         let (mut tp, mut fp, mut fneg) = (0u32, 0u32, 0u32);
         for (&l, &e) in labels.iter().zip(&exact) {
             match (l, e) {

@@ -38,7 +38,11 @@ impl SymmetricBand {
     /// If `i` or `j` is not below the order.
     #[must_use]
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        assert!(i < self.len() && j < self.len(), "({i}, {j}) outside {}", self.len());
+        assert!(
+            i < self.len() && j < self.len(),
+            "({i}, {j}) outside {}",
+            self.len()
+        );
         let (i, j) = (i.min(j), i.max(j));
         if j - i > HALF_BANDWIDTH {
             0.0
@@ -154,12 +158,19 @@ mod tests {
         }
         let rhs: Vec<[f64; 2]> = (0..n).map(|_| [next(), next()]).collect();
         let mut x = rhs.clone();
-        a.cholesky().expect("diagonally dominant").solve_in_place(&mut x);
+        a.cholesky()
+            .expect("diagonally dominant")
+            .solve_in_place(&mut x);
         for c in 0..2 {
             let b = nalgebra::DVector::from_iterator(n, rhs.iter().map(|r| r[c]));
             let want = dense.clone().lu().solve(&b).expect("regular");
             for i in 0..n {
-                assert!((x[i][c] - want[i]).abs() < 1e-12, "{i}: {} vs {}", x[i][c], want[i]);
+                assert!(
+                    (x[i][c] - want[i]).abs() < 1e-12,
+                    "{i}: {} vs {}",
+                    x[i][c],
+                    want[i]
+                );
             }
         }
     }

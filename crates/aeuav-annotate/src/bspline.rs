@@ -117,7 +117,11 @@ impl CubicBasis {
                     d = a[s2][0] * ndu[rk][pk];
                 }
                 let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
-                let j2 = if r as isize - 1 <= pk as isize { k - 1 } else { DEGREE - r };
+                let j2 = if r as isize - 1 <= pk as isize {
+                    k - 1
+                } else {
+                    DEGREE - r
+                };
                 for j in j1..=j2 {
                     let index = (rk + j as isize) as usize;
                     a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][index];
@@ -223,7 +227,10 @@ mod tests {
             let t = 1.3 * f64::from(k) / 260.0;
             let local = b.at(t);
             let sum: f64 = local.values[0].iter().sum();
-            assert!((sum - 1.0).abs() < 1e-14, "partition of unity at {t}: {sum}");
+            assert!(
+                (sum - 1.0).abs() < 1e-14,
+                "partition of unity at {t}: {sum}"
+            );
             for j in 0..b.len() {
                 let want = cox_de_boor(b.knots(), j, DEGREE, t, true);
                 let got = if (local.first..local.first + ORDER).contains(&j) {
@@ -231,7 +238,10 @@ mod tests {
                 } else {
                     0.0
                 };
-                assert!((got - want).abs() < 1e-13, "B_{j}({t}) = {got}, want {want}");
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "B_{j}({t}) = {got}, want {want}"
+                );
             }
         }
     }
@@ -246,8 +256,14 @@ mod tests {
             let h = 1e-5;
             let d1 = (value(t + h, piece, 0) - value(t - h, piece, 0)) / (2.0 * h);
             let d2 = (value(t + h, piece, 1) - value(t - h, piece, 1)) / (2.0 * h);
-            assert!((value(t, piece, 1) - d1).abs() < 1e-5 * (1.0 + d1.abs()), "f' at {t}");
-            assert!((value(t, piece, 2) - d2).abs() < 1e-4 * (1.0 + d2.abs()), "f'' at {t}");
+            assert!(
+                (value(t, piece, 1) - d1).abs() < 1e-5 * (1.0 + d1.abs()),
+                "f' at {t}"
+            );
+            assert!(
+                (value(t, piece, 2) - d2).abs() < 1e-4 * (1.0 + d2.abs()),
+                "f'' at {t}"
+            );
         }
     }
 
@@ -260,7 +276,10 @@ mod tests {
             for d in 0..3 {
                 let left = b.local(u, piece - 1).combine(d, &coefficients);
                 let right = b.local(u, piece).combine(d, &coefficients);
-                assert!((left - right).abs() < 1e-9 * (1.0 + left.abs()), "d{d} at {u}: {left} vs {right}");
+                assert!(
+                    (left - right).abs() < 1e-9 * (1.0 + left.abs()),
+                    "d{d} at {u}: {left} vs {right}"
+                );
             }
         }
     }
@@ -277,7 +296,13 @@ mod tests {
             let h = (w[1] - w[0]) / f64::from(panels);
             for k in 0..=panels {
                 let t = w[0] + h * f64::from(k);
-                let weight = if k == 0 || k == panels { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+                let weight = if k == 0 || k == panels {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 let local = b.local(t, piece);
                 for i in 0..ORDER {
                     for j in 0..ORDER {
@@ -290,7 +315,10 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 let want = numeric[i][j];
-                assert!((omega.get(i, j) - want).abs() < 1e-8 * (1.0 + want.abs()), "Ω[{i}][{j}]");
+                assert!(
+                    (omega.get(i, j) - want).abs() < 1e-8 * (1.0 + want.abs()),
+                    "Ω[{i}][{j}]"
+                );
             }
         }
     }

@@ -158,7 +158,9 @@ mod tests {
     fn noisy(n: usize, seed: u64) -> Vec<Keyframe> {
         let mut state = seed;
         let mut noise = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         (0..n)
@@ -184,7 +186,9 @@ mod tests {
     #[test]
     fn lambda_zero_not_a_knot_reproduces_a_cubic_exactly() {
         let cubic = |s: f64| 3.0 - 2.0 * s + 5.0 * s * s - 1.5 * s * s * s;
-        let times = [0i64, 50_000, 130_000, 200_000, 260_000, 400_000, 410_000, 600_000];
+        let times = [
+            0i64, 50_000, 130_000, 200_000, 260_000, 400_000, 410_000, 600_000,
+        ];
         let keyframes: Vec<Keyframe> = times
             .iter()
             .map(|&t| {
@@ -204,7 +208,10 @@ mod tests {
             assert!((d.value[0] - cubic(s)).abs() < 1e-9, "value at {t}");
             let slope = -2.0 + 10.0 * s - 4.5 * s * s;
             assert!((d.velocity[0] - slope).abs() < 1e-7, "slope at {t}");
-            assert!((d.acceleration[0] - (10.0 - 9.0 * s)).abs() < 1e-6, "curvature at {t}");
+            assert!(
+                (d.acceleration[0] - (10.0 - 9.0 * s)).abs() < 1e-6,
+                "curvature at {t}"
+            );
             assert!((d.value[3] - 7.0).abs() < 1e-9);
         }
     }
@@ -251,7 +258,11 @@ mod tests {
             for (j, point) in trajectory.control_points().iter().enumerate() {
                 for c in 0..4 {
                     let w = want[(j, c)];
-                    assert!((point[c] - w).abs() < 1e-9 * (1.0 + w.abs()), "{knots:?} c[{j}][{c}]: {} vs {w}", point[c]);
+                    assert!(
+                        (point[c] - w).abs() < 1e-9 * (1.0 + w.abs()),
+                        "{knots:?} c[{j}][{c}]: {} vs {w}",
+                        point[c]
+                    );
                 }
             }
         }
@@ -287,7 +298,10 @@ mod tests {
             for delta in [-1e-3, 1e-3] {
                 let mut points = trajectory.control_points().to_vec();
                 points[j][0] += delta;
-                assert!(objective(&points) > best, "moving c[{j}] by {delta} lowered the objective");
+                assert!(
+                    objective(&points) > best,
+                    "moving c[{j}] by {delta} lowered the objective"
+                );
             }
         }
     }
@@ -309,8 +323,15 @@ mod tests {
             let trajectory = fit(&keyframes, &options).expect("well posed");
             let d = trajectory.derivatives_at(200_000).expect("inside");
             // Heavier penalties condition the system worse (λ/h³ against 1): 1e-6 px at λ = 1e3.
-            assert!((d.value[0] - 90.0).abs() < 1e-6 && (d.velocity[0] - 400.0).abs() < 1e-4, "{lambda}: {d:?}");
-            assert!(d.acceleration.iter().all(|a| a.abs() < 1e-5), "{:?}", d.acceleration);
+            assert!(
+                (d.value[0] - 90.0).abs() < 1e-6 && (d.velocity[0] - 400.0).abs() < 1e-4,
+                "{lambda}: {d:?}"
+            );
+            assert!(
+                d.acceleration.iter().all(|a| a.abs() < 1e-5),
+                "{:?}",
+                d.acceleration
+            );
         }
     }
 
@@ -320,11 +341,20 @@ mod tests {
         let trajectory = fit(&keyframes, &FitOptions::default()).expect("well posed");
         for k in &keyframes[1..keyframes.len() - 1] {
             let t = k.timestamp_micros;
-            let left = trajectory.derivatives_at(t - 1).expect("inside").acceleration;
-            let right = trajectory.derivatives_at(t + 1).expect("inside").acceleration;
+            let left = trajectory
+                .derivatives_at(t - 1)
+                .expect("inside")
+                .acceleration;
+            let right = trajectory
+                .derivatives_at(t + 1)
+                .expect("inside")
+                .acceleration;
             for c in 0..4 {
                 // a''' is bounded, so 2 µs apart the curvature differs by a tiny amount only.
-                assert!((left[c] - right[c]).abs() < 1e-2 * (1.0 + left[c].abs()), "a'' jumps at {t}");
+                assert!(
+                    (left[c] - right[c]).abs() < 1e-2 * (1.0 + left[c].abs()),
+                    "a'' jumps at {t}"
+                );
             }
         }
     }
@@ -342,7 +372,10 @@ mod tests {
             lambda: f64::NAN,
             ..FitOptions::default()
         };
-        assert!(matches!(fit(&keyframes, &nan), Err(AnnotateError::BadOption { name: "lambda", .. })));
+        assert!(matches!(
+            fit(&keyframes, &nan),
+            Err(AnnotateError::BadOption { name: "lambda", .. })
+        ));
         let spacing = FitOptions {
             knots: Knots::Spacing { seconds: 1e-6 },
             ..FitOptions::default()
@@ -360,9 +393,15 @@ mod tests {
         let (start, end) = (keyframes[0].timestamp_micros, keyframes[7].timestamp_micros);
         let trajectory = fit(&keyframes, &FitOptions::default()).expect("well posed");
         let error = trajectory.values_at(end + 1).expect_err("refused");
-        assert!(error.to_string().contains("outside the annotated span"), "{error}");
+        assert!(
+            error.to_string().contains("outside the annotated span"),
+            "{error}"
+        );
         let clamped = trajectory.with_extrapolation(Extrapolation::Clamp);
-        assert_eq!(clamped.values_at(start - 10_000).ok(), clamped.values_at(start).ok());
+        assert_eq!(
+            clamped.values_at(start - 10_000).ok(),
+            clamped.values_at(start).ok()
+        );
         let held = clamped.derivatives_at(end + 5).expect("clamped");
         assert_eq!(held.velocity, [0.0; 4]);
     }

@@ -62,7 +62,9 @@ impl DenseTruth {
     /// The truth box at `t_micros`, or `None` outside the rows' span.
     #[must_use]
     pub fn at(&self, t_micros: i64) -> Option<[f64; 4]> {
-        let i = self.rows.partition_point(|r| r.timestamp_micros <= t_micros);
+        let i = self
+            .rows
+            .partition_point(|r| r.timestamp_micros <= t_micros);
         if i == 0 {
             return None;
         }
@@ -71,7 +73,8 @@ impl DenseTruth {
             return Some(a.values());
         }
         let b = self.rows.get(i)?;
-        let s = (t_micros - a.timestamp_micros) as f64 / (b.timestamp_micros - a.timestamp_micros) as f64;
+        let s = (t_micros - a.timestamp_micros) as f64
+            / (b.timestamp_micros - a.timestamp_micros) as f64;
         let (va, vb) = (a.values(), b.values());
         Some(std::array::from_fn(|k| va[k] + s * (vb[k] - va[k])))
     }

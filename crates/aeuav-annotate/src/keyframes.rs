@@ -66,14 +66,25 @@ pub fn validate(keyframes: &[Keyframe], minimum: usize) -> Result<()> {
         });
     }
     for (index, k) in keyframes.iter().enumerate() {
-        for (field, value) in [Field::Cx, Field::Cy, Field::W, Field::H].into_iter().zip(k.values()) {
+        for (field, value) in [Field::Cx, Field::Cy, Field::W, Field::H]
+            .into_iter()
+            .zip(k.values())
+        {
             if !value.is_finite() {
-                return Err(AnnotateError::NotFinite { index, field, value });
+                return Err(AnnotateError::NotFinite {
+                    index,
+                    field,
+                    value,
+                });
             }
         }
         for (field, value) in [(Field::W, k.w), (Field::H, k.h)] {
             if value <= 0.0 {
-                return Err(AnnotateError::BadSize { index, field, value });
+                return Err(AnnotateError::BadSize {
+                    index,
+                    field,
+                    value,
+                });
             }
         }
         if !(k.weight.is_finite() && k.weight > 0.0) {
@@ -339,7 +350,11 @@ impl AeuavLayout {
 }
 
 /// Reads an AE-UAV keyframe `.txt` with `layout`.
-pub fn read_aeuav_txt(input: impl BufRead, path: &Path, layout: &AeuavLayout) -> Result<Vec<Keyframe>> {
+pub fn read_aeuav_txt(
+    input: impl BufRead,
+    path: &Path,
+    layout: &AeuavLayout,
+) -> Result<Vec<Keyframe>> {
     layout.validate()?;
     let position = |c: Column| layout.columns.iter().position(|&k| k == c);
     let mut keyframes = Vec::new();
@@ -401,11 +416,18 @@ mod tests {
 
     #[test]
     fn reads_centre_and_corner_csv_by_header() {
-        let centre = csv("t_us,cx,cy,w,h\n0,10,20,4,6\n# note\n\n66667,11,21,4,6\n", BoxConvention::Corner)
-            .expect("valid");
+        let centre = csv(
+            "t_us,cx,cy,w,h\n0,10,20,4,6\n# note\n\n66667,11,21,4,6\n",
+            BoxConvention::Corner,
+        )
+        .expect("valid");
         assert_eq!(centre.len(), 2);
         assert_eq!(centre[1].values(), [11.0, 21.0, 4.0, 6.0]);
-        let corner = csv("h,w,y,x,t_us,weight\n6,4,17,8,0,2.5\n", BoxConvention::Center).expect("valid");
+        let corner = csv(
+            "h,w,y,x,t_us,weight\n6,4,17,8,0,2.5\n",
+            BoxConvention::Center,
+        )
+        .expect("valid");
         assert_eq!(corner[0].values(), [10.0, 20.0, 4.0, 6.0]);
         assert_eq!(corner[0].weight, 2.5);
         let headerless = csv("0 8 17 4 6\n", BoxConvention::Corner).expect("valid");
@@ -414,8 +436,11 @@ mod tests {
 
     #[test]
     fn csv_errors_name_the_line_and_the_field() {
-        let error = csv("t_us,cx,cy,w,h\n0,1,2,3,4\n5,1,x,3,4\n", BoxConvention::Center)
-            .expect_err("bad number");
+        let error = csv(
+            "t_us,cx,cy,w,h\n0,1,2,3,4\n5,1,x,3,4\n",
+            BoxConvention::Center,
+        )
+        .expect_err("bad number");
         let text = error.to_string();
         assert!(text.contains("k.csv:3") && text.contains("\"x\""), "{text}");
         let error = csv("t_us,cx,w,h\n", BoxConvention::Center).expect_err("no cy");
@@ -450,16 +475,28 @@ mod tests {
         let error = validate(&[good(0), good(1)], 4).expect_err("too few");
         assert!(matches!(error, AnnotateError::TooFewKeyframes { found: 2 }));
         let error = validate(&[good(0), good(2), good(2), good(3)], 4).expect_err("repeated");
-        assert!(error.to_string().contains("keyframe 2 at 2 µs is not after keyframe 1"), "{error}");
+        assert!(
+            error
+                .to_string()
+                .contains("keyframe 2 at 2 µs is not after keyframe 1"),
+            "{error}"
+        );
         let mut nan = good(3);
         nan.cy = f64::NAN;
         let error = validate(&[good(0), good(1), good(2), nan], 4).expect_err("nan");
-        assert!(error.to_string().contains("keyframe 3: cy is NaN"), "{error}");
+        assert!(
+            error.to_string().contains("keyframe 3: cy is NaN"),
+            "{error}"
+        );
         let mut zero = good(3);
         zero.w = 0.0;
         assert!(matches!(
             validate(&[good(0), good(1), good(2), zero], 4),
-            Err(AnnotateError::BadSize { index: 3, field: Field::W, .. })
+            Err(AnnotateError::BadSize {
+                index: 3,
+                field: Field::W,
+                ..
+            })
         ));
     }
 }

@@ -110,7 +110,11 @@ impl<'a, T: Trajectory + ?Sized> Labeller<'a, T> {
     ///
     /// # Panics
     /// If `labels` is not as long as the packet.
-    pub fn label_packet(&self, packet: &fsft_core::EventPacket<'_>, labels: &mut [u8]) -> LabelCounts {
+    pub fn label_packet(
+        &self,
+        packet: &fsft_core::EventPacket<'_>,
+        labels: &mut [u8],
+    ) -> LabelCounts {
         self.label(packet.x(), packet.y(), packet.timestamp_micros(), labels)
     }
 
@@ -174,9 +178,15 @@ impl<'a, T: Trajectory + ?Sized> Labeller<'a, T> {
     fn slab(&self, t: i64) -> Slab {
         let (start, end) = self.trajectory.span_micros();
         let index = (t - start).div_euclid(SLAB_MICROS);
-        let (slab_start, slab_end) = (start + index * SLAB_MICROS, start + (index + 1) * SLAB_MICROS);
+        let (slab_start, slab_end) = (
+            start + index * SLAB_MICROS,
+            start + (index + 1) * SLAB_MICROS,
+        );
         // The times of this slab the trajectory answers for, clamped into the span.
-        let (from, to) = (slab_start.clamp(start, end), (slab_end - 1).clamp(start, end));
+        let (from, to) = (
+            slab_start.clamp(start, end),
+            (slab_end - 1).clamp(start, end),
+        );
         let bounds = self.trajectory.edge_bounds_within(from, to);
         let [l, r, top, bottom] = bounds.outer;
         let outer = [
@@ -212,7 +222,15 @@ mod tests {
             .map(|i| {
                 let t = 1_000_000 + i * 66_667;
                 let s = i as f64 / 15.0;
-                Keyframe::new(t, [60.0 + 40.0 * s + 10.0 * (4.0 * s).sin(), 40.0 + 15.0 * (3.0 * s).cos(), 16.0 + 4.0 * s, 9.0])
+                Keyframe::new(
+                    t,
+                    [
+                        60.0 + 40.0 * s + 10.0 * (4.0 * s).sin(),
+                        40.0 + 15.0 * (3.0 * s).cos(),
+                        16.0 + 4.0 * s,
+                        9.0,
+                    ],
+                )
             })
             .collect()
     }
@@ -220,7 +238,9 @@ mod tests {
     fn events(n: usize) -> (Vec<u16>, Vec<u16>, Vec<i64>) {
         let mut state = 11u64;
         let mut next = move |m: u64| {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
             (state >> 33) % m
         };
         let mut t: Vec<i64> = (0..n).map(|_| 900_000 + next(1_500_000) as i64).collect();
@@ -249,10 +269,19 @@ mod tests {
         let counts = Labeller::new(trajectory).label(&x, &y, &t, &mut labels);
         let want = brute_force(trajectory, &x, &y, &t);
         let wrong = labels.iter().zip(&want).filter(|(a, b)| a != b).count();
-        assert_eq!(wrong, 0, "{wrong} labels differ from evaluating every event");
-        assert_eq!(counts.target, want.iter().map(|&l| u64::from(l)).sum::<u64>());
+        assert_eq!(
+            wrong, 0,
+            "{wrong} labels differ from evaluating every event"
+        );
+        assert_eq!(
+            counts.target,
+            want.iter().map(|&l| u64::from(l)).sum::<u64>()
+        );
         assert_eq!(counts.events, x.len() as u64);
-        assert!(counts.target > 1_000, "the test must hit the target: {counts:?}");
+        assert!(
+            counts.target > 1_000,
+            "the test must hit the target: {counts:?}"
+        );
         counts
     }
 
@@ -261,7 +290,10 @@ mod tests {
         let spline = fit(&keyframes(), &FitOptions::default()).expect("well posed");
         let counts = check(&spline);
         assert!(counts.outside_span > 0);
-        assert!(counts.evaluated < counts.events / 50, "the slabs decide most events: {counts:?}");
+        assert!(
+            counts.evaluated < counts.events / 50,
+            "the slabs decide most events: {counts:?}"
+        );
         let clamped = check(&spline.with_extrapolation(Extrapolation::Clamp));
         assert_eq!(clamped.outside_span, 0);
     }

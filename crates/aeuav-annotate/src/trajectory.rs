@@ -157,11 +157,13 @@ impl SplineTrajectory {
     /// times have zero velocity and acceleration: the box is held).
     pub fn derivatives_at(&self, t_micros: i64) -> Result<Derivatives> {
         let (start_micros, end_micros) = self.span_micros();
-        let within = self.clamp_time(t_micros).ok_or(AnnotateError::OutsideSpan {
-            t_micros,
-            start_micros,
-            end_micros,
-        })?;
+        let within = self
+            .clamp_time(t_micros)
+            .ok_or(AnnotateError::OutsideSpan {
+                t_micros,
+                start_micros,
+                end_micros,
+            })?;
         let local = self.basis.at(self.seconds(within));
         let mut d = [[0.0; 4]; 3];
         for (order, row) in d.iter_mut().enumerate() {
@@ -196,15 +198,23 @@ impl SplineTrajectory {
     /// `f(a), f(a) + (b−a)/3·f'(a), f(b) − (b−a)/3·f'(b), f(b)`.
     fn piece_bounds(&self, piece: usize, a: f64, b: f64) -> EdgeBounds {
         let (la, lb) = (self.basis.local(a, piece), self.basis.local(b, piece));
-        let (va, da) = (edges(self.combine(&la, 0)), edge_rates(self.combine(&la, 1)));
-        let (vb, db) = (edges(self.combine(&lb, 0)), edge_rates(self.combine(&lb, 1)));
+        let (va, da) = (
+            edges(self.combine(&la, 0)),
+            edge_rates(self.combine(&la, 1)),
+        );
+        let (vb, db) = (
+            edges(self.combine(&lb, 0)),
+            edge_rates(self.combine(&lb, 1)),
+        );
         let third = (b - a) / 3.0;
         let mut bounds = EdgeBounds::of_edges(va);
         for e in 0..4 {
             let hull = [va[e], va[e] + third * da[e], vb[e] - third * db[e], vb[e]];
             let (lo, hi) = hull
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
             // Left and top edges: outer takes the lowest, inner the highest; right and bottom
             // the other way round.
             let lower_edge = e % 2 == 0;
@@ -216,7 +226,12 @@ impl SplineTrajectory {
 }
 
 fn edge_rates([vcx, vcy, vw, vh]: [f64; 4]) -> [f64; 4] {
-    [vcx - 0.5 * vw, vcx + 0.5 * vw, vcy - 0.5 * vh, vcy + 0.5 * vh]
+    [
+        vcx - 0.5 * vw,
+        vcx + 0.5 * vw,
+        vcy - 0.5 * vh,
+        vcy + 0.5 * vh,
+    ]
 }
 
 impl Trajectory for SplineTrajectory {

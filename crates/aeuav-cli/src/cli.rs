@@ -58,7 +58,11 @@ pub struct AnnotateArgs {
     #[arg(long, default_value_t = aeuav_annotate::DEFAULT_LAMBDA)]
     pub lambda: f64,
     /// Breakpoints: `keyframes` (one at every keyframe), `not-a-knot`, or a spacing in seconds.
-    #[arg(long, value_name = "keyframes|not-a-knot|SECONDS", default_value = "keyframes")]
+    #[arg(
+        long,
+        value_name = "keyframes|not-a-knot|SECONDS",
+        default_value = "keyframes"
+    )]
     pub knots: String,
     /// Trajectory: `bspline` (the paper's), or `linear` (EV-UAV's piecewise-constant extension).
     #[arg(long, value_name = "bspline|linear", default_value = "bspline")]
@@ -84,7 +88,12 @@ pub struct AnnotateArgs {
     #[arg(long, value_name = "CSV")]
     pub truth: Option<PathBuf>,
     /// Rates of the truth comparison, Hz.
-    #[arg(long, value_name = "HZ,..", default_value = "30,200", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "HZ,..",
+        default_value = "30,200",
+        value_delimiter = ','
+    )]
     pub compare_hz: Vec<f64>,
     /// How to read `--events`.
     #[command(flatten)]

@@ -228,7 +228,11 @@ fn annotate_writes_frames_and_one_label_per_event() {
     let dir = tempfile::tempdir().unwrap();
     let raw = dir.path().join("scene.raw").display().to_string();
     let out = cli(&["sim", "--duration", "0.5", "--seed", "5", "-o", &raw]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
     let truth = dir.path().join("scene.gt.csv").display().to_string();
     let (gt, labels) = (dir.path().join("gt120.csv"), dir.path().join("labels.npy"));
@@ -259,9 +263,18 @@ fn annotate_writes_frames_and_one_label_per_event() {
     let labels = npy_u8(&labels);
     assert_eq!(serde_json::json!(labels.len()), report["events"]);
     let on_target = labels.iter().filter(|&&l| l == 1).count();
-    assert!(labels.iter().all(|&l| l <= 1) && on_target > 0, "{on_target}");
-    assert!(stderr.contains(&format!("{on_target} on the target")), "{stderr}");
-    assert!(stderr.contains("mean IoU") && stderr.contains("at 200 Hz"), "{stderr}");
+    assert!(
+        labels.iter().all(|&l| l <= 1) && on_target > 0,
+        "{on_target}"
+    );
+    assert!(
+        stderr.contains(&format!("{on_target} on the target")),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("mean IoU") && stderr.contains("at 200 Hz"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -13,6 +13,8 @@
 // pyo3 extracts `#[pyfunction]` arguments (numpy views, paths) by value.
 #![allow(clippy::needless_pass_by_value)]
 
+mod annotate;
+
 use std::path::PathBuf;
 
 use aeuav_io::{OpenOptions, PacketSpan, Packetizer};
@@ -55,6 +57,13 @@ create_exception!(
     ConfigError,
     PyfsftError,
     "An invalid tracker configuration or initial box (the message names the parameter)."
+);
+
+create_exception!(
+    _pyfsft,
+    AnnotationError,
+    PyfsftError,
+    "Keyframes that cannot be fitted, or a time outside the annotated span (the message says which)."
 );
 
 fn config_error(e: impl std::fmt::Display) -> PyErr {
@@ -638,6 +647,11 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PyfsftError", py.get_type::<PyfsftError>())?;
     m.add("FormatError", py.get_type::<FormatError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add("AnnotationError", py.get_type::<AnnotationError>())?;
+    m.add_class::<annotate::PyAnnotation>()?;
+    m.add_function(wrap_pyfunction!(annotate::annotate_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(annotate::annotate_linear, m)?)?;
+    m.add_function(wrap_pyfunction!(annotate::read_keyframes, m)?)?;
     m.add_class::<PyTrackerConfig>()?;
     m.add_class::<PyEstimate>()?;
     m.add_class::<PyTracker>()?;

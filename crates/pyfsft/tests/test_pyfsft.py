@@ -25,19 +25,6 @@ def real(relative: str) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    """A 1 s synthetic sky scene rendered by the CLI, with its truth and keyframes."""
-    out = tmp_path_factory.mktemp("scene")
-    raw = out / "scene.raw"
-    subprocess.run(
-        [str(CLI), "sim", "--light", "night-on", "--duration", "1", "--seed", "5", "-o", str(raw)],
-        check=True,
-        capture_output=True,
-    )
-    return raw
-
-
 def first_keyframe(raw: Path):
     rows = (raw.parent / "scene.keyframes.csv").read_text().splitlines()
     values = [float(v) for v in rows[1].split(",")]

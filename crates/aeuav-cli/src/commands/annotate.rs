@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use aeuav_annotate::keyframes::{read_aeuav_txt, read_csv_file};
 use aeuav_annotate::{
-    AeuavLayout, BoxConvention, Extrapolation, FitOptions, Keyframe, Knots, LabelCounts,
-    Labeller, PiecewiseConstant, Trajectory, fit, frames,
+    AeuavLayout, BoxConvention, Extrapolation, FitOptions, Keyframe, Knots, LabelCounts, Labeller,
+    PiecewiseConstant, Trajectory, fit, frames,
 };
 use anyhow::{Context, bail};
 use fsft_core::EventBuffer;
@@ -64,10 +64,9 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
         label(args, trajectory, events, labels)?;
     }
     if let Some(path) = &args.truth {
-        let truth = aeuav_annotate::frames::DenseTruth::new(
-            read_csv_file(path, BoxConvention::Center)?,
-        )
-        .with_context(|| format!("dense truth {}", path.display()))?;
+        let truth =
+            aeuav_annotate::frames::DenseTruth::new(read_csv_file(path, BoxConvention::Center)?)
+                .with_context(|| format!("dense truth {}", path.display()))?;
         for &hz in &args.compare_hz {
             let mean = |t: &dyn Trajectory| -> anyhow::Result<String> {
                 Ok(match frames::mean_iou(t, &truth, hz)? {
@@ -90,7 +89,12 @@ fn read_keyframes(args: &AnnotateArgs) -> anyhow::Result<Vec<Keyframe>> {
     let path = &args.keyframes;
     let format = match args.keyframe_format.as_deref() {
         Some(f) => f.to_owned(),
-        None if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("txt")) => "aeuav".into(),
+        None if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("txt")) =>
+        {
+            "aeuav".into()
+        }
         None => "csv".into(),
     };
     Ok(match format.as_str() {
@@ -138,8 +142,8 @@ fn label(
 ) -> anyhow::Result<()> {
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(events_path, &options)?;
-    let file = File::create(labels_path)
-        .with_context(|| format!("creating {}", labels_path.display()))?;
+    let file =
+        File::create(labels_path).with_context(|| format!("creating {}", labels_path.display()))?;
     let mut writer = aeuav_io::npy::NpyU8Writer::new(BufWriter::new(file))?;
     let labeller = Labeller::new(trajectory);
     let (mut events, mut triggers, mut labels) = (EventBuffer::default(), Vec::new(), Vec::new());

@@ -1,4 +1,5 @@
-"""pyfsft: the FSFT event-camera UAV tracker and the AE-UAV readers, from a Rust core.
+"""pyfsft: the FSFT event-camera UAV tracker, the AE-UAV readers and annotator, from a Rust
+core (``pyfsft.annotate``: the continuous-time B-spline ground truth).
 
 Events travel as numpy arrays. ``read`` and ``iter_packets`` give structured arrays in
 Prophesee's ``EventCD`` layout (``EVENTS_DTYPE``: x ``<u2``, y ``<u2``, p ``<i2``, t ``<i8``,
@@ -15,6 +16,7 @@ import numpy as np
 
 from ._pyfsft import (
     EVK4_HD,
+    AnnotationError,
     STATUSES,
     ConfigError,
     Estimate,
@@ -32,6 +34,7 @@ from ._pyfsft import (
 
 __all__ = [
     "EVENTS_DTYPE",
+    "AnnotationError",
     "EVK4_HD",
     "STATUSES",
     "ConfigError",
@@ -138,3 +141,6 @@ def track(
     ``(n, 6)`` array of ``t_us, cx, cy, w, h, confidence`` and the statuses."""
     tracker = Tracker(config, sensor=sensor, init_box=init_box)
     return tracker.track(events, hz=hz)
+
+
+from . import annotate  # noqa: E402  (the submodule needs the names above)

@@ -1,4 +1,4 @@
-from typing import Iterator, List, Optional, Tuple, final
+from typing import Iterator, List, Optional, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +18,11 @@ __all__ = [
     "PyfsftError",
     "FormatError",
     "ConfigError",
+    "AnnotationError",
+    "Annotation",
+    "annotate_fit",
+    "annotate_linear",
+    "read_keyframes",
     "TrackerConfig",
     "Estimate",
     "Tracker",
@@ -34,6 +39,54 @@ STATUSES: List[str]
 class PyfsftError(Exception): ...
 class FormatError(PyfsftError): ...
 class ConfigError(PyfsftError): ...
+class AnnotationError(PyfsftError): ...
+
+_Times: TypeAlias = Union[int, npt.ArrayLike]
+
+@final
+class Annotation:
+    @overload
+    def __call__(self, t_us: int) -> npt.NDArray[np.float64]: ...
+    @overload
+    def __call__(self, t_us: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def derivative(self, t_us: _Times, order: int = 1) -> npt.NDArray[np.float64]: ...
+    @overload
+    def labels(self, events: np.ndarray, /) -> npt.NDArray[np.uint8]: ...
+    @overload
+    def labels(
+        self,
+        x: npt.NDArray[np.uint16],
+        y: npt.NDArray[np.uint16],
+        t: npt.NDArray[np.int64],
+        /,
+    ) -> npt.NDArray[np.uint8]: ...
+    def frames(self, hz: float) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
+    @property
+    def span_us(self) -> Tuple[int, int]: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def control_points(self) -> Optional[npt.NDArray[np.float64]]: ...
+    @property
+    def breakpoints_s(self) -> Optional[npt.NDArray[np.float64]]: ...
+
+def annotate_fit(
+    keyframes_array: npt.NDArray[np.float64],
+    weights: Optional[npt.NDArray[np.float64]] = None,
+    lam: float = 0.001,
+    knots: str = "keyframes",
+    knot_spacing_s: Optional[float] = None,
+    clamp: bool = False,
+) -> Annotation: ...
+def annotate_linear(keyframes_array: npt.NDArray[np.float64], clamp: bool = False) -> Annotation: ...
+def read_keyframes(
+    path: str,
+    layout: str = "csv",
+    corner: bool = False,
+    columns: str = "frame,x,y,w,h",
+    fps: float = 15.0,
+    origin_us: int = 0,
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
 @final
 class TrackerConfig:
