@@ -262,7 +262,7 @@ fn annotate_writes_frames_and_one_label_per_event() {
     let report: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     let labels = npy_u8(&labels);
     assert_eq!(serde_json::json!(labels.len()), report["events"]);
-    let on_target = labels.iter().filter(|&&l| l == 1).count();
+    let on_target: usize = labels.iter().map(|&l| usize::from(l == 1)).sum();
     assert!(
         labels.iter().all(|&l| l <= 1) && on_target > 0,
         "{on_target}"

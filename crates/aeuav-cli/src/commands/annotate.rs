@@ -148,7 +148,7 @@ fn label(
     let labeller = Labeller::new(trajectory);
     let (mut events, mut triggers, mut labels) = (EventBuffer::default(), Vec::new(), Vec::new());
     let mut counts = LabelCounts::default();
-    let (mut decode_s, mut label_s) = (0.0f64, 0.0f64);
+    let (mut decode_s, mut labelling_s) = (0.0f64, 0.0f64);
     loop {
         let t0 = Instant::now();
         let more = source
@@ -161,7 +161,7 @@ fn label(
         let t0 = Instant::now();
         labels.resize(events.len(), 0);
         counts += labeller.label(&events.x, &events.y, &events.timestamp_micros, &mut labels);
-        label_s += t0.elapsed().as_secs_f64();
+        labelling_s += t0.elapsed().as_secs_f64();
         writer.write(&labels)?;
         events.clear();
         triggers.clear();
@@ -171,7 +171,7 @@ fn label(
         .with_context(|| format!("writing {}", labels_path.display()))?;
     let rate = |s: f64| counts.events as f64 / s.max(1e-9) * 1e-6;
     eprintln!(
-        "{} events labelled → {}: {} on the target ({:.3} %), {} outside the annotated span, {} decided at their own time; decoding {decode_s:.2} s ({:.1} Mev/s), labelling {label_s:.3} s ({:.0} Mev/s)",
+        "{} events labelled → {}: {} on the target ({:.3} %), {} outside the annotated span, {} decided at their own time; decoding {decode_s:.2} s ({:.1} Mev/s), labelling {labelling_s:.3} s ({:.0} Mev/s)",
         counts.events,
         labels_path.display(),
         counts.target,
@@ -179,7 +179,7 @@ fn label(
         counts.outside_span,
         counts.evaluated,
         rate(decode_s),
-        rate(label_s),
+        rate(labelling_s),
     );
     Ok(())
 }
