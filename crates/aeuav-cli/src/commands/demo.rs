@@ -4,11 +4,18 @@
 //! its lights on, against the sky: the most common AE-UAV case) to RAW EVT 3.0 with its truth,
 //! keyframes and preview, converts the events to ROS 2 MCAP, reads both files back through the
 //! readers, checks that they hold the same events bit for bit, prints what `info` reports, then
-//! tracks the target with FSFT from the first keyframe at 120 Hz and scores the track against
-//! the exact truth (SR-AUC, PR@20).
+//! fits the continuous-time B-spline ground truth to the noisy 15 fps keyframes (compared with
+//! the exact truth and with the piecewise-constant baseline; per-event labels compared with the
+//! renderer's exact labels), then tracks the target with FSFT from the first keyframe at 120 Hz
+//! and scores the track against the exact truth (SR-AUC, PR@20).
 
 use std::io::Write as _;
 
+use aeuav_annotate::frames::{self, DenseTruth};
+use aeuav_annotate::keyframes::read_csv_file;
+use aeuav_annotate::{
+    BoxConvention, FitOptions, Keyframe, Labeller, PiecewiseConstant, Trajectory as _,
+};
 use aeuav_sim::output::SceneOutputs;
 use aeuav_sim::{
     Background, Illumination, MotionGeometry, Scenario, SceneConfig, SizeClass, Trajectory,
@@ -58,6 +65,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let mcap = args.output.join("demo.mcap");
     let mut outputs = SceneOutputs::beside(&raw);
     outputs.preview = Some(args.output.join("demo.png"));
+    outputs.labels = Some(args.output.join("demo.labels.npy"));
     let config = config_for(args);
     let started = std::time::Instant::now();
     let summary = aeuav_sim::write_scene(config, &outputs)?;
@@ -109,7 +117,98 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         outputs.sidecar.display(),
         args.output.join("demo.png").display()
     )?;
-    track_and_score(&mut out, &from_mcap, &config_for(args), &outputs)?;
+    let renderer = aeuav_sim::SceneRenderer::new(config_for(args))?;
+    let keyframes = read_csv_file(&outputs.keyframes, BoxConvention::Center)?;
+    annotate(
+        &mut out,
+        &from_mcap,
+        &renderer,
+        &keyframes,
+        &outputs,
+        &args.output,
+    )?;
+    track_and_score(&mut out, &from_mcap, &renderer, &keyframes)?;
+    Ok(())
+}
+
+/// Fits the B-spline ground truth to the keyframes, writes it at 120 Hz and the events' labels,
+/// and compares both with the exact truth and with the piecewise-constant baseline.
+fn annotate(
+    out: &mut impl std::io::Write,
+    events: &EventBuffer,
+    renderer: &aeuav_sim::SceneRenderer,
+    keyframes: &[Keyframe],
+    outputs: &SceneOutputs,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    let spline = aeuav_annotate::fit(keyframes, &FitOptions::default())?;
+    let baseline = PiecewiseConstant::new(keyframes)?;
+    let (_, end) = spline.span_micros();
+    let truth = DenseTruth::new(
+        (0..=end / 1_000)
+            .map(|ms| {
+                let b = renderer.truth_at(ms * 1_000).bbox;
+                Keyframe::new(ms * 1_000, [b.cx, b.cy, b.w, b.h].map(f64::from))
+            })
+            .collect(),
+    )?;
+    let gt = dir.join("demo.gt120.csv");
+    let rows = frames::frames(&spline, DEMO_HZ)?;
+    let file = std::fs::File::create(&gt).with_context(|| format!("creating {}", gt.display()))?;
+    frames::write_frames_csv(std::io::BufWriter::new(file), &rows)?;
+    writeln!(
+        out,
+        "
+B-spline ground truth (λ = {} s³) from {} keyframes → {} ({} frames at {DEMO_HZ} Hz)",
+        aeuav_annotate::DEFAULT_LAMBDA,
+        keyframes.len(),
+        gt.display(),
+        rows.len()
+    )?;
+    for hz in [30.0, 200.0] {
+        let mean = |t: &dyn aeuav_annotate::Trajectory| {
+            frames::mean_iou(t, &truth, hz).map(|m| m.map_or(0.0, |m| m.0))
+        };
+        writeln!(
+            out,
+            "  mean IoU against the exact truth at {hz} Hz: B-spline {:.3}, piecewise-constant {:.3}",
+            mean(&spline)?,
+            mean(&baseline)?
+        )?;
+    }
+    // The renderer labelled every event against the exact box of its step.
+    let exact_path = outputs.labels.as_ref().context("the demo writes labels")?;
+    let exact = std::fs::read(exact_path)?;
+    let exact = exact
+        .get(exact.len().saturating_sub(events.len())..)
+        .context("labels file shorter than the events")?;
+    for (name, trajectory) in [
+        ("B-spline", &spline as &dyn aeuav_annotate::Trajectory),
+        ("piecewise-constant", &baseline),
+    ] {
+        let mut labels = vec![0u8; events.len()];
+        let counts = Labeller::new(trajectory).label(
+            &events.x,
+            &events.y,
+            &events.timestamp_micros,
+            &mut labels,
+        );
+        let (mut both, mut ours_only, mut exact_only) = (0u64, 0u64, 0u64);
+        for (&l, &e) in labels.iter().zip(exact) {
+            match (l, e) {
+                (1, 1) => both += 1,
+                (1, _) => ours_only += 1,
+                (_, 1) => exact_only += 1,
+                _ => {}
+            }
+        }
+        writeln!(
+            out,
+            "  {name} event labels: {} on the target; against the exact labels {both} shared, {ours_only} extra, {exact_only} missed (F1 {:.3})",
+            counts.target,
+            2.0 * both as f64 / (2 * both + ours_only + exact_only).max(1) as f64
+        )?;
+    }
     Ok(())
 }
 
@@ -129,25 +228,17 @@ const DEMO_HZ: f64 = 120.0;
 fn track_and_score(
     out: &mut impl std::io::Write,
     events: &EventBuffer,
-    scene: &SceneConfig,
-    outputs: &SceneOutputs,
+    renderer: &aeuav_sim::SceneRenderer,
+    keyframes: &[Keyframe],
 ) -> anyhow::Result<()> {
-    let renderer = aeuav_sim::SceneRenderer::new(scene.clone())?;
-    let keyframes = std::fs::read_to_string(&outputs.keyframes)?;
-    let first: Vec<f32> = keyframes
-        .lines()
-        .nth(1)
-        .context("no keyframe")?
-        .split(',')
-        .skip(1)
-        .map(str::parse)
-        .collect::<Result<_, _>>()?;
+    let first = keyframes.first().context("no keyframe")?;
     let init = fsft_core::BoundingBox {
-        cx: first[0],
-        cy: first[1],
-        w: first[2],
-        h: first[3],
+        cx: first.cx as f32,
+        cy: first.cy as f32,
+        w: first.w as f32,
+        h: first.h as f32,
     };
+    let scene = renderer.config();
     let mut tracker = fsft_core::Tracker::new(
         fsft_core::TrackerConfig::default(),
         scene.camera.sensor,
