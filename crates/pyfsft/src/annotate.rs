@@ -155,18 +155,7 @@ impl PyAnnotation {
         py: Python<'py>,
         events: &Bound<'py, PyTuple>,
     ) -> PyResult<Bound<'py, PyArray1<u8>>> {
-        let columns = match events.len() {
-            3 => events.clone(),
-            1 => py
-                .import("pyfsft")?
-                .call_method1("columns", (events.get_item(0)?,))?
-                .cast_into::<PyTuple>()?,
-            n => {
-                return Err(value_error(format!(
-                    "labels takes x, y, t or one structured array, not {n} arguments"
-                )));
-            }
-        };
+        let columns = crate::event_columns(py, events, "labels", "x, y, t")?;
         let x: PyReadonlyArray1<'py, u16> = columns.get_item(0)?.extract()?;
         let y: PyReadonlyArray1<'py, u16> = columns.get_item(1)?.extract()?;
         let t: PyReadonlyArray1<'py, i64> = columns.get_item(2)?.extract()?;

@@ -353,18 +353,7 @@ impl PyTracker {
         if !(hz.is_finite() && hz > 0.0) {
             return Err(value_error(format!("hz must be positive, not {hz}")));
         }
-        let columns = match events.len() {
-            4 => events.clone(),
-            1 => py
-                .import("pyfsft")?
-                .call_method1("columns", (events.get_item(0)?,))?
-                .cast_into::<PyTuple>()?,
-            n => {
-                return Err(value_error(format!(
-                    "track takes x, y, t, p or one structured array, not {n} arguments"
-                )));
-            }
-        };
+        let columns = event_columns(py, events, "track", "x, y, t, p")?;
         let array = |k: usize, name: &str| -> PyResult<Bound<'py, PyAny>> {
             columns
                 .get_item(k)
@@ -632,6 +621,29 @@ const STATUSES: [TrackStatus; 4] = [
     TrackStatus::Coasting,
     TrackStatus::Lost,
 ];
+
+/// The columns a `*events` argument holds: the columns themselves (as many as `names` lists), or
+/// the columns `pyfsft.columns` makes of one structured array (`x, y, t, p`; callers taking
+/// fewer use the first ones).
+fn event_columns<'py>(
+    py: Python<'py>,
+    events: &Bound<'py, PyTuple>,
+    method: &str,
+    names: &str,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let wanted = names.split(',').count();
+    match events.len() {
+        1 => py
+            .import("pyfsft")?
+            .call_method1("columns", (events.get_item(0)?,))?
+            .cast_into::<PyTuple>()
+            .map_err(Into::into),
+        n if n == wanted => Ok(events.clone()),
+        n => Err(value_error(format!(
+            "{method} takes {names} or one structured array, not {n} arguments"
+        ))),
+    }
+}
 
 /// The compiled module `pyfsft._pyfsft`.
 #[pymodule]
