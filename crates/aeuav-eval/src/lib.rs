@@ -1,83 +1,88 @@
 //! `aeuav-eval`: the benchmark evaluator (the AE-UAV paper's section "Experimental Setup").
 //!
-//! This first part holds the per-frame measures and the curves as the reference toolkits compute
-//! them (`../shared/notes/metrics.md`): IoU, centre error, the success curve over 21 IoU
-//! thresholds `0, 0.05, …, 1` with strict `IoU > threshold` (so a perfect tracker scores
-//! 20/21 = 95.24 %, as in got10k and pytracking), and precision at 20 px (`error ≤ 20`).
-//! Reports, normalized precision, ATQ and the toolkit compatibility modes arrive with the
-//! evaluation issue.
+//! Metrics exactly as the reference toolkits compute them (`../shared/notes/metrics.md`):
+//! SR-AUC over 21 IoU thresholds `0, 0.05, …, 1` with strict `IoU > τ` (a perfect tracker scores
+//! 20/21 = 95.24 %), PR at 20 px (`error ≤ 20`), NPR at 0.2 and the NP AUC over `[0, 0.5]`; every
+//! sequence weighs the same ([`metrics`], [`sequence::Overall`]). The conventions that differ
+//! between got10k, pytracking and pysot are explicit ([`Protocol`], [`Compat`]).
+//!
+//! Predictions meet the ground truth by timestamp ([`Matching`]): the truth is the continuous
+//! B-spline of the keyframes or a dense truth table ([`io`]), evaluated at each prediction's own
+//! time; frame-indexed `x,y,w,h` results (pytracking, got10k) are read row `k` = frame `k` of
+//! the grid. A latency-aware mode scores, at each frame time, the last box the tracker had
+//! emitted by then. [`report`] writes JSON, got10k's `performance.json`, CSV, Markdown and the
+//! plots ([`plot`]).
 //!
 //! Boxes are centre and size in sensor pixels, continuous coordinates (no "+1" pixel
-//! convention). An invalid prediction (non-finite, or zero or negative size) counts as a failure:
-//! IoU 0 and an infinite centre error.
+//! convention). An invalid prediction (non-finite, zero or negative size) is a failure under the
+//! default protocol.
+
+pub mod io;
+pub mod metrics;
+pub mod plot;
+pub mod protocol;
+pub mod report;
+pub mod sequence;
 
 pub use fsft_core::BoundingBox;
-
-/// Number of IoU thresholds of the success curve.
-pub const SUCCESS_THRESHOLDS: usize = 21;
-/// The precision threshold, pixels.
-pub const PRECISION_THRESHOLD_PX: f64 = 20.0;
-
-fn valid(b: &BoundingBox) -> bool {
-    b.is_valid()
-}
+pub use io::{EvalError, SplineTruth, TruthTable};
+pub use metrics::{PRECISION_THRESHOLD_PX, Rect, SUCCESS_THRESHOLDS};
+pub use protocol::{Compat, Protocol};
+pub use report::{Report, SequenceResult, Speed, TrackerResult};
+pub use sequence::{
+    Matching, Overall, Prediction, Predictions, SequenceScores, Truth, frame_grid, score_sequence,
+};
 
 /// Intersection over union of two boxes, in `[0, 1]`; 0 when either is invalid.
 #[must_use]
 pub fn iou(a: &BoundingBox, b: &BoundingBox) -> f64 {
-    a.iou(b)
+    let (a, b) = (Rect::from(*a), Rect::from(*b));
+    if !a.is_valid() || !b.is_valid() {
+        return 0.0;
+    }
+    a.iou(&b)
 }
 
 /// Distance between box centres, pixels; infinite when either box is invalid.
 #[must_use]
 pub fn center_error(a: &BoundingBox, b: &BoundingBox) -> f64 {
-    if !valid(a) || !valid(b) {
+    let (a, b) = (Rect::from(*a), Rect::from(*b));
+    if !a.is_valid() || !b.is_valid() {
         return f64::INFINITY;
     }
-    f64::from(a.cx - b.cx).hypot(f64::from(a.cy - b.cy))
+    a.center_error(&b)
 }
 
 /// The success curve: the share of frames with `IoU > τ` for `τ = 0, 0.05, …, 1`.
 #[must_use]
 pub fn success_curve(ious: &[f64]) -> [f64; SUCCESS_THRESHOLDS] {
-    let mut curve = [0.0; SUCCESS_THRESHOLDS];
-    if ious.is_empty() {
-        return curve;
-    }
-    for (k, value) in curve.iter_mut().enumerate() {
-        let threshold = k as f64 * 0.05;
-        *value = ious.iter().filter(|&&v| v > threshold).count() as f64 / ious.len() as f64;
-    }
-    curve
+    metrics::success_curve(ious)
 }
 
 /// Area under the success curve, percent (the mean of the curve × 100).
 #[must_use]
 pub fn success_auc(ious: &[f64]) -> f64 {
-    success_curve(ious).iter().sum::<f64>() / SUCCESS_THRESHOLDS as f64 * 100.0
+    metrics::auc(&metrics::success_curve(ious))
 }
 
 /// Precision at [`PRECISION_THRESHOLD_PX`], percent: the share of frames with centre error ≤ 20 px.
 #[must_use]
 pub fn precision_at_20(errors_px: &[f64]) -> f64 {
-    if errors_px.is_empty() {
-        return 0.0;
-    }
-    errors_px
-        .iter()
-        .filter(|&&e| e <= PRECISION_THRESHOLD_PX)
-        .count() as f64
-        / errors_px.len() as f64
-        * 100.0
+    metrics::precision_curve(errors_px)[20] * 100.0
 }
 
 #[cfg(test)]
 #[allow(clippy::float_cmp)] // exact zeros and ones are the point of these checks
 mod tests {
     use super::*;
+    use crate::protocol::Protocol;
 
     fn b(cx: f32, cy: f32, w: f32, h: f32) -> BoundingBox {
         BoundingBox { cx, cy, w, h }
+    }
+
+    fn r(cx: f64, cy: f64, w: f64, h: f64) -> Rect {
+        Rect { cx, cy, w, h }
     }
 
     #[test]
@@ -100,5 +105,255 @@ mod tests {
         assert!((auc - 2000.0 / 21.0).abs() < 1e-9, "{auc}");
         assert!((precision_at_20(&[0.0, 20.0, 20.5]) - 200.0 / 3.0).abs() < 1e-9);
         assert_eq!(success_auc(&[]), 0.0);
+    }
+
+    /// Truth moving right at 1 px per ms from x = 100, 20 × 10 px.
+    struct Moving;
+    impl Truth for Moving {
+        fn span_micros(&self) -> (i64, i64) {
+            (0, 1_000_000)
+        }
+        fn at(&self, t: i64) -> Option<Rect> {
+            (0..=1_000_000)
+                .contains(&t)
+                .then(|| r(100.0 + t as f64 / 1000.0, 50.0, 20.0, 10.0))
+        }
+    }
+
+    fn exact(times: impl Iterator<Item = i64>) -> Vec<Prediction> {
+        times
+            .map(|t| Prediction {
+                t_micros: t,
+                rect: Moving.at(t).expect("inside"),
+                latency_micros: Some(500.0),
+            })
+            .collect()
+    }
+
+    fn score(predictions: &Predictions, matching: Matching, compat: Compat) -> SequenceScores {
+        let frames = frame_grid(Moving.span_micros(), 100.0);
+        score_sequence(
+            &Moving,
+            &frames,
+            predictions,
+            r(100.0, 50.0, 20.0, 10.0),
+            matching,
+            &Protocol::of(compat),
+        )
+    }
+
+    const MATCH: Matching = Matching::Timestamp {
+        tolerance_micros: 5_000,
+    };
+
+    #[test]
+    fn predictions_meet_the_truth_by_timestamp_at_their_own_time() {
+        // Off the grid by 3 ms, in reverse order: still perfect, scored at their own times.
+        let mut p = exact((1..=100).map(|k| k * 10_000 - 3_000));
+        p.reverse();
+        let s = score(&Predictions::Timestamped(p), MATCH, Compat::Aeuav);
+        assert_eq!((s.frames, s.matched), (101, 100));
+        assert!(
+            (s.success_auc - 2000.0 / 21.0).abs() < 1e-9,
+            "{}",
+            s.success_auc
+        );
+        // At 50 Hz on a 100 Hz grid: odd frames are 10 ms from any prediction and fail.
+        let sparse = exact((1..=50).map(|k| k * 20_000));
+        let s = score(&Predictions::Timestamped(sparse), MATCH, Compat::Aeuav);
+        assert_eq!(s.matched, 50);
+        assert!(
+            (s.precision_20 - 5100.0 / 101.0).abs() < 1e-9,
+            "{}",
+            s.precision_20
+        );
+    }
+
+    #[test]
+    fn a_sequence_shorter_than_its_truth_fails_the_rest() {
+        let half = exact((1..=50).map(|k| k * 10_000));
+        let s = score(&Predictions::Timestamped(half), MATCH, Compat::Aeuav);
+        assert!((s.success_curve[0] - 51.0 / 101.0).abs() < 1e-12);
+        let empty = score(&Predictions::Timestamped(Vec::new()), MATCH, Compat::Aeuav);
+        assert!(
+            (empty.success_curve[0] - 1.0 / 101.0).abs() < 1e-12,
+            "only the initial frame"
+        );
+        let rows = score(&Predictions::FrameIndexed(Vec::new()), MATCH, Compat::Aeuav);
+        assert_eq!(rows.matched, 0);
+    }
+
+    #[test]
+    fn nan_and_zero_size_predictions_follow_the_protocol() {
+        let mut p = exact((1..=100).map(|k| k * 10_000));
+        p[9].rect.cx = f64::NAN;
+        p[19].rect.w = 0.0;
+        let timed = Predictions::Timestamped(p);
+        let ours = score(&timed, MATCH, Compat::Aeuav);
+        assert!(
+            (ours.success_curve[0] - 99.0 / 101.0).abs() < 1e-12,
+            "both fail"
+        );
+        assert!((ours.precision_curve[0] - 99.0 / 101.0).abs() < 1e-12);
+        // got10k: NaN fails every comparison, a zero-size box keeps its centre.
+        let got10k = score(&timed, MATCH, Compat::Got10k);
+        assert!((got10k.success_curve[0] - 99.0 / 101.0).abs() < 1e-12);
+        assert!((got10k.precision_curve[0] - 100.0 / 101.0).abs() < 1e-12);
+        // pytracking: the zero-size box becomes the previous one (10 px behind: IoU 1/3).
+        let pytracking = score(&timed, MATCH, Compat::Pytracking);
+        assert!((pytracking.success_curve[6] - 100.0 / 101.0).abs() < 1e-12);
+        assert!((pytracking.success_curve[7] - 99.0 / 101.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn invalid_truth_counts_as_each_toolkit_counts_it() {
+        // Truth starting left of the view (x < 0): invalid for pytracking and pysot.
+        struct Left;
+        impl Truth for Left {
+            fn span_micros(&self) -> (i64, i64) {
+                (0, 90_000)
+            }
+            fn at(&self, t: i64) -> Option<Rect> {
+                Some(r(-5.0 + t as f64 / 10_000.0 * 4.0, 50.0, 20.0, 10.0))
+            }
+        }
+        let frames = frame_grid(Left.span_micros(), 100.0);
+        let p: Vec<Prediction> = frames
+            .iter()
+            .map(|&t| Prediction {
+                t_micros: t,
+                rect: Left.at(t).expect("inside"),
+                latency_micros: None,
+            })
+            .collect();
+        let run = |c| {
+            score_sequence(
+                &Left,
+                &frames,
+                &Predictions::Timestamped(p.clone()),
+                r(0.0, 0.0, 1.0, 1.0),
+                MATCH,
+                &Protocol::of(c),
+            )
+        };
+        // x = cx - 10 > 0 from cx > 10: frames 4..=9 (cx = 11, 15, …) are valid, 0..=3 are not.
+        let (ours, got10k, pysot) = (run(Compat::Aeuav), run(Compat::Got10k), run(Compat::Pysot));
+        assert!(
+            (ours.success_curve[0] - 0.6).abs() < 1e-12
+                && (ours.precision_curve[0] - 0.6).abs() < 1e-12
+        );
+        assert_eq!(
+            ours.norm_precision_curve[0], 1.0,
+            "pytracking: invalid frames hit in NP"
+        );
+        assert_eq!(got10k.success_curve[0], 1.0);
+        // pysot: success misses; precision hits unless the centre is left of 0.5 px.
+        assert!((pysot.success_curve[0] - 0.6).abs() < 1e-12);
+        assert_eq!(pysot.precision_curve[0], 1.0);
+    }
+
+    #[test]
+    fn normalized_precision_matches_the_pytracking_definition() {
+        // Oracle: error / truth size per axis, Euclidean norm, thresholds k/100, ≤.
+        let truth = r(100.0, 100.0, 40.0, 20.0);
+        let preds = [
+            r(104.0, 100.0, 40.0, 20.0),
+            r(100.0, 103.0, 40.0, 20.0),
+            r(110.0, 106.0, 40.0, 20.0),
+        ];
+        let nce: Vec<f64> = preds
+            .iter()
+            .map(|p| p.normalized_center_error(&truth, false))
+            .collect();
+        assert!((nce[0] - 0.1).abs() < 1e-12 && (nce[1] - 0.15).abs() < 1e-12);
+        assert!((nce[2] - (0.25f64.powi(2) + 0.3f64.powi(2)).sqrt()).abs() < 1e-12);
+        let curve = metrics::norm_precision_curve(&nce);
+        assert_eq!(
+            (curve[9], curve[10], curve[15], curve[20], curve[40]),
+            (0.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0, 1.0)
+        );
+    }
+
+    #[test]
+    fn latency_aware_scoring_uses_what_was_out_by_then() {
+        // Exact boxes that take 15 ms: at each frame the box out is 2 frames old (20 px behind).
+        let mut p = exact((1..=100).map(|k| k * 10_000));
+        for q in &mut p {
+            q.latency_micros = Some(15_000.0);
+        }
+        let timed = Predictions::Timestamped(p);
+        let on_time = score(&timed, MATCH, Compat::Aeuav);
+        let aware = score(
+            &timed,
+            Matching::LatencyAware {
+                default_latency_micros: 0.0,
+            },
+            Compat::Aeuav,
+        );
+        assert!(on_time.success_auc > 95.0);
+        assert!(aware.success_auc < on_time.success_auc);
+        assert!((aware.precision_curve[20] - 1.0).abs() < 1e-12 && aware.precision_curve[19] < 0.1);
+    }
+
+    #[test]
+    fn reports_write_every_file_and_plots_of_the_right_size() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let seq = |name: &str, shift: i64| SequenceResult {
+            name: name.into(),
+            attributes: vec!["pursuit".into()],
+            scores: score(
+                &Predictions::Timestamped(exact((1..=100).map(|k| k * 10_000 - shift))),
+                MATCH,
+                Compat::Aeuav,
+            ),
+            speed: Speed::from_latencies(&[500.0, 1000.0]),
+        };
+        let a = TrackerResult::new("A", vec![seq("s0", 0), seq("s1", 0)]);
+        let b = TrackerResult::new("B", vec![seq("s0", 4_000), seq("s1", 4_000)]);
+        assert!((a.speed.test_fps.expect("timed") - 2000.0 / 1.5).abs() < 1e-9);
+        let report = Report {
+            protocol: Protocol::of(Compat::Aeuav),
+            matching: MATCH,
+            hz: 100.0,
+            trackers: vec![a, b],
+        };
+        report.write(dir.path()).expect("written");
+        for name in [
+            "report.json",
+            "performance.json",
+            "summary.csv",
+            "sequences.csv",
+            "report.md",
+            "success.svg",
+            "precision.png",
+            "norm_precision.png",
+        ] {
+            assert!(dir.path().join(name).exists(), "{name}");
+        }
+        let png = image::open(dir.path().join("success.png")).expect("a PNG");
+        assert_eq!((png.width(), png.height()), (800, 600));
+        let perf: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("performance.json")).expect("read"),
+        )
+        .expect("json");
+        assert!(
+            (perf["A"]["overall"]["success_score"]
+                .as_f64()
+                .expect("score")
+                - 20.0 / 21.0)
+                .abs()
+                < 1e-9
+        );
+        assert_eq!(
+            perf["B"]["seq_wise"]["s1"]["precision_curve"]
+                .as_array()
+                .map(Vec::len),
+            Some(51)
+        );
+        let md = std::fs::read_to_string(dir.path().join("report.md")).expect("read");
+        assert!(
+            md.contains("| pursuit |") && md.contains("| A | 95.24 |"),
+            "{md}"
+        );
     }
 }
