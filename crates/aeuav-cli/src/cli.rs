@@ -28,6 +28,12 @@ pub enum Command {
     /// Fit the continuous-time B-spline ground truth to sparse keyframe boxes: frame-level truth
     /// at any rate, per-event labels of a recording, comparison with dense truth.
     Annotate(AnnotateArgs),
+    /// Score trackers' results against ground truth (SR-AUC, PR, NPR, FPS, ATQ): JSON, got10k
+    /// performance.json, CSV, Markdown, success and precision plots.
+    Eval(EvalArgs),
+    /// Run FSFT over a synthetic suite at several packet rates and ablations, time it, score it
+    /// and write the paper-shaped tables and plots.
+    Bench(BenchArgs),
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
     Sim(SimArgs),
@@ -100,6 +106,80 @@ pub struct AnnotateArgs {
     pub input: InputArgs,
 }
 
+/// How results meet the truth (shared by `eval` and `bench`).
+#[derive(Debug, Args)]
+pub struct ScoringArgs {
+    /// Toolkit conventions: aeuav (pytracking's truth rules; NaN and zero-size predictions
+    /// fail), got10k, pytracking, pysot.
+    #[arg(long, default_value = "aeuav")]
+    pub compat: String,
+    /// Which truth: auto (dense `<seq>.gt.csv` when present, else the B-spline of
+    /// `<seq>.keyframes.csv`), dense, keyframes.
+    #[arg(long, default_value = "auto", value_name = "auto|dense|keyframes")]
+    pub truth: String,
+    /// Score at each frame the last box the tracker had emitted by then (its measured
+    /// latency, or `--latency-us`), instead of matching timestamps.
+    #[arg(long)]
+    pub latency_aware: bool,
+    /// Latency of predictions that carry none, µs (latency-aware mode).
+    #[arg(long, default_value_t = 0.0, value_name = "US")]
+    pub latency_us: f64,
+    /// Largest time difference between a prediction and its frame, µs (default half a frame).
+    #[arg(long, value_name = "US")]
+    pub tolerance_us: Option<i64>,
+}
+
+/// Arguments of `eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Ground truth: `<seq>.gt.csv` (dense `t_us,cx,cy,w,h`), `<seq>.keyframes.csv` (fitted by
+    /// the annotator) or `<seq>/groundtruth.txt` (frame-indexed `x,y,w,h`).
+    #[arg(long, value_name = "DIR")]
+    pub gt: std::path::PathBuf,
+    /// Results: `<seq>.csv` (our track output, or any CSV naming `t_us`) or `<seq>.txt`
+    /// (frame-indexed `x,y,w,h`); a directory of such directories holds several trackers.
+    #[arg(long, value_name = "DIR")]
+    pub pred: Vec<std::path::PathBuf>,
+    /// The suite manifest (sequence list and attributes); default `<gt>/manifest.json` if present.
+    #[arg(long, value_name = "JSON")]
+    pub manifest: Option<std::path::PathBuf>,
+    /// Evaluation frame rate, Hz (default: the rate of the first timestamped results).
+    #[arg(long)]
+    pub hz: Option<f64>,
+    /// How results meet the truth.
+    #[command(flatten)]
+    pub scoring: ScoringArgs,
+    /// Output directory.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: std::path::PathBuf,
+}
+
+/// Arguments of `bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// A suite directory written by `aeuav-cli sim suite` (with `manifest.json`).
+    pub suite: std::path::PathBuf,
+    /// Packet rates, Hz (the temporal-resolution table).
+    #[arg(long, value_delimiter = ',', default_value = "30,60,120,200")]
+    pub hz: Vec<f64>,
+    /// Also run the paper's ablations (without Kalman, direction, correction; Origin) at
+    /// `--ablation-hz`.
+    #[arg(long)]
+    pub ablations: bool,
+    /// Rate of the ablation table, Hz.
+    #[arg(long, default_value_t = 120.0)]
+    pub ablation_hz: f64,
+    /// Only these sequences (by name), for a quick run.
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// How results meet the truth.
+    #[command(flatten)]
+    pub scoring: ScoringArgs,
+    /// Output directory: report, tables, plots, and every run's results under `pred/`.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: std::path::PathBuf,
+}
+
 /// Arguments of `track`.
 #[derive(Debug, Args)]
 pub struct TrackArgs {
@@ -138,7 +218,7 @@ pub struct TrackArgs {
     /// Ablation variant: full, without-kalman, without-direction, without-correction, origin.
     #[arg(long, default_value = "full")]
     pub variant: String,
-    /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status`) or `.json`.
+    /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`) or `.json`.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// How to read the input.
@@ -226,7 +306,7 @@ pub struct SuiteArgs {
 }
 
 /// How to read an input file.
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
     /// (evt3, evt2, dat, mcap, aedat4, csv, npy).

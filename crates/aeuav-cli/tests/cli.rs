@@ -126,10 +126,10 @@ fn sim_then_track_writes_one_row_per_packet() {
     );
     let text = std::fs::read_to_string(&track).unwrap();
     let rows: Vec<&str> = text.lines().collect();
-    assert_eq!(rows[0], "t_us,cx,cy,w,h,confidence,status");
+    assert_eq!(rows[0], "t_us,cx,cy,w,h,confidence,status,latency_us");
     assert_eq!(rows.len() - 1, 30, "0.25 s at 120 Hz");
     assert!(
-        rows.iter().skip(2).any(|r| r.ends_with(",tracking")),
+        rows.iter().skip(2).any(|r| r.contains(",tracking,")),
         "{}",
         rows[2]
     );
@@ -301,4 +301,200 @@ fn annotate_names_the_bad_keyframe() {
     assert!(run(&good, &["--lambda=-1"]).contains("lambda"));
     assert!(run(&good, &["--lambda", "0"]).contains("not-a-knot"));
     assert!(run(&good, &["--knots", "often"]).contains("--knots"));
+}
+
+/// A one-scene suite (`sim` output plus a manifest built from its sidecar) in `dir`.
+fn mini_suite(dir: &std::path::Path, name: &str, duration: &str) {
+    let raw = dir.join(format!("{name}.raw")).display().to_string();
+    let out = cli(&[
+        "sim",
+        "--light",
+        "night-on",
+        "--duration",
+        duration,
+        "--seed",
+        "2",
+        "-o",
+        &raw,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap())
+            .unwrap();
+    let manifest = serde_json::json!({ "sequences": [{ "name": name, "summary": summary }] });
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+}
+
+#[test]
+fn eval_scores_our_track_and_a_frame_indexed_result() {
+    let dir = tempfile::tempdir().unwrap();
+    mini_suite(dir.path(), "scene", "1");
+    let pred = dir.path().join("pred");
+    std::fs::create_dir_all(pred.join("fsft")).unwrap();
+    std::fs::create_dir_all(pred.join("static")).unwrap();
+    let out = cli(&[
+        "track",
+        &dir.path().join("scene.raw").display().to_string(),
+        "--init-from",
+        &dir.path().join("scene.keyframes.csv").display().to_string(),
+        "-o",
+        &pred.join("fsft/scene.csv").display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A tracker that never moves: the first keyframe as a corner box on every frame.
+    let first: Vec<f64> = std::fs::read_to_string(dir.path().join("scene.keyframes.csv"))
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let row = format!(
+        "{},{},{},{}\n",
+        first[0] - first[2] / 2.0,
+        first[1] - first[3] / 2.0,
+        first[2],
+        first[3]
+    );
+    std::fs::write(pred.join("static/scene.txt"), row.repeat(120)).unwrap();
+    let report = dir.path().join("report");
+    let out = cli(&[
+        "eval",
+        "--gt",
+        &dir.path().display().to_string(),
+        "--pred",
+        &pred.display().to_string(),
+        "-o",
+        &report.display().to_string(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("at 120 Hz"),
+        "the rate comes from the track's timestamps: {stderr}"
+    );
+    let perf: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("performance.json")).unwrap())
+            .unwrap();
+    let score = |t: &str| perf[t]["overall"]["success_score"].as_f64().unwrap();
+    assert!(
+        score("fsft") > score("static") + 0.1,
+        "{} vs {}",
+        score("fsft"),
+        score("static")
+    );
+    assert!(
+        perf["fsft"]["overall"]["speed_fps"].as_f64().unwrap() > 0.0,
+        "latency_us gives the speed"
+    );
+    for file in [
+        "report.json",
+        "report.md",
+        "summary.csv",
+        "sequences.csv",
+        "success.png",
+        "precision.svg",
+        "norm_precision.png",
+    ] {
+        assert!(report.join(file).is_file(), "{file}");
+    }
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(
+        md.contains("night-lights-on") && md.contains("| fsft |"),
+        "{md}"
+    );
+}
+
+#[test]
+fn eval_says_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt");
+    let pred = dir.path().join("pred");
+    std::fs::create_dir_all(&gt).unwrap();
+    std::fs::create_dir_all(&pred).unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "--gt",
+            gt.to_str().unwrap(),
+            "--pred",
+            pred.to_str().unwrap(),
+            "-o",
+        ];
+        let out_dir = dir.path().join("out").display().to_string();
+        args.push(&out_dir);
+        args.extend_from_slice(extra);
+        let out = cli(&args);
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    assert!(run(&[]).contains("no sequences"), "empty truth directory");
+    std::fs::write(
+        gt.join("a.gt.csv"),
+        "t_us,cx,cy,w,h\n0,10,10,4,4\n10000,11,10,4,4\n",
+    )
+    .unwrap();
+    std::fs::write(pred.join("a.txt"), "8,8,4,4\n9,8,4,4\n").unwrap();
+    assert!(
+        run(&[]).contains("give --hz"),
+        "frame-indexed results carry no rate"
+    );
+    std::fs::write(pred.join("a.txt"), "8,8,4,4\n9,eight,4,4\n").unwrap();
+    let error = run(&["--hz", "100"]);
+    assert!(
+        error.contains("a.txt:2") && error.contains("\"eight\""),
+        "{error}"
+    );
+    assert!(run(&["--hz", "100", "--compat", "otb"]).contains("unknown compat"));
+}
+
+#[test]
+fn bench_writes_the_resolution_and_ablation_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    mini_suite(dir.path(), "scene", "0.5");
+    let report = dir.path().join("bench");
+    let out = cli(&[
+        "bench",
+        &dir.path().display().to_string(),
+        "--hz",
+        "60,120",
+        "--ablations",
+        "-o",
+        &report.display().to_string(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "Temporal resolution",
+        "| 60 Hz | 120 Hz |",
+        "Ablation at 120 Hz",
+        "FSFT w/o Kalman @ 120 Hz",
+        "Origin @ 120 Hz",
+        "night-lights-on",
+    ] {
+        assert!(stdout.contains(needle), "{needle} missing from\n{stdout}");
+    }
+    for file in [
+        "tables.md",
+        "resolution/success.png",
+        "ablation/precision.svg",
+        "pred/full-60hz/scene.csv",
+        "pred/origin-120hz/scene.speed.json",
+    ] {
+        assert!(report.join(file).is_file(), "{file}");
+    }
 }

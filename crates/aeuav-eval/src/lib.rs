@@ -23,6 +23,7 @@ pub mod plot;
 pub mod protocol;
 pub mod report;
 pub mod sequence;
+pub mod suite;
 
 pub use fsft_core::BoundingBox;
 pub use io::{EvalError, SplineTruth, TruthTable};
@@ -308,13 +309,12 @@ mod tests {
             ),
             speed: Speed::from_latencies(&[500.0, 1000.0]),
         };
-        let a = TrackerResult::new("A", vec![seq("s0", 0), seq("s1", 0)]);
-        let b = TrackerResult::new("B", vec![seq("s0", 4_000), seq("s1", 4_000)]);
+        let a = TrackerResult::new("A", 100.0, vec![seq("s0", 0), seq("s1", 0)]);
+        let b = TrackerResult::new("B", 100.0, vec![seq("s0", 4_000), seq("s1", 4_000)]);
         assert!((a.speed.test_fps.expect("timed") - 2000.0 / 1.5).abs() < 1e-9);
         let report = Report {
             protocol: Protocol::of(Compat::Aeuav),
             matching: MATCH,
-            hz: 100.0,
             trackers: vec![a, b],
         };
         report.write(dir.path()).expect("written");

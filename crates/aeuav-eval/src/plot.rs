@@ -92,6 +92,7 @@ fn draw<DB: DrawingBackend>(
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(4)
         .draw()?;
     let mut order: Vec<usize> = (0..spec.curves.len()).collect();
     order.sort_by(|&a, &b| spec.curves[b].score.total_cmp(&spec.curves[a].score));

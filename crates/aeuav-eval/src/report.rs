@@ -64,6 +64,8 @@ pub struct SequenceResult {
 pub struct TrackerResult {
     /// The tracker's name (legend and table label).
     pub name: String,
+    /// The frame rate it was scored at, Hz.
+    pub hz: f64,
     /// Every sequence.
     pub sequences: Vec<SequenceResult>,
     /// Averages over the sequences.
@@ -84,7 +86,7 @@ fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
 impl TrackerResult {
     /// Averages `sequences`.
     #[must_use]
-    pub fn new(name: impl Into<String>, sequences: Vec<SequenceResult>) -> Self {
+    pub fn new(name: impl Into<String>, hz: f64, sequences: Vec<SequenceResult>) -> Self {
         let overall = Overall::of(sequences.iter().map(|s| &s.scores));
         let speed = Speed {
             test_fps: mean(sequences.iter().map(|s| s.speed.test_fps)),
@@ -110,6 +112,7 @@ impl TrackerResult {
             .collect();
         Self {
             name: name.into(),
+            hz,
             sequences,
             overall,
             speed,
@@ -124,10 +127,8 @@ impl TrackerResult {
 pub struct Report {
     /// The conventions used.
     pub protocol: Protocol,
-    /// How predictions met the truth.
+    /// How predictions met the truth (the tolerance of the first tracker's rate).
     pub matching: Matching,
-    /// Evaluation frame rate, Hz.
-    pub hz: f64,
     /// Every tracker.
     pub trackers: Vec<TrackerResult>,
 }
@@ -209,14 +210,15 @@ impl Report {
 
     fn summary_csv(&self) -> String {
         let mut s = String::from(
-            "tracker,sequences,sr_auc,pr_20,npr_0.2,np_auc,sr_0.5,test_fps,actual_fps,atq\n",
+            "tracker,hz,sequences,sr_auc,pr_20,npr_0.2,np_auc,sr_0.5,test_fps,actual_fps,atq\n",
         );
         for t in &self.trackers {
             let o = &t.overall;
             let _ = writeln!(
                 s,
-                "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+                "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
                 t.name,
+                t.hz,
                 o.sequences,
                 o.success_auc,
                 o.precision_20,
@@ -264,12 +266,14 @@ impl Report {
     #[must_use]
     pub fn markdown(&self) -> String {
         let mut s = String::from("# Evaluation\n\n");
+        let mut rates: Vec<String> = self.trackers.iter().map(|t| format!("{}", t.hz)).collect();
+        rates.dedup();
         let _ = writeln!(
             s,
             "Protocol: `{}` conventions ({:?}); frames at {} Hz; matching {:?}. Scores in %, every sequence weighs the same.\n",
             self.protocol.compat.name(),
             self.protocol,
-            self.hz,
+            rates.join(", "),
             self.matching
         );
         s.push_str(&overall_table(&self.trackers));

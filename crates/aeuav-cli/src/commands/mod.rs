@@ -1,8 +1,10 @@
 //! One module per command; each exposes `run`.
 
 mod annotate;
+mod bench;
 mod convert;
 mod demo;
+mod eval;
 mod info;
 mod sim;
 mod track;
@@ -16,7 +18,9 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Info(args) => info::run(args),
         Command::Annotate(args) => annotate::run(args),
+        Command::Bench(args) => bench::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Eval(args) => eval::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Track(args) => track::run(args),

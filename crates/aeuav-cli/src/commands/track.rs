@@ -57,7 +57,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     if let Some(path) = &args.output {
-        write_track(path, &estimates)?;
+        write_track(path, &estimates, &latencies_ns)?;
     }
     latencies_ns.sort_unstable();
     let percentile = |q: f64| {
@@ -258,26 +258,33 @@ fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
     Ok(config)
 }
 
-fn write_track(path: &Path, estimates: &[Estimate]) -> anyhow::Result<()> {
+/// Writes one row per packet: `.json` (the estimates), or CSV
+/// `t_us,cx,cy,w,h,confidence,status,latency_us` (the tracker's time for the packet).
+pub fn write_track(
+    path: &Path,
+    estimates: &[Estimate],
+    latencies_ns: &[u64],
+) -> anyhow::Result<()> {
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut out = std::io::BufWriter::new(file);
     if path.extension().is_some_and(|e| e == "json") {
         serde_json::to_writer_pretty(&mut out, estimates)?;
     } else {
-        writeln!(out, "t_us,cx,cy,w,h,confidence,status")?;
-        for e in estimates {
+        writeln!(out, "t_us,cx,cy,w,h,confidence,status,latency_us")?;
+        for (e, ns) in estimates.iter().zip(latencies_ns) {
             let b = e.bbox;
             writeln!(
                 out,
-                "{},{:.3},{:.3},{:.3},{:.3},{:.4},{}",
+                "{},{:.3},{:.3},{:.3},{:.3},{:.4},{},{:.1}",
                 e.timestamp_micros,
                 b.cx,
                 b.cy,
                 b.w,
                 b.h,
                 e.confidence,
-                e.status.name()
+                e.status.name(),
+                *ns as f64 * 1e-3
             )?;
         }
     }

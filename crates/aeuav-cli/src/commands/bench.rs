@@ -1,0 +1,316 @@
+//! `aeuav-cli bench SUITE [--hz 30,60,120,200] [--ablations] -o report/`: run FSFT over a suite
+//! at each packet rate (and each ablation), timing the tracker alone (Test FPS) and the whole
+//! path from file bytes to boxes (Actual FPS), then score every run and write the paper's
+//! tables: temporal resolution, ablation, attributes.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use aeuav_eval::report::{attribute_table, overall_table};
+use aeuav_eval::suite::{self, SuiteSequence};
+use aeuav_eval::{Report, TrackerResult};
+use aeuav_io::{PacketSpan, Packetizer};
+use anyhow::{Context, bail};
+use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
+
+use crate::cli::BenchArgs;
+
+/// Whether two rates (Hz, as typed on the command line) are the same.
+fn same_rate(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+/// Paper-style names of the variants.
+fn label(variant: Variant) -> &'static str {
+    match variant {
+        Variant::Full => "FSFT",
+        Variant::WithoutKalman => "FSFT w/o Kalman",
+        Variant::WithoutDirection => "FSFT w/o direction",
+        Variant::WithoutCorrection => "FSFT w/o correction",
+        Variant::Origin => "Origin",
+    }
+}
+
+/// One configuration: a variant at a rate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Config {
+    variant: Variant,
+    hz: f64,
+}
+
+impl Config {
+    fn name(self) -> String {
+        format!("{} @ {} Hz", label(self.variant), self.hz)
+    }
+
+    fn dir(self) -> String {
+        format!("{}-{}hz", self.variant.name(), self.hz)
+    }
+}
+
+/// Runs `bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let manifest = args.suite.join(aeuav_sim::suite::MANIFEST);
+    if !manifest.is_file() {
+        bail!(
+            "{} has no {} (write a suite with `aeuav-cli sim suite -o DIR`)",
+            args.suite.display(),
+            aeuav_sim::suite::MANIFEST
+        );
+    }
+    let choice = super::eval::truth_choice(&args.scoring.truth)?;
+    let mut sequences = suite::discover(&args.suite, Some(&manifest), choice)?;
+    if !args.only.is_empty() {
+        sequences.retain(|s| args.only.contains(&s.name));
+        if sequences.is_empty() {
+            bail!("--only {:?} matches no sequence of the suite", args.only);
+        }
+    }
+    let mut rates: Vec<f64> = args.hz.clone();
+    if args.ablations && !rates.iter().any(|&r| same_rate(r, args.ablation_hz)) {
+        rates.push(args.ablation_hz);
+    }
+    let pred_root = args.output.join("pred");
+    let mut done: Vec<Config> = Vec::new();
+    for &hz in &rates {
+        let mut configs = Vec::new();
+        if args.hz.iter().any(|&r| same_rate(r, hz)) || same_rate(hz, args.ablation_hz) {
+            configs.push(Config {
+                variant: Variant::Full,
+                hz,
+            });
+        }
+        if args.ablations && same_rate(hz, args.ablation_hz) {
+            configs.extend(
+                Variant::ALL
+                    .into_iter()
+                    .filter(|&v| v != Variant::Full)
+                    .map(|variant| Config { variant, hz }),
+            );
+        }
+        for sequence in &sequences {
+            let events = events_of(&args.suite, &sequence.name)?;
+            let timing = run_sequence(&events, sequence, &configs, &pred_root)
+                .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
+            eprintln!("{} at {hz} Hz: {timing}", sequence.name);
+        }
+        done.extend(configs);
+    }
+    let mut results: Vec<(Config, TrackerResult)> = Vec::new();
+    for config in &done {
+        let options = super::eval::options(&args.scoring, config.hz)?;
+        let dir = pred_root.join(config.dir());
+        let result = suite::evaluate(&config.name(), &sequences, &options, |s| {
+            suite::read_run(&dir, &s.name)
+        })?;
+        results.push((*config, result));
+    }
+    write_tables(args, &results)?;
+    Ok(())
+}
+
+fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
+    ["raw", "mcap"]
+        .iter()
+        .map(|e| suite.join(format!("{name}.{e}")))
+        .find(|p| p.is_file())
+        .with_context(|| format!("no {name}.raw or {name}.mcap in {}", suite.display()))
+}
+
+/// The initial box: the first keyframe (what a user gives the tracker), else the truth at its
+/// start.
+fn init_box(
+    sequence: &SuiteSequence,
+    truth: &dyn aeuav_eval::Truth,
+) -> anyhow::Result<BoundingBox> {
+    let keyframes = sequence_dir_keyframes(sequence);
+    if let Some(path) = keyframes
+        && let Ok(rows) =
+            aeuav_annotate::keyframes::read_csv_file(&path, aeuav_annotate::BoxConvention::Center)
+        && let Some(k) = rows.first()
+    {
+        return Ok(BoundingBox {
+            cx: k.cx as f32,
+            cy: k.cy as f32,
+            w: k.w as f32,
+            h: k.h as f32,
+        });
+    }
+    let (start, _) = truth.span_micros();
+    let r = truth.at(start).context("the truth has no first box")?;
+    Ok(BoundingBox {
+        cx: r.cx as f32,
+        cy: r.cy as f32,
+        w: r.w as f32,
+        h: r.h as f32,
+    })
+}
+
+fn sequence_dir_keyframes(sequence: &SuiteSequence) -> Option<PathBuf> {
+    let path = match &sequence.truth {
+        suite::TruthSource::Table(p)
+        | suite::TruthSource::Keyframes(p)
+        | suite::TruthSource::FrameIndexed(p) => p,
+    };
+    let dir = path.parent()?;
+    Some(dir.join(format!("{}.keyframes.csv", sequence.name))).filter(|p| p.is_file())
+}
+
+/// Decodes and packetizes the sequence once, feeding every configuration's tracker each packet;
+/// writes each one's track and speed.
+fn run_sequence(
+    events: &Path,
+    sequence: &SuiteSequence,
+    configs: &[Config],
+    pred_root: &Path,
+) -> anyhow::Result<String> {
+    let Some(&Config { hz, .. }) = configs.first() else {
+        return Ok("nothing to run".into());
+    };
+    let truth = suite::load_truth(sequence, hz, &aeuav_annotate::FitOptions::default())?;
+    let init = init_box(sequence, truth.as_ref())?;
+    let started = Instant::now();
+    let mut source = aeuav_io::open(
+        events,
+        &super::open_options(&crate::cli::InputArgs::default())?,
+    )?;
+    let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
+    let (start, _) = truth.span_micros();
+    let mut packets = Packetizer::new(
+        source.as_mut(),
+        PacketSpan::Rate {
+            hz,
+            start_micros: Some(start),
+        },
+    )?;
+    let mut trackers: Vec<Tracker> = configs
+        .iter()
+        .map(|c| Tracker::new(TrackerConfig::variant(c.variant), sensor, init))
+        .collect::<Result<_, _>>()?;
+    let mut estimates: Vec<Vec<Estimate>> = vec![Vec::new(); configs.len()];
+    let mut latencies: Vec<Vec<u64>> = vec![Vec::new(); configs.len()];
+    let mut io_ns = 0u128;
+    loop {
+        let t0 = Instant::now();
+        let packet = packets.next_packet()?;
+        io_ns += t0.elapsed().as_nanos();
+        let Some(packet) = packet else { break };
+        for (i, tracker) in trackers.iter_mut().enumerate() {
+            let t0 = Instant::now();
+            let estimate = tracker.process(&packet);
+            latencies[i].push(t0.elapsed().as_nanos() as u64);
+            estimates[i].push(estimate);
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let mut summary = format!(
+        "{} packets, decode+packetize {:.2} s, wall {wall:.2} s;",
+        estimates[0].len(),
+        io_ns as f64 * 1e-9
+    );
+    for (i, config) in configs.iter().enumerate() {
+        let dir = pred_root.join(config.dir());
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        super::track::write_track(
+            &dir.join(format!("{}.csv", sequence.name)),
+            &estimates[i],
+            &latencies[i],
+        )?;
+        let busy_s = latencies[i].iter().sum::<u64>() as f64 * 1e-9;
+        let n = estimates[i].len() as f64;
+        let speed = serde_json::json!({
+            "test_fps": n / busy_s.max(1e-12),
+            "actual_fps": n / (busy_s + io_ns as f64 * 1e-9).max(1e-12),
+            "packets": estimates[i].len(),
+        });
+        let path = dir.join(format!("{}.speed.json", sequence.name));
+        std::fs::write(&path, speed.to_string())
+            .with_context(|| format!("writing {}", path.display()))?;
+        let _ = write!(
+            summary,
+            " {} {:.0} fps",
+            label(config.variant),
+            n / busy_s.max(1e-12)
+        );
+    }
+    Ok(summary)
+}
+
+fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow::Result<()> {
+    let protocol = super::eval::options(&args.scoring, args.ablation_hz)?;
+    let full: Vec<&(Config, TrackerResult)> = results
+        .iter()
+        .filter(|(c, _)| c.variant == Variant::Full && args.hz.iter().any(|&r| same_rate(r, c.hz)))
+        .collect();
+    let at_ref: Vec<&(Config, TrackerResult)> = results
+        .iter()
+        .filter(|(c, _)| same_rate(c.hz, args.ablation_hz))
+        .collect();
+    let report = |trackers: Vec<TrackerResult>, dir: &Path| -> anyhow::Result<()> {
+        Report {
+            protocol: protocol.protocol,
+            matching: protocol.matching(),
+            trackers,
+        }
+        .write(dir)
+        .map_err(Into::into)
+    };
+    report(
+        full.iter().map(|(_, r)| r.clone()).collect(),
+        &args.output.join("resolution"),
+    )?;
+    if args.ablations {
+        report(
+            at_ref.iter().map(|(_, r)| r.clone()).collect(),
+            &args.output.join("ablation"),
+        )?;
+    }
+    let mut md = String::from("# FSFT on the synthetic suite\n\n");
+    let sequences = results.first().map_or(0, |(_, r)| r.sequences.len());
+    let _ = writeln!(
+        md,
+        "{sequences} sequences from `{}`; `{}` conventions; the truth of each sequence at each packet rate. Scores in %. Test FPS: tracker only; Actual FPS: file bytes to boxes (decoding and packetizing included); ATQ = SR-AUC × log₃₀(Actual FPS).\n",
+        args.suite.display(),
+        protocol.protocol.compat.name()
+    );
+    md.push_str("## Temporal resolution (SR-AUC / PR@20)\n\n| tracker |");
+    for (c, _) in &full {
+        let _ = write!(md, " {} Hz |", c.hz);
+    }
+    md.push_str(" mean SR-AUC |\n|---|");
+    md.push_str(&"---:|".repeat(full.len() + 1));
+    let _ = write!(md, "\n| FSFT |");
+    for (_, r) in &full {
+        let _ = write!(
+            md,
+            " {:.2} / {:.2} |",
+            r.overall.success_auc, r.overall.precision_20
+        );
+    }
+    let mean =
+        full.iter().map(|(_, r)| r.overall.success_auc).sum::<f64>() / full.len().max(1) as f64;
+    let _ = writeln!(md, " {mean:.2} |\n");
+    md.push_str(&overall_table(
+        &full.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
+    ));
+    if args.ablations {
+        let _ = writeln!(md, "\n## Ablation at {} Hz\n", args.ablation_hz);
+        md.push_str(&overall_table(
+            &at_ref.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
+        ));
+    }
+    let _ = writeln!(
+        md,
+        "\n## Attributes at {} Hz (SR-AUC / PR@20 (sequences))\n",
+        args.ablation_hz
+    );
+    md.push_str(&attribute_table(
+        &at_ref.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
+    ));
+    md.push_str("\nReports and plots: `resolution/` (FSFT at each rate), `ablation/` (the variants); every run's boxes and speed: `pred/`.\n");
+    let path = args.output.join("tables.md");
+    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    print!("{md}");
+    Ok(())
+}

@@ -1,0 +1,143 @@
+//! `aeuav-cli eval --gt DIR --pred DIR [--pred DIR…] -o report/`: score results written by any
+//! tracker against the ground truth, as the reference toolkits score them.
+
+use std::path::{Path, PathBuf};
+
+use aeuav_eval::suite::{self, EvalOptions, SuiteSequence, TruthChoice};
+use aeuav_eval::{Compat, Protocol, Report};
+use anyhow::{Context, bail};
+
+use crate::cli::{EvalArgs, ScoringArgs};
+
+/// The evaluation options from the command line (`hz` decided by the caller).
+pub fn options(scoring: &ScoringArgs, hz: f64) -> anyhow::Result<EvalOptions> {
+    if !(hz.is_finite() && hz > 0.0) {
+        bail!("the evaluation rate must be positive Hz, not {hz}");
+    }
+    let compat: Compat = scoring
+        .compat
+        .parse()
+        .map_err(anyhow::Error::msg)
+        .context("--compat")?;
+    if scoring.latency_aware && !(scoring.latency_us.is_finite() && scoring.latency_us >= 0.0) {
+        bail!("--latency-us must be a non-negative number of µs");
+    }
+    Ok(EvalOptions {
+        hz,
+        protocol: Protocol::of(compat),
+        latency_aware: scoring.latency_aware.then_some(scoring.latency_us),
+        tolerance_micros: scoring.tolerance_us,
+        fit: aeuav_annotate::FitOptions::default(),
+    })
+}
+
+/// `--truth` parsed.
+pub fn truth_choice(text: &str) -> anyhow::Result<TruthChoice> {
+    Ok(match text {
+        "auto" => TruthChoice::Auto,
+        "dense" => TruthChoice::Dense,
+        "keyframes" => TruthChoice::Keyframes,
+        other => bail!("--truth {other:?}: use auto, dense or keyframes"),
+    })
+}
+
+/// The trackers under `--pred` dirs: a directory holding results is one tracker (named after
+/// it); one holding only directories holds one tracker per sub-directory.
+fn trackers(dirs: &[PathBuf]) -> anyhow::Result<Vec<(String, PathBuf)>> {
+    let mut out = Vec::new();
+    for dir in dirs {
+        let entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .with_context(|| format!("listing {}", dir.display()))?
+            .flatten()
+            .map(|e| e.path())
+            .collect();
+        let has_results = entries
+            .iter()
+            .any(|p| p.is_file() && p.extension().is_some_and(|e| e == "csv" || e == "txt"));
+        let name = |p: &Path| {
+            p.file_name().map_or_else(
+                || p.display().to_string(),
+                |n| n.to_string_lossy().to_string(),
+            )
+        };
+        if has_results {
+            out.push((name(dir), dir.clone()));
+        } else {
+            let mut subs: Vec<PathBuf> = entries.into_iter().filter(|p| p.is_dir()).collect();
+            subs.sort();
+            out.extend(subs.into_iter().map(|p| (name(&p), p)));
+        }
+    }
+    if out.is_empty() {
+        bail!("no results under {dirs:?}");
+    }
+    Ok(out)
+}
+
+/// Runs `eval`.
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let manifest = args
+        .manifest
+        .clone()
+        .or_else(|| Some(args.gt.join("manifest.json")).filter(|p| p.is_file()));
+    let sequences = suite::discover(
+        &args.gt,
+        manifest.as_deref(),
+        truth_choice(&args.scoring.truth)?,
+    )?;
+    let trackers = trackers(&args.pred)?;
+    let hz = match args.hz {
+        Some(hz) => hz,
+        None => infer_hz(&trackers, &sequences)?,
+    };
+    let options = options(&args.scoring, hz)?;
+    let mut results = Vec::new();
+    for (name, dir) in &trackers {
+        let mut missing = Vec::new();
+        let result = suite::evaluate(name, &sequences, &options, |s| {
+            let run = suite::read_run(dir, &s.name)?;
+            if run.is_none() {
+                missing.push(s.name.clone());
+            }
+            Ok(run)
+        })
+        .with_context(|| format!("scoring {name} ({})", dir.display()))?;
+        if !missing.is_empty() {
+            eprintln!(
+                "{name}: no results for {} sequence(s), scored as failures: {}",
+                missing.len(),
+                missing.join(", ")
+            );
+        }
+        results.push(result);
+    }
+    let report = Report {
+        protocol: options.protocol,
+        matching: options.matching(),
+        trackers: results,
+    };
+    report.write(&args.output)?;
+    print!("{}", aeuav_eval::report::overall_table(&report.trackers));
+    eprintln!(
+        "{} sequences at {hz} Hz, {} conventions → {}",
+        sequences.len(),
+        options.protocol.compat.name(),
+        args.output.display()
+    );
+    Ok(())
+}
+
+fn infer_hz(trackers: &[(String, PathBuf)], sequences: &[SuiteSequence]) -> anyhow::Result<f64> {
+    for (_, dir) in trackers {
+        for s in sequences {
+            if let Some(run) = suite::read_run(dir, &s.name)?
+                && let Some(hz) = suite::inferred_hz(&run.predictions)
+            {
+                return Ok(hz);
+            }
+        }
+    }
+    bail!(
+        "cannot tell the evaluation rate from the results (frame-indexed results carry no times): give --hz"
+    )
+}
