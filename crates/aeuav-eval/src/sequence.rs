@@ -64,7 +64,9 @@ pub fn frame_grid(span: (i64, i64), hz: f64) -> Vec<i64> {
     if !(hz.is_finite() && hz > 0.0) || end < start {
         return Vec::new();
     }
-    let last = ((end - start) as f64 * hz * 1e-6).floor() as u64;
+    // One past the last whole frame: the grid's times are floored, so frame k can be at `end`
+    // while k / hz is a hair beyond it.
+    let last = ((end - start) as f64 * hz * 1e-6).ceil() as u64 + 1;
     (0..=last)
         .map(|k| fsft_core::packet::rate_window(start, hz, k).0)
         .take_while(|&t| t <= end)
