@@ -53,6 +53,9 @@ pub struct PlotSpec<'a> {
     pub legend: SeriesLabelPosition,
     /// Digits of the legend score.
     pub score_digits: usize,
+    /// Line width, px (dense series read better thin, and plotters' wide strokes overshoot on
+    /// near-vertical segments).
+    pub stroke: u32,
 }
 
 fn palette(i: usize) -> RGBColor {
@@ -99,7 +102,7 @@ fn draw<DB: DrawingBackend>(
     for (rank, &i) in order.iter().enumerate() {
         let curve = &spec.curves[i];
         let colour = palette(rank);
-        let style = ShapeStyle::from(colour).stroke_width(2);
+        let style = ShapeStyle::from(colour).stroke_width(spec.stroke);
         chart
             .draw_series(LineSeries::new(curve.points.iter().copied(), style))?
             .label(format!(
@@ -180,6 +183,7 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             ),
             legend: SeriesLabelPosition::LowerLeft,
             score_digits: 3,
+            stroke: 2,
         },
     )?;
     write_plot(
@@ -196,6 +200,7 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             ),
             legend: SeriesLabelPosition::LowerRight,
             score_digits: 3,
+            stroke: 2,
         },
     )?;
     write_plot(
@@ -217,6 +222,7 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             ),
             legend: SeriesLabelPosition::LowerRight,
             score_digits: 3,
+            stroke: 2,
         },
     )
 }
@@ -258,6 +264,7 @@ pub fn write_iou_over_time(
             curves,
             legend: SeriesLabelPosition::LowerLeft,
             score_digits: 3,
+            stroke: 1,
         },
     )
 }

@@ -166,7 +166,34 @@ impl Report {
         put("summary.csv", self.summary_csv())?;
         put("sequences.csv", self.sequences_csv())?;
         put("report.md", self.markdown())?;
-        crate::plot::write_suite_plots(dir, &self.trackers)
+        crate::plot::write_suite_plots(dir, &self.trackers)?;
+        self.write_iou_plots(&dir.join("iou"))
+    }
+
+    /// IoU over time of every sequence, one curve per tracker: `<dir>/<sequence>.png|svg`.
+    fn write_iou_plots(&self, dir: &Path) -> Result<()> {
+        let Some(first) = self.trackers.first() else {
+            return Ok(());
+        };
+        std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
+            action: "writing",
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        for (i, sequence) in first.sequences.iter().enumerate() {
+            let series: Vec<(&str, &[(i64, f64)])> = self
+                .trackers
+                .iter()
+                .filter_map(|t| {
+                    t.sequences
+                        .get(i)
+                        .map(|s| (t.name.as_str(), s.scores.per_frame.as_slice()))
+                })
+                .collect();
+            let title = format!("IoU over time: {}", sequence.name);
+            crate::plot::write_iou_over_time(&dir.join(&sequence.name), &title, &series)?;
+        }
+        Ok(())
     }
 
     /// got10k's `performance.json`: per tracker, `overall` and `seq_wise` curves and scores
@@ -299,7 +326,7 @@ impl Report {
                 s.push('\n');
             }
         }
-        s.push_str("\nPlots: `success.png`, `precision.png`, `norm_precision.png` (and `.svg`).\n");
+        s.push_str("\nPlots: `success.png`, `precision.png`, `norm_precision.png`, and per sequence `iou/<sequence>.png` (each also as `.svg`).\n");
         s
     }
 }
