@@ -44,7 +44,7 @@ pub(crate) struct PyAnnotation {
 }
 
 impl PyAnnotation {
-    fn trajectory(&self) -> &dyn Trajectory {
+    pub(crate) fn trajectory(&self) -> &dyn Trajectory {
         match &self.inner {
             Inner::Spline(s) => s,
             Inner::Linear(l) => l,

@@ -14,6 +14,7 @@
 #![allow(clippy::needless_pass_by_value)]
 
 mod annotate;
+mod eval;
 
 use std::path::PathBuf;
 
@@ -664,6 +665,9 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(annotate::annotate_fit, m)?)?;
     m.add_function(wrap_pyfunction!(annotate::annotate_linear, m)?)?;
     m.add_function(wrap_pyfunction!(annotate::read_keyframes, m)?)?;
+    m.add_class::<eval::PyScores>()?;
+    m.add_function(wrap_pyfunction!(eval::eval_scores, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::eval_write_report, m)?)?;
     m.add_class::<PyTrackerConfig>()?;
     m.add_class::<PyEstimate>()?;
     m.add_class::<PyTracker>()?;

@@ -140,3 +140,46 @@ def test_normalized_precision_equals_the_pytracking_oracle(tmp_path: Path) -> No
         want = pytracking_norm_precision(anno, boxes)
         np.testing.assert_allclose(results[name]["norm_precision_curve"], want, rtol=0, atol=1e-12)
         assert abs(results[name]["norm_precision_02"] - 100 * want[20]) < 1e-9
+
+
+def test_python_scores_equal_the_cli(tmp_path: Path) -> None:
+    import pyfsft
+    from pyfsft import eval as ev
+
+    (tmp_path / "gt").mkdir()
+    (tmp_path / "pred").mkdir()
+    sequences = random_sequences(np.random.default_rng(3), 3)
+    for name, (anno, boxes) in sequences.items():
+        write_sequence(tmp_path / "gt", tmp_path / "pred", name, anno, boxes)
+    performance, _ = evaluate(tmp_path, "got10k")
+    per_sequence = {}
+    for name, (anno, boxes) in sequences.items():
+        s = ev.scores(boxes, anno, hz=HZ, compat="got10k", box_format="xywh")
+        per_sequence[name] = s
+        np.testing.assert_allclose(s.success_curve, performance["pred"]["seq_wise"][name]["success_curve"], atol=1e-12)
+        assert s.frames == len(anno) and s.matched == len(anno)
+    total = ev.overall(list(per_sequence.values()))
+    assert abs(total["success_auc"] / 100 - performance["pred"]["overall"]["success_score"]) < 1e-9
+    ev.write_report({"random": per_sequence}, tmp_path / "py-report", compat="got10k", hz=HZ)
+    assert (tmp_path / "py-report" / "success.png").is_file()
+    with pytest.raises(ValueError, match="give hz"):
+        ev.scores(sequences["r00"][1], sequences["r00"][0])
+    with pytest.raises(ValueError, match="unknown compat"):
+        ev.scores(sequences["r00"][1], sequences["r00"][0], hz=HZ, compat="otb")
+
+
+def test_timestamped_scores_against_the_spline_truth(scene: Path) -> None:
+    import pyfsft
+    from pyfsft import annotate
+    from pyfsft import eval as ev
+
+    truth = annotate.fit(scene.with_suffix(".keyframes.csv"))
+    events = pyfsft.read(scene)
+    rows, _ = pyfsft.track(events, tuple(truth(truth.span_us[0])), hz=120)
+    t = rows[:, 0].astype(np.int64)
+    inside = t <= truth.span_us[1]
+    s = ev.scores(rows[inside, 1:5], truth, pred_t_us=t[inside])
+    assert s.frames > 100 and s.matched >= s.frames - 2
+    assert s.success_auc > 30, s
+    late = ev.scores(rows[inside, 1:5], truth, pred_t_us=t[inside], latency_aware=True, default_latency_us=40_000)
+    assert late.success_auc < s.success_auc

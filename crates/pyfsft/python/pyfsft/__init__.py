@@ -1,5 +1,6 @@
 """pyfsft: the FSFT event-camera UAV tracker, the AE-UAV readers and annotator, from a Rust
-core (``pyfsft.annotate``: the continuous-time B-spline ground truth).
+core (``pyfsft.annotate``: the continuous-time B-spline ground truth; ``pyfsft.eval``: the
+benchmark evaluator).
 
 Events travel as numpy arrays. ``read`` and ``iter_packets`` give structured arrays in
 Prophesee's ``EventCD`` layout (``EVENTS_DTYPE``: x ``<u2``, y ``<u2``, p ``<i2``, t ``<i8``,
@@ -143,4 +144,4 @@ def track(
     return tracker.track(events, hz=hz)
 
 
-from . import annotate  # noqa: E402  (the submodule needs the names above)
+from . import annotate, eval  # noqa: E402,A004  (the submodules need the names above)

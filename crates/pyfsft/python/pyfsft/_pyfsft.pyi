@@ -1,4 +1,4 @@
-from typing import Iterator, List, Optional, Tuple, Union, final, overload
+from typing import Dict, Iterator, List, Optional, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +23,9 @@ __all__ = [
     "annotate_fit",
     "annotate_linear",
     "read_keyframes",
+    "Scores",
+    "eval_scores",
+    "eval_write_report",
     "TrackerConfig",
     "Estimate",
     "Tracker",
@@ -166,3 +169,52 @@ def read_columns(
 def scharr(image: npt.NDArray[np.float32]) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 def canny(image: npt.NDArray[np.float32], low: float, high: float) -> npt.NDArray[np.uint8]: ...
 def skeletonize(mask: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]: ...
+
+@final
+class Scores:
+    @property
+    def success_curve(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def precision_curve(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def norm_precision_curve(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def success_auc(self) -> float: ...
+    @property
+    def precision_20(self) -> float: ...
+    @property
+    def norm_precision_02(self) -> float: ...
+    @property
+    def norm_precision_auc(self) -> float: ...
+    @property
+    def success_rate_50(self) -> float: ...
+    @property
+    def mean_iou(self) -> float: ...
+    @property
+    def frames(self) -> int: ...
+    @property
+    def matched(self) -> int: ...
+
+def eval_scores(
+    pred: npt.NDArray[np.float64],
+    gt: Union[npt.NDArray[np.float64], Annotation],
+    *,
+    hz: Optional[float] = None,
+    pred_t_us: Optional[npt.NDArray[np.int64]] = None,
+    gt_t_us: Optional[npt.NDArray[np.int64]] = None,
+    compat: str = "aeuav",
+    box_format: str = "cxcywh",
+    latency_aware: bool = False,
+    latency_us: Optional[npt.NDArray[np.float64]] = None,
+    default_latency_us: float = 0.0,
+    tolerance_us: Optional[int] = None,
+) -> Scores: ...
+def eval_write_report(
+    results: Dict[str, Dict[str, Scores]],
+    out_dir: str,
+    *,
+    compat: str = "aeuav",
+    hz: float = 0.0,
+    attributes: Optional[Dict[str, List[str]]] = None,
+    test_fps: Optional[Dict[str, float]] = None,
+) -> None: ...
