@@ -149,6 +149,11 @@ pub struct EvalArgs {
     /// How results meet the truth.
     #[command(flatten)]
     pub scoring: ScoringArgs,
+    /// Also write every tracker's results in the common frame-indexed layout (one `x,y,w,h`
+    /// line per frame of the grid, NaN where no box matched), `DIR/<tracker>/<seq>.txt`, for
+    /// got10k and pytracking scripts.
+    #[arg(long, value_name = "DIR")]
+    pub write_txt: Option<std::path::PathBuf>,
     /// Output directory.
     #[arg(short, long, value_name = "DIR")]
     pub output: std::path::PathBuf,

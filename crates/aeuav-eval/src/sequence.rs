@@ -101,6 +101,9 @@ pub struct SequenceScores {
     /// Per frame: time, IoU (NaN where the frame was excluded or failed on NaN).
     #[serde(skip)]
     pub per_frame: Vec<(i64, f64)>,
+    /// Per frame: the box scored (the frame's prediction as the protocol took it), if any.
+    #[serde(skip)]
+    pub per_frame_boxes: Vec<Option<Rect>>,
 }
 
 fn rule_value(rule: TruthRule, truth: &Rect, value: f64, miss: f64, hit: f64) -> Option<f64> {
@@ -130,6 +133,7 @@ pub fn score_sequence(
     let matched = pairs.iter().filter(|p| p.matched).count();
     let (mut ious, mut errors, mut norm_errors) = (Vec::new(), Vec::new(), Vec::new());
     let mut per_frame = Vec::with_capacity(pairs.len());
+    let mut per_frame_boxes = Vec::with_capacity(pairs.len());
     let mut previous: Option<Rect> = None;
     for pair in &pairs {
         let gt = pair.truth;
@@ -151,6 +155,7 @@ pub fn score_sequence(
         {
             previous = Some(p);
         }
+        per_frame_boxes.push(prediction);
         // NaN comparisons fail: a NaN measure is a miss at every threshold.
         if iou.is_nan() {
             iou = -1.0;
@@ -194,6 +199,7 @@ pub fn score_sequence(
         norm_precision_curve: norm.to_vec(),
         mean_iou,
         per_frame,
+        per_frame_boxes,
     }
 }
 

@@ -109,6 +109,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 missing.join(", ")
             );
         }
+        if let Some(root) = &args.write_txt {
+            write_txt(&root.join(name), &result)?;
+        }
         results.push(result);
     }
     let report = Report {
@@ -124,6 +127,27 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         options.protocol.compat.name(),
         args.output.display()
     );
+    Ok(())
+}
+
+/// The frame-indexed results of `result`, one file per sequence.
+fn write_txt(dir: &Path, result: &aeuav_eval::TrackerResult) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let nan = aeuav_eval::Rect {
+        cx: f64::NAN,
+        cy: f64::NAN,
+        w: f64::NAN,
+        h: f64::NAN,
+    };
+    for s in &result.sequences {
+        let rows: Vec<aeuav_eval::Rect> = s
+            .scores
+            .per_frame_boxes
+            .iter()
+            .map(|b| b.unwrap_or(nan))
+            .collect();
+        aeuav_eval::io::write_frame_indexed(&dir.join(format!("{}.txt", s.name)), &rows)?;
+    }
     Ok(())
 }
 
