@@ -9,6 +9,10 @@
 //! times one slow-pathway activation alone (`slow_path_activation`, both modes, the ROI the
 //! tracker would use on the urban scene).
 //!
+//! The end-to-end path (`end_to_end_urban_120hz`): the urban scene written as EVT 3.0 bytes in
+//! memory, decoded, cut into 120 Hz packets and tracked, one core; `main` prints its real-time
+//! factor (seconds of recording per second of work, median of 7; target 30).
+//!
 //! Targets: fast path alone (fast-path issue), p99 under 0.5 ms per packet and at least 4200
 //! packets/s at 120 Hz on one core on the dense urban scene; one slow-pathway activation under
 //! 0.5 ms, and the full tracker's p99 under 1 ms at 120 Hz there (slow-pathway issue).
@@ -140,7 +144,72 @@ fn main() {
         report("urban night", urban(), variant);
         report("sky night  ", sky(), variant);
     }
+    let bytes = urban_evt3();
+    let mut seconds: Vec<f64> = (0..7)
+        .map(|_| {
+            let clock = Instant::now();
+            black_box(track_bytes(bytes, urban().init));
+            clock.elapsed().as_secs_f64()
+        })
+        .collect();
+    seconds.sort_by(f64::total_cmp);
+    println!(
+        "end to end (EVT 3.0 bytes → packets → FSFT at 120 Hz), urban night, {} events in {} bytes: {:.1} ms per {SCENE_S} s of recording, {:.1}× real time, {:.1} Mev/s",
+        urban().events.len(),
+        bytes.len(),
+        seconds[3] * 1e3,
+        SCENE_S / seconds[3],
+        urban().events.len() as f64 / seconds[3] * 1e-6
+    );
     divan::main();
+}
+
+/// The urban scene as RAW EVT 3.0 bytes (written through the file writer once, kept).
+fn urban_evt3() -> &'static [u8] {
+    static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+    BYTES.get_or_init(|| {
+        let path =
+            std::env::temp_dir().join(format!("aeuav-bench-urban-{}.raw", std::process::id()));
+        let mut sink =
+            aeuav_io::create(&path, &aeuav_io::WriteOptions::new(SensorGeometry::EVK4_HD))
+                .expect("a temporary file");
+        sink.write(&urban().events.as_packet(), &[])
+            .expect("writing the scene");
+        sink.finish().expect("finishing the scene");
+        let bytes = std::fs::read(&path).expect("reading the scene back");
+        let _ = std::fs::remove_file(&path);
+        bytes
+    })
+}
+
+/// Decodes `bytes`, cuts 120 Hz packets and tracks: the boxes' count.
+fn track_bytes(bytes: &'static [u8], init: BoundingBox) -> usize {
+    let options = aeuav_io::OpenOptions::default();
+    let mut source = aeuav_io::open_reader(
+        std::io::Cursor::new(bytes),
+        std::path::Path::new("urban.raw"),
+        &options,
+    )
+    .expect("our own EVT 3.0");
+    let mut packets = aeuav_io::Packetizer::new(source.as_mut(), aeuav_io::PacketSpan::rate(120.0))
+        .expect("a valid rate");
+    let mut tracker =
+        Tracker::new(TrackerConfig::default(), SensorGeometry::EVK4_HD, init).expect("valid box");
+    let mut n = 0;
+    while let Some(packet) = packets.next_packet().expect("our own EVT 3.0") {
+        black_box(tracker.process(&packet));
+        n += 1;
+    }
+    n
+}
+
+/// File bytes to boxes, one core: decoding, packetizing and tracking the urban scene.
+#[divan::bench]
+fn end_to_end_urban_120hz(bencher: Bencher<'_, '_>) {
+    let bytes = urban_evt3();
+    bencher
+        .counter(divan::counter::ItemsCount::new(urban().events.len()))
+        .bench_local(|| track_bytes(bytes, urban().init));
 }
 
 /// One slow-pathway activation: the urban scene's events up to [`ACTIVATION_MICROS`] near the
