@@ -34,6 +34,9 @@ pub enum Command {
     /// Run FSFT over a synthetic suite at several packet rates and ablations, time it, score it
     /// and write the paper-shaped tables and plots.
     Bench(BenchArgs),
+    /// Draw a recording with a track (and truth) on it: event frames or time surfaces, boxes in
+    /// their status colours, an inset zoom; GIF, PNG frames, MP4 (ffmpeg) or a Foxglove MCAP.
+    Render(RenderArgs),
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
     Sim(SimArgs),
@@ -185,6 +188,41 @@ pub struct BenchArgs {
     pub output: std::path::PathBuf,
 }
 
+/// Arguments of `render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The event file (any supported format).
+    pub file: std::path::PathBuf,
+    /// A track CSV from `aeuav-cli track` (`t_us,cx,cy,w,h[,confidence,status]`).
+    #[arg(long, value_name = "CSV")]
+    pub track: Option<std::path::PathBuf>,
+    /// Ground truth, CSV `t_us,cx,cy,w,h` (dense truth or frames at a rate).
+    #[arg(long, value_name = "CSV")]
+    pub gt: Option<std::path::PathBuf>,
+    /// Frames per second of sensor time (each frame accumulates 1/hz of events).
+    #[arg(long, default_value_t = 60.0)]
+    pub hz: f64,
+    /// Draw a time surface with this decay, ms, instead of the frame's events.
+    #[arg(long, value_name = "MS")]
+    pub surface_ms: Option<f64>,
+    /// Scale of the written frames (default 0.5 for GIF, 1 otherwise).
+    #[arg(long)]
+    pub scale: Option<f32>,
+    /// Start, seconds from the first event.
+    #[arg(long, default_value_t = 0.0)]
+    pub from: f64,
+    /// End, seconds from the first event (default: the whole recording).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Output: `.gif`, `.mp4` (needs ffmpeg), `.mcap` (Foxglove: events, images, boxes), or a
+    /// directory for PNG frames.
+    #[arg(short, long)]
+    pub output: std::path::PathBuf,
+    /// How to read the input.
+    #[command(flatten)]
+    pub input: InputArgs,
+}
+
 /// Arguments of `track`.
 #[derive(Debug, Args)]
 pub struct TrackArgs {
@@ -223,7 +261,8 @@ pub struct TrackArgs {
     /// Ablation variant: full, without-kalman, without-direction, without-correction, origin.
     #[arg(long, default_value = "full")]
     pub variant: String,
-    /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`) or `.json`.
+    /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or
+    /// `.mcap` (Foxglove-ready: the events, frames every 1/15 s with the boxes, the estimates).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// How to read the input.

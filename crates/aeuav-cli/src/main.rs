@@ -2,6 +2,7 @@
 
 mod cli;
 mod commands;
+mod render;
 mod stats;
 
 use std::process::ExitCode;

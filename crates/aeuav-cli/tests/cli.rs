@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -497,4 +498,193 @@ fn bench_writes_the_resolution_and_ablation_tables() {
     ] {
         assert!(report.join(file).is_file(), "{file}");
     }
+}
+
+/// A sim scene and a track CSV holding one known box on every packet.
+fn scene_with_known_track(dir: &std::path::Path) -> (String, String, String) {
+    let raw = dir.join("scene.raw").display().to_string();
+    let out = cli(&[
+        "sim",
+        "--light",
+        "night-on",
+        "--duration",
+        "0.3",
+        "--seed",
+        "4",
+        "-o",
+        &raw,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let track = dir.join("track.csv");
+    let mut text = String::from("t_us,cx,cy,w,h,confidence,status\n");
+    for k in 1..=20 {
+        let _ = writeln!(text, "{},400,300,40,30,0.9,tracking", k * 1_000_000 / 60);
+    }
+    std::fs::write(&track, text).unwrap();
+    (
+        raw,
+        track.display().to_string(),
+        dir.join("scene.gt.csv").display().to_string(),
+    )
+}
+
+#[test]
+fn render_draws_the_boxes_where_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, track, gt) = scene_with_known_track(dir.path());
+    let frames = dir.path().join("frames");
+    let out = cli(&[
+        "render",
+        &raw,
+        "--track",
+        &track,
+        "--gt",
+        &gt,
+        "--hz",
+        "60",
+        "--to",
+        "0.1",
+        "-o",
+        &frames.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = image::open(frames.join("000003.png")).unwrap().into_rgb8();
+    assert_eq!((png.width(), png.height()), (1280, 720));
+    // The box 400,300,40,30 is outlined one pixel outside: x 379..=420, y 284..=315.
+    let tracking = image::Rgb([255, 70, 40]);
+    for (x, y) in [(379, 300), (420, 300), (400, 284), (400, 315)] {
+        assert_eq!(*png.get_pixel(x, y), tracking, "outline at ({x}, {y})");
+    }
+    assert_ne!(*png.get_pixel(400, 300), tracking, "inside stays events");
+    let green = png.pixels().filter(|p| p.0 == [0, 230, 0]).count();
+    assert!(green > 40, "the truth box is drawn ({green} px)");
+    assert_eq!(
+        *png.get_pixel(1, 1),
+        image::Rgb([255, 255, 255]),
+        "the inset's frame"
+    );
+    // GIF at half scale, every frame.
+    let gif = dir.path().join("out.gif");
+    let out = cli(&[
+        "render",
+        &raw,
+        "--track",
+        &track,
+        "--hz",
+        "60",
+        "--to",
+        "0.1",
+        "-o",
+        &gif.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    let frames: Vec<image::Frame> = image::AnimationDecoder::into_frames(decoder)
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert!((6..=7).contains(&frames.len()), "{} frames", frames.len());
+    assert_eq!(frames[0].buffer().dimensions(), (640, 360));
+    // MP4 needs ffmpeg: it works, or the message says what is missing.
+    let mp4 = dir.path().join("out.mp4");
+    let out = cli(&[
+        "render",
+        &raw,
+        "--hz",
+        "60",
+        "--to",
+        "0.05",
+        "-o",
+        &mp4.display().to_string(),
+    ]);
+    if !out.status.success() {
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("needs ffmpeg"),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn track_to_mcap_holds_every_channel_foxglove_needs() {
+    use base64::Engine as _;
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, _, keyframes_gt) = scene_with_known_track(dir.path());
+    let _ = keyframes_gt;
+    let path = dir.path().join("track.mcap");
+    let out = cli(&[
+        "track",
+        &raw,
+        "--init-from",
+        &dir.path().join("scene.keyframes.csv").display().to_string(),
+        "-o",
+        &path.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    let mut counts: std::collections::BTreeMap<String, (String, usize)> =
+        std::collections::BTreeMap::new();
+    let mut first_image: Option<serde_json::Value> = None;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        let schema = message
+            .channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        let entry = counts
+            .entry(message.channel.topic.clone())
+            .or_insert((schema, 0));
+        entry.1 += 1;
+        if message.channel.topic == "/aeuav/image" && first_image.is_none() {
+            first_image = Some(serde_json::from_slice(&message.data).unwrap());
+        }
+    }
+    // 0.3 s at 120 Hz: 36 estimates; frames every 1/15 s: 5; annotations with each frame.
+    assert_eq!(counts["/aeuav/estimate"], ("aeuav.Estimate".to_owned(), 36));
+    assert_eq!(
+        counts["/aeuav/image"],
+        ("foxglove.CompressedImage".to_owned(), 5)
+    );
+    assert_eq!(
+        counts["/aeuav/annotations"],
+        ("foxglove.ImageAnnotations".to_owned(), 5)
+    );
+    assert_eq!(
+        counts["/event_camera/events"].0,
+        "event_camera_msgs/msg/EventPacket"
+    );
+    let image = first_image.unwrap();
+    assert_eq!(image["format"], "png");
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(image["data"].as_str().unwrap())
+        .unwrap();
+    let decoded = image::load_from_memory(&png).unwrap();
+    assert_eq!((decoded.width(), decoded.height()), (640, 360));
+    // Our own reader reads the events back from the same file.
+    let info = cli(&["info", "--json", &path.display().to_string()]);
+    let report: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let scene = cli(&["info", "--json", &raw]);
+    let scene: serde_json::Value = serde_json::from_slice(&scene.stdout).unwrap();
+    assert_eq!(report["events"], scene["events"]);
 }

@@ -573,6 +573,49 @@ impl<W: Write + Seek> McapWriter<W> {
         Ok(())
     }
 
+    /// Adds a channel of JSON messages beside the events (for example `foxglove.CompressedImage`
+    /// or `foxglove.ImageAnnotations`, which Foxglove recognises by these schema names), with
+    /// `schema` as its JSON Schema. Returns the channel for [`write_json`](Self::write_json).
+    ///
+    /// # Errors
+    /// MCAP faults.
+    pub fn add_json_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+    ) -> Result<u16> {
+        let schema = self
+            .writer
+            .add_schema(schema_name, "jsonschema", schema.as_bytes())?;
+        Ok(self
+            .writer
+            .add_channel(schema, topic, "json", &BTreeMap::new())?)
+    }
+
+    /// Writes one JSON message on a channel of [`add_json_channel`](Self::add_json_channel),
+    /// logged at `t_micros` of the event clock (the events' log times are on the same clock).
+    ///
+    /// # Errors
+    /// MCAP faults.
+    pub fn write_json(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        t_micros: i64,
+        json: &[u8],
+    ) -> Result<()> {
+        let nanos = u64::try_from(t_micros).unwrap_or(0).saturating_mul(1000);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence,
+            log_time: nanos,
+            publish_time: nanos,
+        };
+        self.writer.write_to_known_channel(&header, json)?;
+        Ok(())
+    }
+
     /// Writes the last message and the summary.
     ///
     /// # Errors

@@ -6,6 +6,7 @@ mod convert;
 mod demo;
 mod eval;
 mod info;
+mod render;
 mod sim;
 mod track;
 
@@ -22,6 +23,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Convert(args) => convert::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Render(args) => render::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Track(args) => track::run(args),
     }

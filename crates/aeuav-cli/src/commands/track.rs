@@ -12,6 +12,11 @@ use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, V
 
 use crate::cli::TrackArgs;
 
+/// Rate of the rendered frames in a `-o x.mcap` output, Hz.
+const MCAP_IMAGE_HZ: f64 = 15.0;
+/// Scale of those frames (half size keeps the file small).
+const MCAP_IMAGE_SCALE: f32 = 0.5;
+
 /// Runs `track`.
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let options = super::open_options(&args.input)?;
@@ -37,6 +42,21 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let mut latencies_ns: Vec<u64> = Vec::new();
     let (mut events, mut busy_ns) = (0u64, 0u128);
     let mut corrections = Corrections::default();
+    let mut foxglove = match &args.output {
+        Some(path)
+            if path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
+        {
+            Some(crate::render::FoxgloveMcap::create(
+                path,
+                sensor,
+                MCAP_IMAGE_HZ,
+                MCAP_IMAGE_SCALE,
+            )?)
+        }
+        _ => None,
+    };
     let started = Instant::now();
     while let Some(packet) = packets
         .next_packet()
@@ -48,6 +68,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         busy_ns += dt;
         latencies_ns.push(dt as u64);
         events += packet.len() as u64;
+        if let Some(foxglove) = &mut foxglove {
+            foxglove.packet(&packet, Some(&estimate), None)?;
+        }
         estimates.push(estimate);
         corrections.add(tracker.diagnostics().correction);
         if estimates.len().is_multiple_of(256) {
@@ -56,8 +79,17 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    if let Some(path) = &args.output {
-        write_track(path, &estimates, &latencies_ns)?;
+    match (foxglove, &args.output) {
+        (Some(foxglove), Some(path)) => {
+            let [images, _, _] = foxglove.finish()?;
+            eprintln!(
+                "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
+                path.display(),
+                estimates.len()
+            );
+        }
+        (None, Some(path)) => write_track(path, &estimates, &latencies_ns)?,
+        _ => {}
     }
     latencies_ns.sort_unstable();
     let percentile = |q: f64| {
