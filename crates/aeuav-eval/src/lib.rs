@@ -254,6 +254,38 @@ mod tests {
     }
 
     #[test]
+    fn boxes_partly_outside_the_image_are_scored_as_they_are() {
+        struct Fixed(Rect);
+        impl Truth for Fixed {
+            fn span_micros(&self) -> (i64, i64) {
+                (0, 10_000)
+            }
+            fn at(&self, _: i64) -> Option<Rect> {
+                Some(self.0)
+            }
+        }
+        // A prediction hanging 10 px over the left edge (x from -10) against truth at the edge:
+        // no clipping to the image (got10k's OTB and pytracking do not clip either).
+        let truth = r(10.0, 50.0, 20.0, 10.0);
+        let over = r(0.0, 50.0, 20.0, 10.0);
+        assert!((over.iou(&truth) - 1.0 / 3.0).abs() < 1e-12);
+        assert!((over.center_error(&truth) - 10.0).abs() < 1e-12);
+        let frames = [0, 10_000];
+        let p = Predictions::FrameIndexed(vec![truth, over]);
+        let s = score_sequence(
+            &Fixed(truth),
+            &frames,
+            &p,
+            truth,
+            MATCH,
+            &Protocol::of(Compat::Got10k),
+        );
+        assert!(
+            (s.success_curve[6] - 1.0).abs() < 1e-12 && (s.success_curve[7] - 0.5).abs() < 1e-12
+        );
+    }
+
+    #[test]
     fn normalized_precision_matches_the_pytracking_definition() {
         // Oracle: error / truth size per axis, Euclidean norm, thresholds k/100, ≤.
         let truth = r(100.0, 100.0, 40.0, 20.0);
