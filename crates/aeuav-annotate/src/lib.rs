@@ -2,7 +2,7 @@
 //! "Continuous-Time Annotation".
 //!
 //! Sparse keyframe boxes in ([`keyframes`]), a C²-continuous cubic B-spline trajectory out
-//! ([`fit`]: one spline for each of `cx, cy, w, h` from the regularised least squares
+//! ([`fit()`]: one spline for each of `cx, cy, w, h` from the regularised least squares
 //! `Σ w_i (a(t_i) − a_i)² + λ ∫ a''² dt`, **t in seconds**, λ = 0.001 s³ by default, solved as a
 //! banded system in O(N)), evaluated at any time with derivatives ([`SplineTrajectory`]),
 //! ground truth at any frame rate ([`frames`]) and per-event labels ([`labels`]). The
