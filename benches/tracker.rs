@@ -9,6 +9,10 @@
 //! times one slow-pathway activation alone (`slow_path_activation`, both modes, the ROI the
 //! tracker would use on the urban scene).
 //!
+//! The streaming front (`fsft_core::StreamingTracker`): `main` pushes the urban scene in 1 ms
+//! chunks and prints the percentiles and the worst case of one call (target: under 1 ms at
+//! 120 Hz, the slow pathway included).
+//!
 //! The end-to-end path (`end_to_end_urban_120hz`): the urban scene written as EVT 3.0 bytes in
 //! memory, decoded, cut into 120 Hz packets and tracked, one core; `main` prints its real-time
 //! factor (seconds of recording per second of work, median of 7; target 30).
@@ -144,6 +148,7 @@ fn main() {
         report("urban night", urban(), variant);
         report("sky night  ", sky(), variant);
     }
+    streaming_report();
     let bytes = urban_evt3();
     let mut seconds: Vec<f64> = (0..7)
         .map(|_| {
@@ -162,6 +167,41 @@ fn main() {
         urban().events.len() as f64 / seconds[3] * 1e-6
     );
     divan::main();
+}
+
+/// The streaming front on the dense urban scene: events pushed in 1 ms chunks, packets closed at
+/// 120 Hz; percentiles and the worst case of one `push` call (target: under 1 ms), over 5 runs.
+fn streaming_report() {
+    let scene = urban();
+    let mut calls: Vec<f64> = Vec::new();
+    for _ in 0..5 {
+        let mut stream = fsft_core::StreamingTracker::new(
+            TrackerConfig::default(),
+            fsft_core::StreamConfig::default(),
+            SensorGeometry::EVK4_HD,
+            scene.init,
+        )
+        .expect("valid");
+        let ts = &scene.events.timestamp_micros;
+        let mut i = 0;
+        while i < ts.len() {
+            let end = ts[i] + 1_000;
+            let j = i + ts[i..].partition_point(|&t| t < end);
+            let chunk = scene.events.packet(i..j, ts[i], end);
+            let clock = Instant::now();
+            stream.push(&chunk, |e| {
+                black_box(e);
+            });
+            calls.push(clock.elapsed().as_secs_f64() * 1e6);
+            i = j;
+        }
+    }
+    calls.sort_by(f64::total_cmp);
+    println!(
+        "streaming front, urban night, 1 ms chunks, 120 Hz packets: {} push calls; {}",
+        calls.len(),
+        percentiles(&calls)
+    );
 }
 
 /// The urban scene as RAW EVT 3.0 bytes (written through the file writer once, kept).
@@ -206,6 +246,7 @@ fn track_bytes(bytes: &'static [u8], init: BoundingBox) -> usize {
 /// File bytes to boxes, one core: decoding, packetizing and tracking the urban scene.
 #[divan::bench]
 fn end_to_end_urban_120hz(bencher: Bencher<'_, '_>) {
+    streaming_report();
     let bytes = urban_evt3();
     bencher
         .counter(divan::counter::ItemsCount::new(urban().events.len()))

@@ -1,12 +1,14 @@
 //! The allocation contract: after `Tracker::new`, `Tracker::process` allocates nothing, over
-//! thousands of packets of real recordings and of synthetic scenes. The counting allocator
+//! thousands of packets of real recordings and of synthetic scenes; after
+//! `StreamingTracker::new`, neither do `push`, `poll` and `reset`. The counting allocator
 //! (`allocation-counter`, which installs a global allocator) is binary-wide, so this file holds
 //! exactly one test.
 
 use aeuav_io::OpenOptions;
 use aeuav_tests::{read_all, real_data_dir};
 use fsft_core::{
-    BoundingBox, EventBuffer, MotionModel, SensorGeometry, Tracker, TrackerConfig, Variant,
+    BoundingBox, EventBuffer, MotionModel, Overflow, SensorGeometry, StreamConfig,
+    StreamingTracker, Tracker, TrackerConfig, Variant,
 };
 
 /// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` only;
@@ -138,6 +140,56 @@ fn process_never_allocates() {
                 let info = allocation_counter::measure(|| tracker.reset(*init).unwrap());
                 assert_eq!(info.count_total, 0, "{name}: reset allocated");
             }
+        }
+    }
+    // The streaming front: chunks of 1, 7 and 1000 events and polls, with both overflow
+    // policies (a small packet capacity so they engage), allocate nothing after construction.
+    for (name, events, sensor, init) in &inputs {
+        for (chunk, overflow) in [
+            (1, Overflow::DropOldest),
+            (7, Overflow::Subsample),
+            (1000, Overflow::DropOldest),
+        ] {
+            let stream_config = StreamConfig {
+                max_events_per_packet: 2048,
+                overflow,
+                ..StreamConfig::default()
+            };
+            let mut stream =
+                StreamingTracker::new(TrackerConfig::default(), stream_config, *sensor, *init)
+                    .unwrap();
+            let (mut allocations, mut emitted) = (0, 0usize);
+            let n = events.len().min(400_000);
+            let mut i = 0;
+            while i < n {
+                let j = (i + chunk).min(n);
+                let packet = events.packet(
+                    i..j,
+                    events.timestamp_micros[i],
+                    events.timestamp_micros[j - 1] + 1,
+                );
+                let info = allocation_counter::measure(|| {
+                    emitted += stream.push(&packet, |e| {
+                        std::hint::black_box(e);
+                    })
+                });
+                allocations += info.count_total as usize;
+                i = j;
+            }
+            let last = events.timestamp_micros[n - 1];
+            let info = allocation_counter::measure(|| {
+                emitted += stream.poll(last + 50_000, |e| {
+                    std::hint::black_box(e);
+                })
+            });
+            allocations += info.count_total as usize;
+            let info = allocation_counter::measure(|| stream.reset(*init).unwrap());
+            allocations += info.count_total as usize;
+            assert_eq!(
+                allocations, 0,
+                "{name}: the stream allocated (chunks of {chunk}, {overflow:?})"
+            );
+            assert!(emitted >= 5, "{name}: {emitted} estimates");
         }
     }
     assert!(total_packets > 5000, "{total_packets} packets");

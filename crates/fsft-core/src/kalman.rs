@@ -304,6 +304,12 @@ impl MotionFilter {
     pub fn search_radius_px(&self, r0_px: f32, alpha_per_px: f32, max_px: f32) -> f32 {
         both!(self, k => k.search_radius_px(r0_px, alpha_per_px, max_px))
     }
+
+    /// `tr(P_xy)`, px².
+    #[must_use]
+    pub fn position_variance_trace_px2(&self) -> f32 {
+        both!(self, k => k.position_variance_trace_px2())
+    }
 }
 
 #[cfg(test)]

@@ -41,6 +41,7 @@ pub mod imgproc;
 pub mod kalman;
 pub mod packet;
 pub mod slow_path;
+pub mod stream;
 pub mod synthetic;
 pub mod tracker;
 
@@ -52,4 +53,7 @@ pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
+pub use stream::{
+    CameraIntrinsics, ControlEstimate, Overflow, StreamConfig, StreamStats, StreamingTracker,
+};
 pub use tracker::{CorrectionDiagnostics, Estimate, PacketDiagnostics, TrackStatus, Tracker};

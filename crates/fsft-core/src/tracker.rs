@@ -243,6 +243,17 @@ impl Tracker {
         self.diagnostics
     }
 
+    /// The filter's position uncertainty, px: `sqrt(tr(P_xy) / 2)`, the standard deviation per
+    /// axis (NaN without the Kalman filter).
+    #[must_use]
+    pub fn position_std_px(&self) -> f32 {
+        if self.config.ablation.kalman {
+            (self.kalman.position_variance_trace_px2() * 0.5).sqrt()
+        } else {
+            f32::NAN
+        }
+    }
+
     /// The current estimate without processing anything.
     #[must_use]
     pub fn estimate(
