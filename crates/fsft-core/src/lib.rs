@@ -17,6 +17,12 @@
 //! # Allocation contract
 //! Building a packet never allocates: [`EventPacket`] only borrows. [`EventBuffer::clear`]
 //! keeps its capacity, so a read loop that reuses one buffer stops allocating once warm.
+//! [`Tracker::new`] and [`StreamingTracker::new`] allocate everything; `process`, `push`,
+//! `poll` and `reset` never allocate and never panic (the real-time contract of [`stream`]).
+//!
+//! # Dependencies
+//! nalgebra, rustfft and thiserror; serde only with the `serde` feature. No I/O, no unsafe
+//! code (`unsafe_code = "forbid"` for the whole workspace).
 //!
 //! # Quick start
 //! ```
