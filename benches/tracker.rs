@@ -246,7 +246,6 @@ fn track_bytes(bytes: &'static [u8], init: BoundingBox) -> usize {
 /// File bytes to boxes, one core: decoding, packetizing and tracking the urban scene.
 #[divan::bench]
 fn end_to_end_urban_120hz(bencher: Bencher<'_, '_>) {
-    streaming_report();
     let bytes = urban_evt3();
     bencher
         .counter(divan::counter::ItemsCount::new(urban().events.len()))
