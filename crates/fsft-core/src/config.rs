@@ -217,8 +217,10 @@ impl Default for FastPathConfig {
     serde(rename_all = "kebab-case")
 )]
 pub enum DetectionMode {
-    /// Chosen at the first activation: both modes run around the initial box and the one whose
-    /// detection overlaps it most wins; after repeated failures the other mode takes over.
+    /// Chosen over the first two activations: contour mode at the first, density at the
+    /// second, and the one whose detection overlapped the box most wins (one detection per
+    /// activation, so no packet pays for both); after repeated failures the other mode takes
+    /// over.
     Auto,
     /// Night with the target's lights on: density, direction consistency, compactness, gradient.
     Density,

@@ -140,8 +140,11 @@ pub struct Tracker {
     history: EventHistory,
     positions: PositionHistory,
     detector: Detector,
-    /// The slow pathway's mode, resolved from `Auto` at initialisation.
+    /// The slow pathway's mode, resolved from `Auto` over the first two activations.
     mode: DetectionMode,
+    /// While the mode is still [`DetectionMode::Auto`]: the contour detection's overlap with the
+    /// box at the first activation, waiting for the density detection of the second.
+    contour_probe: Option<f64>,
     packets_since_correction: u32,
     /// Activations in a row without an accepted detection.
     failed_activations: u32,
@@ -192,6 +195,7 @@ impl Tracker {
                 config.slow_path.roi_px_range.1,
             ),
             mode: config.slow_path.mode,
+            contour_probe: None,
             packets_since_correction: 0,
             failed_activations: 0,
             kalman,
@@ -220,6 +224,7 @@ impl Tracker {
         self.history.clear();
         self.positions.clear();
         self.mode = self.config.slow_path.mode;
+        self.contour_probe = None;
         self.packets_since_correction = 0;
         self.failed_activations = 0;
         Ok(())
@@ -473,21 +478,42 @@ impl Tracker {
         let region = square_roi(center, side, self.sensor);
         let current = self.current_box();
         let expect = Expectation::like(current);
-        let (mut detection, mut activation) = (None, ActivationStats::default());
+        let (detection, activation);
         if self.mode == DetectionMode::Auto {
-            // First activation: the mode whose detection overlaps the initial box most.
-            let mut best = (f64::NEG_INFINITY, DetectionMode::Contour);
-            for mode in [DetectionMode::Contour, DetectionMode::Density] {
-                let (d, s) = self
-                    .detector
-                    .detect(&self.history, region, now, mode, expect, &slow);
-                let overlap = d.map_or(-1.0, |d| d.bbox.iou(&current));
-                if overlap > best.0 {
-                    best = (overlap, mode);
-                    (detection, activation) = (d, s);
+            // The mode whose detection overlaps the box most: contour at the first activation
+            // (its detection corrects as usual), density at the second, then the choice. One
+            // detection per activation keeps the worst case of a packet to one mode's cost.
+            match self.contour_probe {
+                None => {
+                    (detection, activation) = self.detector.detect(
+                        &self.history,
+                        region,
+                        now,
+                        DetectionMode::Contour,
+                        expect,
+                        &slow,
+                    );
+                    self.contour_probe = Some(detection.map_or(-1.0, |d| d.bbox.iou(&current)));
+                }
+                Some(contour) => {
+                    let (d, s) = self.detector.detect(
+                        &self.history,
+                        region,
+                        now,
+                        DetectionMode::Density,
+                        expect,
+                        &slow,
+                    );
+                    activation = s;
+                    let density = d.map_or(-1.0, |d| d.bbox.iou(&current));
+                    (self.mode, detection) = if density > contour {
+                        (DetectionMode::Density, d)
+                    } else {
+                        (DetectionMode::Contour, None)
+                    };
+                    self.contour_probe = None;
                 }
             }
-            self.mode = best.1;
         } else {
             (detection, activation) =
                 self.detector
