@@ -171,7 +171,7 @@ fn process_never_allocates() {
                 let info = allocation_counter::measure(|| {
                     emitted += stream.push(&packet, |e| {
                         std::hint::black_box(e);
-                    })
+                    });
                 });
                 allocations += info.count_total as usize;
                 i = j;
@@ -180,7 +180,7 @@ fn process_never_allocates() {
             let info = allocation_counter::measure(|| {
                 emitted += stream.poll(last + 50_000, |e| {
                     std::hint::black_box(e);
-                })
+                });
             });
             allocations += info.count_total as usize;
             let info = allocation_counter::measure(|| stream.reset(*init).unwrap());
