@@ -52,6 +52,106 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// The camera driver: renders the scene and hands over each millisecond's events.
+fn drive(config: SceneConfig, sender: &std::sync::mpsc::SyncSender<Chunk>) {
+    let mut renderer = SceneRenderer::new(config).expect("a valid scene");
+    let mut step = EventBuffer::default();
+    // One render step is one millisecond of sensor time.
+    while let Some(truth) = renderer.next_step(&mut step) {
+        for start in (0..step.len()).step_by(CHUNK_EVENTS) {
+            let end = (start + CHUNK_EVENTS).min(step.len());
+            let mut events = EventBuffer::with_capacity(end - start);
+            events.extend_from_range(&step, start..end);
+            let chunk = Chunk {
+                events,
+                available_micros: truth.timestamp_micros + TRANSFER_MICROS,
+            };
+            if sender.send(chunk).is_err() {
+                return;
+            }
+        }
+        step.clear();
+    }
+}
+
+/// A two-axis gimbal driven by rate commands from a PID on the bearing error.
+#[derive(Default)]
+struct Gimbal {
+    /// Pointing (yaw, pitch) in the camera's initial frame, rad.
+    angle: (f64, f64),
+    integral: (f64, f64),
+    previous: (f64, f64),
+}
+
+impl Gimbal {
+    /// One control step toward `target` (azimuth, elevation, rad) over `dt` s.
+    fn step(&mut self, target: (f64, f64), dt: f64) {
+        let error = (target.0 - self.angle.0, target.1 - self.angle.1);
+        self.integral = (
+            self.integral.0 + error.0 * dt,
+            self.integral.1 + error.1 * dt,
+        );
+        let derivative = (
+            (error.0 - self.previous.0) / dt,
+            (error.1 - self.previous.1) / dt,
+        );
+        self.previous = error;
+        let rate = (
+            KP * error.0 + KI * self.integral.0 + KD * derivative.0,
+            KP * error.1 + KI * self.integral.1 + KD * derivative.1,
+        );
+        self.angle = (self.angle.0 + rate.0 * dt, self.angle.1 + rate.1 * dt);
+    }
+}
+
+/// The ground station's request to track `b` (as normalised corners).
+fn track_rectangle(b: fsft_core::BoundingBox, sensor: fsft_core::SensorGeometry) -> MavMessage {
+    let (w, h) = (f32::from(sensor.width), f32::from(sensor.height));
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: (b.cx - b.w / 2.0) / w,
+        param2: (b.cy - b.h / 2.0) / h,
+        param3: (b.cx + b.w / 2.0) / w,
+        param4: (b.cy + b.h / 2.0) / h,
+        command: MavCmd::MAV_CMD_CAMERA_TRACK_RECTANGLE,
+        ..COMMAND_LONG_DATA::default()
+    })
+}
+
+/// Latency and pointing percentiles.
+fn print_timings(
+    push_us: &mut [f64],
+    poll_us: &mut [f64],
+    lag_deg: &mut [f64],
+    estimates: usize,
+    camera: &CameraIntrinsics,
+) {
+    for v in [&mut *push_us, &mut *poll_us, &mut *lag_deg] {
+        v.sort_by(f64::total_cmp);
+    }
+    println!("simulated 4 s flight, {CONTROL_HZ} Hz control, {estimates} estimates at 120 Hz");
+    println!(
+        "push ({} calls, 1 ms chunks of at most {CHUNK_EVENTS} events): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        push_us.len(),
+        percentile(push_us, 0.5),
+        percentile(push_us, 0.99),
+        percentile(push_us, 1.0)
+    );
+    println!(
+        "poll ({} calls): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        poll_us.len(),
+        percentile(poll_us, 0.5),
+        percentile(poll_us, 0.99),
+        percentile(poll_us, 1.0)
+    );
+    println!(
+        "gimbal pointing against the true bearing: median {:.3}°, p90 {:.3}°, max {:.3}° (1 px = {:.4}°)",
+        percentile(lag_deg, 0.5),
+        percentile(lag_deg, 0.9),
+        percentile(lag_deg, 1.0),
+        (1.0 / camera.focal_px).atan().to_degrees()
+    );
+}
+
 fn main() {
     let scenario = Scenario {
         geometry: MotionGeometry::Pursuit,
@@ -71,38 +171,10 @@ fn main() {
 
     // The camera driver: renders the scene and sends chunks over a bounded channel.
     let (sender, receiver) = sync_channel::<Chunk>(32);
-    let driver = std::thread::spawn(move || {
-        let mut renderer = SceneRenderer::new(config).expect("a valid scene");
-        let mut step = EventBuffer::default();
-        // One render step is one millisecond of sensor time.
-        while let Some(truth) = renderer.next_step(&mut step) {
-            for start in (0..step.len()).step_by(CHUNK_EVENTS) {
-                let end = (start + CHUNK_EVENTS).min(step.len());
-                let mut events = EventBuffer::with_capacity(end - start);
-                events.extend_from_range(&step, start..end);
-                let chunk = Chunk {
-                    events,
-                    available_micros: truth.timestamp_micros + TRANSFER_MICROS,
-                };
-                if sender.send(chunk).is_err() {
-                    return;
-                }
-            }
-            step.clear();
-        }
-    });
+    let driver = std::thread::spawn(move || drive(config, &sender));
 
-    // The ground station asks to track the target's first box (as normalised corners).
-    let b = truth.truth_at(0).bbox;
-    let (w, h) = (f32::from(sensor.width), f32::from(sensor.height));
-    let start = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: (b.cx - b.w / 2.0) / w,
-        param2: (b.cy - b.h / 2.0) / h,
-        param3: (b.cx + b.w / 2.0) / w,
-        param4: (b.cy + b.h / 2.0) / h,
-        command: MavCmd::MAV_CMD_CAMERA_TRACK_RECTANGLE,
-        ..COMMAND_LONG_DATA::default()
-    });
+    // The ground station asks to track the target's first box.
+    let start = track_rectangle(truth.truth_at(0).bbox, sensor);
     let stream = StreamConfig {
         camera,
         ..StreamConfig::default()
@@ -111,8 +183,7 @@ fn main() {
         MavlinkTracker::new(TrackerConfig::default(), stream, sensor).expect("valid config");
     tracker.handle(&start).expect("a valid rectangle");
 
-    let (mut yaw, mut pitch) = (0.0f64, 0.0f64); // gimbal pointing in the camera's initial frame, rad
-    let (mut integral, mut previous) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+    let mut gimbal = Gimbal::default();
     let mut latest: Option<(f64, f64)> = None;
     let (mut push_us, mut poll_us, mut lag_deg) = (Vec::new(), Vec::new(), Vec::new());
     let (mut mavlink_messages, mut mavlink_bytes, mut estimates) = (0usize, 0usize, 0usize);
@@ -149,21 +220,12 @@ fn main() {
         });
         poll_us.push(clock.elapsed().as_secs_f64() * 1e6);
         // PID on the bearing error: drive the gimbal toward the tracked bearing.
-        if let Some((az, el)) = latest {
-            let error = (az - yaw, el - pitch);
-            integral = (integral.0 + error.0 * dt, integral.1 + error.1 * dt);
-            let derivative = ((error.0 - previous.0) / dt, (error.1 - previous.1) / dt);
-            previous = error;
-            let rate = (
-                KP * error.0 + KI * integral.0 + KD * derivative.0,
-                KP * error.1 + KI * integral.1 + KD * derivative.1,
-            );
-            yaw += rate.0 * dt;
-            pitch += rate.1 * dt;
+        if let Some(target) = latest {
+            gimbal.step(target, dt);
         }
         let t = truth.truth_at(now).bbox;
         let (true_az, true_el) = camera.bearing(f64::from(t.cx), f64::from(t.cy));
-        lag_deg.push(((yaw - true_az).hypot(pitch - true_el)).to_degrees());
+        lag_deg.push(((gimbal.angle.0 - true_az).hypot(gimbal.angle.1 - true_el)).to_degrees());
         // The status message, serialised as it would go out.
         wire.clear();
         let header = mavlink::MavHeader {
@@ -183,32 +245,8 @@ fn main() {
     drop(receiver);
     let _ = driver.join();
 
-    for v in [&mut push_us, &mut poll_us, &mut lag_deg] {
-        v.sort_by(f64::total_cmp);
-    }
+    print_timings(&mut push_us, &mut poll_us, &mut lag_deg, estimates, &camera);
     let stats = tracker.stream().stats();
-    println!("simulated 4 s flight, {CONTROL_HZ} Hz control, {estimates} estimates at 120 Hz");
-    println!(
-        "push ({} calls, 1 ms chunks of at most {CHUNK_EVENTS} events): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-        push_us.len(),
-        percentile(&push_us, 0.5),
-        percentile(&push_us, 0.99),
-        percentile(&push_us, 1.0)
-    );
-    println!(
-        "poll ({} calls): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-        poll_us.len(),
-        percentile(&poll_us, 0.5),
-        percentile(&poll_us, 0.99),
-        percentile(&poll_us, 1.0)
-    );
-    println!(
-        "gimbal pointing against the true bearing: median {:.3}°, p90 {:.3}°, max {:.3}° (1 px = {:.4}°)",
-        percentile(&lag_deg, 0.5),
-        percentile(&lag_deg, 0.9),
-        percentile(&lag_deg, 1.0),
-        (1.0 / camera.focal_px).atan().to_degrees()
-    );
     println!(
         "stream: {} events accepted, {} out of order, {} too old, {} outside the sensor, {} dropped on overflow; {} packets ({} empty)",
         stats.accepted,
