@@ -6,7 +6,7 @@
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
-use aeuav_annotate::{FitOptions, SplineTrajectory, Trajectory as _};
+use aeuav_annotate::{FitOptions, SplineTrajectory};
 
 use crate::metrics::Rect;
 use crate::sequence::{Prediction, Predictions, Truth};
@@ -316,6 +316,21 @@ impl SplineTruth {
 }
 
 impl Truth for SplineTruth {
+    fn span_micros(&self) -> (i64, i64) {
+        TrajectoryTruth(&self.0).span_micros()
+    }
+
+    fn at(&self, t_micros: i64) -> Option<Rect> {
+        TrajectoryTruth(&self.0).at(t_micros)
+    }
+}
+
+/// Any annotator trajectory (B-spline or piecewise-constant) as ground truth, under its own
+/// extrapolation policy.
+#[derive(Clone, Copy)]
+pub struct TrajectoryTruth<'a>(pub &'a dyn aeuav_annotate::Trajectory);
+
+impl Truth for TrajectoryTruth<'_> {
     fn span_micros(&self) -> (i64, i64) {
         self.0.span_micros()
     }

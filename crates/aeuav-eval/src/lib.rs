@@ -26,7 +26,7 @@ pub mod sequence;
 pub mod suite;
 
 pub use fsft_core::BoundingBox;
-pub use io::{EvalError, SplineTruth, TruthTable};
+pub use io::{EvalError, SplineTruth, TrajectoryTruth, TruthTable};
 pub use metrics::{PRECISION_THRESHOLD_PX, Rect, SUCCESS_THRESHOLDS};
 pub use protocol::{Compat, Protocol};
 pub use report::{Report, SequenceResult, Speed, TrackerResult};
@@ -155,18 +155,18 @@ mod tests {
         let s = score(&Predictions::Timestamped(p), MATCH, Compat::Aeuav);
         assert_eq!((s.frames, s.matched), (101, 100));
         assert!(
-            (s.success_auc - 2000.0 / 21.0).abs() < 1e-9,
+            (s.curves.success_auc - 2000.0 / 21.0).abs() < 1e-9,
             "{}",
-            s.success_auc
+            s.curves.success_auc
         );
         // At 50 Hz on a 100 Hz grid: odd frames are 10 ms from any prediction and fail.
         let sparse = exact((1..=50).map(|k| k * 20_000));
         let s = score(&Predictions::Timestamped(sparse), MATCH, Compat::Aeuav);
         assert_eq!(s.matched, 50);
         assert!(
-            (s.precision_20 - 5100.0 / 101.0).abs() < 1e-9,
+            (s.curves.precision_20 - 5100.0 / 101.0).abs() < 1e-9,
             "{}",
-            s.precision_20
+            s.curves.precision_20
         );
     }
 
@@ -174,10 +174,10 @@ mod tests {
     fn a_sequence_shorter_than_its_truth_fails_the_rest() {
         let half = exact((1..=50).map(|k| k * 10_000));
         let s = score(&Predictions::Timestamped(half), MATCH, Compat::Aeuav);
-        assert!((s.success_curve[0] - 51.0 / 101.0).abs() < 1e-12);
+        assert!((s.curves.success_curve[0] - 51.0 / 101.0).abs() < 1e-12);
         let empty = score(&Predictions::Timestamped(Vec::new()), MATCH, Compat::Aeuav);
         assert!(
-            (empty.success_curve[0] - 1.0 / 101.0).abs() < 1e-12,
+            (empty.curves.success_curve[0] - 1.0 / 101.0).abs() < 1e-12,
             "only the initial frame"
         );
         let rows = score(&Predictions::FrameIndexed(Vec::new()), MATCH, Compat::Aeuav);
@@ -192,18 +192,18 @@ mod tests {
         let timed = Predictions::Timestamped(p);
         let ours = score(&timed, MATCH, Compat::Aeuav);
         assert!(
-            (ours.success_curve[0] - 99.0 / 101.0).abs() < 1e-12,
+            (ours.curves.success_curve[0] - 99.0 / 101.0).abs() < 1e-12,
             "both fail"
         );
-        assert!((ours.precision_curve[0] - 99.0 / 101.0).abs() < 1e-12);
+        assert!((ours.curves.precision_curve[0] - 99.0 / 101.0).abs() < 1e-12);
         // got10k: NaN fails every comparison, a zero-size box keeps its centre.
         let got10k = score(&timed, MATCH, Compat::Got10k);
-        assert!((got10k.success_curve[0] - 99.0 / 101.0).abs() < 1e-12);
-        assert!((got10k.precision_curve[0] - 100.0 / 101.0).abs() < 1e-12);
+        assert!((got10k.curves.success_curve[0] - 99.0 / 101.0).abs() < 1e-12);
+        assert!((got10k.curves.precision_curve[0] - 100.0 / 101.0).abs() < 1e-12);
         // pytracking: the zero-size box becomes the previous one (10 px behind: IoU 1/3).
         let pytracking = score(&timed, MATCH, Compat::Pytracking);
-        assert!((pytracking.success_curve[6] - 100.0 / 101.0).abs() < 1e-12);
-        assert!((pytracking.success_curve[7] - 99.0 / 101.0).abs() < 1e-12);
+        assert!((pytracking.curves.success_curve[6] - 100.0 / 101.0).abs() < 1e-12);
+        assert!((pytracking.curves.success_curve[7] - 99.0 / 101.0).abs() < 1e-12);
     }
 
     #[test]
@@ -240,17 +240,17 @@ mod tests {
         // x = cx - 10 > 0 from cx > 10: frames 4..=9 (cx = 11, 15, …) are valid, 0..=3 are not.
         let (ours, got10k, pysot) = (run(Compat::Aeuav), run(Compat::Got10k), run(Compat::Pysot));
         assert!(
-            (ours.success_curve[0] - 0.6).abs() < 1e-12
-                && (ours.precision_curve[0] - 0.6).abs() < 1e-12
+            (ours.curves.success_curve[0] - 0.6).abs() < 1e-12
+                && (ours.curves.precision_curve[0] - 0.6).abs() < 1e-12
         );
         assert_eq!(
-            ours.norm_precision_curve[0], 1.0,
+            ours.curves.norm_precision_curve[0], 1.0,
             "pytracking: invalid frames hit in NP"
         );
-        assert_eq!(got10k.success_curve[0], 1.0);
+        assert_eq!(got10k.curves.success_curve[0], 1.0);
         // pysot: success misses; precision hits unless the centre is left of 0.5 px.
-        assert!((pysot.success_curve[0] - 0.6).abs() < 1e-12);
-        assert_eq!(pysot.precision_curve[0], 1.0);
+        assert!((pysot.curves.success_curve[0] - 0.6).abs() < 1e-12);
+        assert_eq!(pysot.curves.precision_curve[0], 1.0);
     }
 
     #[test]
@@ -281,7 +281,8 @@ mod tests {
             &Protocol::of(Compat::Got10k),
         );
         assert!(
-            (s.success_curve[6] - 1.0).abs() < 1e-12 && (s.success_curve[7] - 0.5).abs() < 1e-12
+            (s.curves.success_curve[6] - 1.0).abs() < 1e-12
+                && (s.curves.success_curve[7] - 0.5).abs() < 1e-12
         );
     }
 
@@ -323,9 +324,12 @@ mod tests {
             },
             Compat::Aeuav,
         );
-        assert!(on_time.success_auc > 95.0);
-        assert!(aware.success_auc < on_time.success_auc);
-        assert!((aware.precision_curve[20] - 1.0).abs() < 1e-12 && aware.precision_curve[19] < 0.1);
+        assert!(on_time.curves.success_auc > 95.0);
+        assert!(aware.curves.success_auc < on_time.curves.success_auc);
+        assert!(
+            (aware.curves.precision_curve[20] - 1.0).abs() < 1e-12
+                && aware.curves.precision_curve[19] < 0.1
+        );
     }
 
     #[test]

@@ -178,7 +178,12 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             x_range: (0.0, 1.0),
             y_range: (0.0, 1.0),
             curves: curves(
-                |t| (&t.overall.success_curve, t.overall.success_auc / 100.0),
+                |t| {
+                    (
+                        &t.overall.curves.success_curve,
+                        t.overall.curves.success_auc / 100.0,
+                    )
+                },
                 0.05,
             ),
             legend: SeriesLabelPosition::LowerLeft,
@@ -195,7 +200,12 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             x_range: (0.0, 50.0),
             y_range: (0.0, 1.0),
             curves: curves(
-                |t| (&t.overall.precision_curve, t.overall.precision_20 / 100.0),
+                |t| {
+                    (
+                        &t.overall.curves.precision_curve,
+                        t.overall.curves.precision_20 / 100.0,
+                    )
+                },
                 1.0,
             ),
             legend: SeriesLabelPosition::LowerRight,
@@ -214,8 +224,8 @@ pub fn write_suite_plots(dir: &Path, trackers: &[TrackerResult]) -> Result<()> {
             curves: curves(
                 |t| {
                     (
-                        &t.overall.norm_precision_curve,
-                        t.overall.norm_precision_02 / 100.0,
+                        &t.overall.curves.norm_precision_curve,
+                        t.overall.curves.norm_precision_02 / 100.0,
                     )
                 },
                 0.01,

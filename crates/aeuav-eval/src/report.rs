@@ -96,7 +96,7 @@ impl TrackerResult {
         let atq = speed
             .actual_fps
             .filter(|&f| f > 0.0)
-            .map(|f| overall.success_auc * f.ln() / 30f64.ln());
+            .map(|f| overall.curves.success_auc * f.ln() / 30f64.ln());
         let mut names: Vec<&String> = sequences.iter().flat_map(|s| &s.attributes).collect();
         names.sort();
         names.dedup();
@@ -217,8 +217,8 @@ impl Report {
                 .iter()
                 .map(|s| {
                     let e = entry(
-                        &s.scores.success_curve,
-                        &s.scores.precision_curve,
+                        &s.scores.curves.success_curve,
+                        &s.scores.curves.precision_curve,
                         s.speed.mean_frame_fps,
                     );
                     (s.name.clone(), e)
@@ -227,7 +227,7 @@ impl Report {
             out.insert(
                 t.name.clone(),
                 serde_json::json!({
-                    "overall": entry(&t.overall.success_curve, &t.overall.precision_curve, t.speed.mean_frame_fps),
+                    "overall": entry(&t.overall.curves.success_curve, &t.overall.curves.precision_curve, t.speed.mean_frame_fps),
                     "seq_wise": seq_wise,
                 }),
             );
@@ -247,11 +247,11 @@ impl Report {
                 t.name,
                 t.hz,
                 o.sequences,
-                o.success_auc,
-                o.precision_20,
-                o.norm_precision_02,
-                o.norm_precision_auc,
-                o.success_rate_50,
+                o.curves.success_auc,
+                o.curves.precision_20,
+                o.curves.norm_precision_02,
+                o.curves.norm_precision_auc,
+                o.curves.success_rate_50,
                 opt(t.speed.test_fps, 1),
                 opt(t.speed.actual_fps, 1),
                 opt(t.atq, 3)
@@ -274,11 +274,11 @@ impl Report {
                     q.name,
                     c.frames,
                     c.matched,
-                    c.success_auc,
-                    c.precision_20,
-                    c.norm_precision_02,
-                    c.norm_precision_auc,
-                    c.success_rate_50,
+                    c.curves.success_auc,
+                    c.curves.precision_20,
+                    c.curves.norm_precision_02,
+                    c.curves.norm_precision_auc,
+                    c.curves.success_rate_50,
                     c.mean_iou,
                     opt(q.speed.test_fps, 1),
                     opt(q.speed.actual_fps, 1),
@@ -320,7 +320,7 @@ impl Report {
                     let _ = write!(
                         s,
                         " {} |",
-                        opt(t.sequences.get(i).map(|q| q.scores.success_auc), 1)
+                        opt(t.sequences.get(i).map(|q| q.scores.curves.success_auc), 1)
                     );
                 }
                 s.push('\n');
@@ -343,11 +343,11 @@ pub fn overall_table(trackers: &[TrackerResult]) -> String {
             s,
             "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} | {} |",
             t.name,
-            o.success_auc,
-            o.precision_20,
-            o.norm_precision_02,
-            o.norm_precision_auc,
-            o.success_rate_50,
+            o.curves.success_auc,
+            o.curves.precision_20,
+            o.curves.norm_precision_02,
+            o.curves.norm_precision_auc,
+            o.curves.success_rate_50,
             opt(t.speed.test_fps, 0),
             opt(t.speed.actual_fps, 0),
             opt(t.atq, 2)
@@ -377,7 +377,7 @@ pub fn attribute_table(trackers: &[TrackerResult]) -> String {
                     let _ = write!(
                         s,
                         " {:.1} / {:.1} ({}) |",
-                        o.success_auc, o.precision_20, o.sequences
+                        o.curves.success_auc, o.curves.precision_20, o.sequences
                     );
                 }
                 None => s.push_str(" – |"),

@@ -80,22 +80,9 @@ pub struct SequenceScores {
     pub frames: usize,
     /// Frames that found a prediction (timestamp matching) or had one (frame-indexed).
     pub matched: usize,
-    /// Success curve over IoU thresholds `0, 0.05, …, 1`.
-    pub success_curve: Vec<f64>,
-    /// Precision curve over `0, 1, …, 50` px.
-    pub precision_curve: Vec<f64>,
-    /// Normalized precision curve over `0, 0.01, …, 0.5`.
-    pub norm_precision_curve: Vec<f64>,
-    /// SR-AUC, %.
-    pub success_auc: f64,
-    /// Precision at 20 px, %.
-    pub precision_20: f64,
-    /// Normalized precision at 0.2, %.
-    pub norm_precision_02: f64,
-    /// Area under the normalized precision curve over `[0, 0.5]`, %.
-    pub norm_precision_auc: f64,
-    /// Success rate at IoU 0.5, %.
-    pub success_rate_50: f64,
+    /// The curves and the scores read off them.
+    #[serde(flatten)]
+    pub curves: Curves,
     /// Mean IoU over the frames the success curve counts.
     pub mean_iou: f64,
     /// Per frame: time, IoU (NaN where the frame was excluded or failed on NaN).
@@ -178,9 +165,11 @@ pub fn score_sequence(
         }
         per_frame.push((pair.t_micros, s.map_or(f64::NAN, |v| v.clamp(0.0, 1.0))));
     }
-    let success = metrics::success_curve(&ious);
-    let precision = metrics::precision_curve(&errors);
-    let norm = metrics::norm_precision_curve(&norm_errors);
+    let curves = Curves::new(
+        metrics::success_curve(&ious).to_vec(),
+        metrics::precision_curve(&errors).to_vec(),
+        metrics::norm_precision_curve(&norm_errors).to_vec(),
+    );
     let mean_iou = if ious.is_empty() {
         0.0
     } else {
@@ -189,14 +178,7 @@ pub fn score_sequence(
     SequenceScores {
         frames: frames.len(),
         matched,
-        success_auc: metrics::auc(&success),
-        precision_20: precision[20] * 100.0,
-        norm_precision_02: norm[20] * 100.0,
-        norm_precision_auc: metrics::auc(&norm),
-        success_rate_50: success[10] * 100.0,
-        success_curve: success.to_vec(),
-        precision_curve: precision.to_vec(),
-        norm_precision_curve: norm.to_vec(),
+        curves,
         mean_iou,
         per_frame,
         per_frame_boxes,
@@ -301,27 +283,53 @@ fn pair_frames(
     pairs
 }
 
+/// The three curves and the scores the toolkits read off them.
+#[derive(Clone, Debug, Serialize)]
+pub struct Curves {
+    /// Success curve over IoU thresholds `0, 0.05, …, 1`.
+    pub success_curve: Vec<f64>,
+    /// Precision curve over `0, 1, …, 50` px.
+    pub precision_curve: Vec<f64>,
+    /// Normalized precision curve over `0, 0.01, …, 0.5`.
+    pub norm_precision_curve: Vec<f64>,
+    /// SR-AUC: the success curve's mean, %.
+    pub success_auc: f64,
+    /// Precision at 20 px, %.
+    pub precision_20: f64,
+    /// Normalized precision at 0.2, %.
+    pub norm_precision_02: f64,
+    /// Area under the normalized precision curve over `[0, 0.5]` (its mean), %.
+    pub norm_precision_auc: f64,
+    /// Success rate at IoU 0.5, %.
+    pub success_rate_50: f64,
+}
+
+impl Curves {
+    /// The scores of these curves (success 21 points, precision and normalized precision 51).
+    #[must_use]
+    pub fn new(success: Vec<f64>, precision: Vec<f64>, norm: Vec<f64>) -> Self {
+        let at = |c: &[f64], k: usize| c.get(k).copied().unwrap_or(0.0) * 100.0;
+        Self {
+            success_auc: metrics::auc(&success),
+            precision_20: at(&precision, 20),
+            norm_precision_02: at(&norm, 20),
+            norm_precision_auc: metrics::auc(&norm),
+            success_rate_50: at(&success, 10),
+            success_curve: success,
+            precision_curve: precision,
+            norm_precision_curve: norm,
+        }
+    }
+}
+
 /// Curves averaged over sequences (each weighs the same) and the scores read off them.
 #[derive(Clone, Debug, Serialize)]
 pub struct Overall {
     /// Sequences averaged.
     pub sequences: usize,
-    /// Mean success curve.
-    pub success_curve: Vec<f64>,
-    /// Mean precision curve.
-    pub precision_curve: Vec<f64>,
-    /// Mean normalized precision curve.
-    pub norm_precision_curve: Vec<f64>,
-    /// SR-AUC, %.
-    pub success_auc: f64,
-    /// PR at 20 px, %.
-    pub precision_20: f64,
-    /// NPR at 0.2, %.
-    pub norm_precision_02: f64,
-    /// NP AUC over `[0, 0.5]`, %.
-    pub norm_precision_auc: f64,
-    /// SR at 0.5, %.
-    pub success_rate_50: f64,
+    /// The mean curves and the scores read off them.
+    #[serde(flatten)]
+    pub curves: Curves,
 }
 
 impl Overall {
@@ -334,13 +342,13 @@ impl Overall {
         let mut n = 0usize;
         for s in scores {
             n += 1;
-            for (a, b) in success.iter_mut().zip(&s.success_curve) {
+            for (a, b) in success.iter_mut().zip(&s.curves.success_curve) {
                 *a += b;
             }
-            for (a, b) in precision.iter_mut().zip(&s.precision_curve) {
+            for (a, b) in precision.iter_mut().zip(&s.curves.precision_curve) {
                 *a += b;
             }
-            for (a, b) in norm.iter_mut().zip(&s.norm_precision_curve) {
+            for (a, b) in norm.iter_mut().zip(&s.curves.norm_precision_curve) {
                 *a += b;
             }
         }
@@ -350,14 +358,7 @@ impl Overall {
         }
         Self {
             sequences: n,
-            success_auc: metrics::auc(&success),
-            precision_20: precision[20] * 100.0,
-            norm_precision_02: norm[20] * 100.0,
-            norm_precision_auc: metrics::auc(&norm),
-            success_rate_50: success[10] * 100.0,
-            success_curve: success,
-            precision_curve: precision,
-            norm_precision_curve: norm,
+            curves: Curves::new(success, precision, norm),
         }
     }
 }

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use aeuav_eval::suite::inferred_hz;
 use aeuav_eval::{
     Compat, Matching, Prediction, Predictions, Protocol, Rect, Report, SequenceResult,
-    SequenceScores, Speed, TrackerResult, Truth, TruthTable, frame_grid, score_sequence,
+    SequenceScores, Speed, TrackerResult, TrajectoryTruth, Truth, TruthTable, frame_grid,
+    score_sequence,
 };
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -29,42 +30,42 @@ impl PyScores {
     /// Success curve over IoU thresholds 0, 0.05, ..., 1.
     #[getter]
     fn success_curve<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.success_curve)
+        PyArray1::from_slice(py, &self.inner.curves.success_curve)
     }
     /// Precision curve over 0, 1, ..., 50 px.
     #[getter]
     fn precision_curve<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.precision_curve)
+        PyArray1::from_slice(py, &self.inner.curves.precision_curve)
     }
     /// Normalized precision curve over 0, 0.01, ..., 0.5.
     #[getter]
     fn norm_precision_curve<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.norm_precision_curve)
+        PyArray1::from_slice(py, &self.inner.curves.norm_precision_curve)
     }
     /// SR-AUC, %.
     #[getter]
     fn success_auc(&self) -> f64 {
-        self.inner.success_auc
+        self.inner.curves.success_auc
     }
     /// Precision at 20 px, %.
     #[getter]
     fn precision_20(&self) -> f64 {
-        self.inner.precision_20
+        self.inner.curves.precision_20
     }
     /// Normalized precision at 0.2, %.
     #[getter]
     fn norm_precision_02(&self) -> f64 {
-        self.inner.norm_precision_02
+        self.inner.curves.norm_precision_02
     }
     /// Area under the normalized precision curve on [0, 0.5], %.
     #[getter]
     fn norm_precision_auc(&self) -> f64 {
-        self.inner.norm_precision_auc
+        self.inner.curves.norm_precision_auc
     }
     /// Success rate at IoU 0.5, %.
     #[getter]
     fn success_rate_50(&self) -> f64 {
-        self.inner.success_rate_50
+        self.inner.curves.success_rate_50
     }
     /// Mean IoU.
     #[getter]
@@ -86,7 +87,11 @@ impl PyScores {
         let s = &self.inner;
         format!(
             "Scores(success_auc={:.2}, precision_20={:.2}, norm_precision_02={:.2}, frames={}, matched={})",
-            s.success_auc, s.precision_20, s.norm_precision_02, s.frames, s.matched
+            s.curves.success_auc,
+            s.curves.precision_20,
+            s.curves.norm_precision_02,
+            s.frames,
+            s.matched
         )
     }
 }
@@ -126,21 +131,6 @@ fn slice<'a>(
                 .map_err(|_| value_error(format!("{what} must be a contiguous int64 array")))
         })
         .transpose()
-}
-
-/// An annotation as the evaluator's truth.
-struct AnnotationTruth<'a>(&'a dyn aeuav_annotate::Trajectory);
-
-impl Truth for AnnotationTruth<'_> {
-    fn span_micros(&self) -> (i64, i64) {
-        self.0.span_micros()
-    }
-    fn at(&self, t_micros: i64) -> Option<Rect> {
-        self.0
-            .values_at(t_micros)
-            .ok()
-            .map(|[cx, cy, w, h]| Rect { cx, cy, w, h })
-    }
 }
 
 /// Scores one sequence.
@@ -211,7 +201,7 @@ pub(crate) fn eval_scores(
     let annotation;
     let truth: &dyn Truth = if let Ok(a) = gt.cast::<PyAnnotation>() {
         annotation = a.clone();
-        &AnnotationTruth(annotation.get().trajectory())
+        &TrajectoryTruth(annotation.get().trajectory())
     } else {
         let gt: PyReadonlyArray2<'_, f64> = gt.extract()?;
         let rows = rects(&gt, "gt", corner)?;

@@ -285,11 +285,14 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
         let _ = write!(
             md,
             " {:.2} / {:.2} |",
-            r.overall.success_auc, r.overall.precision_20
+            r.overall.curves.success_auc, r.overall.curves.precision_20
         );
     }
-    let mean =
-        full.iter().map(|(_, r)| r.overall.success_auc).sum::<f64>() / full.len().max(1) as f64;
+    let mean = full
+        .iter()
+        .map(|(_, r)| r.overall.curves.success_auc)
+        .sum::<f64>()
+        / full.len().max(1) as f64;
     let _ = writeln!(md, " {mean:.2} |\n");
     md.push_str(&overall_table(
         &full.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
