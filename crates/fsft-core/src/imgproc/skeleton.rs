@@ -43,44 +43,24 @@ pub fn skeletonize(input: &Image<u8>, out: &mut Image<u8>, scratch: &mut Skeleto
         *o = if i != 0 { 255 } else { 0 };
     }
     let img = out.as_mut_slice();
-    let at = |img: &[u8], x: isize, y: isize| -> u8 {
-        if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
-            0
-        } else {
-            u8::from(img[y as usize * w + x as usize] != 0)
-        }
-    };
     loop {
         let mut changed = false;
-        for step in 0..2 {
+        for table in [&DELETE_FIRST, &DELETE_SECOND] {
             scratch.deletions.clear();
             for y in 0..h {
+                let interior_row = y > 0 && y + 1 < h;
                 for x in 0..w {
-                    if img[y * w + x] == 0 {
+                    let i = y * w + x;
+                    if img[i] == 0 {
                         continue;
                     }
-                    let (xi, yi) = (x as isize, y as isize);
-                    // P2..P9 clockwise from north.
-                    let p = [
-                        at(img, xi, yi - 1),
-                        at(img, xi + 1, yi - 1),
-                        at(img, xi + 1, yi),
-                        at(img, xi + 1, yi + 1),
-                        at(img, xi, yi + 1),
-                        at(img, xi - 1, yi + 1),
-                        at(img, xi - 1, yi),
-                        at(img, xi - 1, yi - 1),
-                    ];
-                    let b: u8 = p.iter().sum();
-                    let a = (0..8).filter(|&k| p[k] == 0 && p[(k + 1) % 8] == 1).count();
-                    let (p2, p4, p6, p8) = (p[0], p[2], p[4], p[6]);
-                    let cond = if step == 0 {
-                        p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0
+                    let mask = if interior_row && x > 0 && x + 1 < w {
+                        interior_mask(img, i, w)
                     } else {
-                        p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0
+                        border_mask(img, x, y, w, h)
                     };
-                    if (2..=6).contains(&b) && a == 1 && cond {
-                        scratch.deletions.push(y * w + x);
+                    if table[usize::from(mask)] {
+                        scratch.deletions.push(i);
                     }
                 }
             }
@@ -95,9 +75,165 @@ pub fn skeletonize(input: &Image<u8>, out: &mut Image<u8>, scratch: &mut Skeleto
     }
 }
 
+/// The neighbours `P2..P9` (clockwise from north) of pixel `i` as bits 0..7, for a pixel off
+/// the border.
+#[inline]
+fn interior_mask(img: &[u8], i: usize, w: usize) -> u8 {
+    let on = |j: usize| u8::from(img[j] != 0);
+    on(i - w)
+        | on(i - w + 1) << 1
+        | on(i + 1) << 2
+        | on(i + w + 1) << 3
+        | on(i + w) << 4
+        | on(i + w - 1) << 5
+        | on(i - 1) << 6
+        | on(i - w - 1) << 7
+}
+
+/// [`interior_mask`] for a border pixel: outside the image is background.
+fn border_mask(img: &[u8], x: usize, y: usize, w: usize, h: usize) -> u8 {
+    let (xi, yi) = (x as isize, y as isize);
+    let at = |dx: isize, dy: isize| -> u8 {
+        let (u, v) = (xi + dx, yi + dy);
+        if u < 0 || v < 0 || u as usize >= w || v as usize >= h {
+            0
+        } else {
+            u8::from(img[v as usize * w + u as usize] != 0)
+        }
+    };
+    at(0, -1)
+        | at(1, -1) << 1
+        | at(1, 0) << 2
+        | at(1, 1) << 3
+        | at(0, 1) << 4
+        | at(-1, 1) << 5
+        | at(-1, 0) << 6
+        | at(-1, -1) << 7
+}
+
+/// Bit `k` of `m`.
+const fn bit(m: usize, k: usize) -> usize {
+    (m >> k) & 1
+}
+
+/// Whether a foreground pixel with neighbour mask `m` (bit k is `P(k+2)`) is deleted in the
+/// first (`second = false`) or second subiteration.
+const fn deletes(m: usize, second: bool) -> bool {
+    let b = m.count_ones();
+    let mut a = 0;
+    let mut k = 0;
+    while k < 8 {
+        if bit(m, k) == 0 && bit(m, (k + 1) % 8) == 1 {
+            a += 1;
+        }
+        k += 1;
+    }
+    let (p2, p4, p6, p8) = (bit(m, 0), bit(m, 2), bit(m, 4), bit(m, 6));
+    let cond = if second {
+        p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0
+    } else {
+        p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0
+    };
+    b >= 2 && b <= 6 && a == 1 && cond
+}
+
+const fn table(second: bool) -> [bool; 256] {
+    let mut t = [false; 256];
+    let mut m = 0;
+    while m < 256 {
+        t[m] = deletes(m, second);
+        m += 1;
+    }
+    t
+}
+
+/// Deletion decisions of the two subiterations for every neighbourhood.
+const DELETE_FIRST: [bool; 256] = table(false);
+const DELETE_SECOND: [bool; 256] = table(true);
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Zhang–Suen written out per pixel from the module's definition (the oracle of the
+    /// table-driven version).
+    fn reference(input: &Image<u8>) -> Vec<u8> {
+        let (w, h) = (input.width() as isize, input.height() as isize);
+        let mut img: Vec<u8> = input.as_slice().iter().map(|&v| u8::from(v != 0)).collect();
+        let at = |img: &[u8], x: isize, y: isize| {
+            if x < 0 || y < 0 || x >= w || y >= h {
+                0
+            } else {
+                img[(y * w + x) as usize]
+            }
+        };
+        loop {
+            let mut changed = false;
+            for step in 0..2 {
+                let mut deletions = Vec::new();
+                for y in 0..h {
+                    for x in 0..w {
+                        if img[(y * w + x) as usize] == 0 {
+                            continue;
+                        }
+                        let p = [
+                            at(&img, x, y - 1),
+                            at(&img, x + 1, y - 1),
+                            at(&img, x + 1, y),
+                            at(&img, x + 1, y + 1),
+                            at(&img, x, y + 1),
+                            at(&img, x - 1, y + 1),
+                            at(&img, x - 1, y),
+                            at(&img, x - 1, y - 1),
+                        ];
+                        let b: u8 = p.iter().sum();
+                        let a = (0..8).filter(|&k| p[k] == 0 && p[(k + 1) % 8] == 1).count();
+                        let cond = if step == 0 {
+                            p[0] * p[2] * p[4] == 0 && p[2] * p[4] * p[6] == 0
+                        } else {
+                            p[0] * p[2] * p[6] == 0 && p[0] * p[4] * p[6] == 0
+                        };
+                        if (2..=6).contains(&b) && a == 1 && cond {
+                            deletions.push((y * w + x) as usize);
+                        }
+                    }
+                }
+                for &i in &deletions {
+                    img[i] = 0;
+                }
+                changed |= !deletions.is_empty();
+            }
+            if !changed {
+                return img.iter().map(|&v| v * 255).collect();
+            }
+        }
+    }
+
+    #[test]
+    fn the_table_driven_thinning_equals_the_definition() {
+        let mut seed = 99u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 33) as usize
+        };
+        for (w, h) in [(1, 1), (3, 2), (17, 9), (64, 64), (112, 80)] {
+            for _ in 0..6 {
+                let mut input = Image::new(w, h);
+                // Blobs and strokes touching the borders, plus speckle.
+                for _ in 0..(w * h / 40).max(1) {
+                    let (cx, cy, r) = (next() % w, next() % h, 1 + next() % 4);
+                    for y in cy.saturating_sub(r)..(cy + r).min(h) {
+                        for x in cx.saturating_sub(r)..(cx + r).min(w) {
+                            input.set(x, y, 1);
+                        }
+                    }
+                }
+                let mut out = Image::new(w, h);
+                skeletonize(&input, &mut out, &mut SkeletonScratch::new(w * h));
+                assert_eq!(out.as_slice(), reference(&input).as_slice(), "{w}x{h}");
+            }
+        }
+    }
 
     fn rectangle(w: usize, h: usize, x0: usize, y0: usize, rw: usize, rh: usize) -> Image<u8> {
         let mut img = Image::new(w, h);
