@@ -3,15 +3,14 @@
 use std::io::Write;
 
 use fsft_core::BoundingBox;
-use fsft_core::packet::rate_window;
+use fsft_core::packet::rate_times;
 
 use crate::error::{AnnotateError, Result};
 use crate::keyframes::Keyframe;
 use crate::trajectory::Trajectory;
 
-/// The frame times at `hz` over the annotated span: `start + ⌊k·10⁶/hz⌋` µs for `k = 0, 1, …`
-/// up to the last keyframe (the packet boundaries of `fsft_core::packet::rate_window`, so ground
-/// truth at 120 Hz falls on the boundaries of 120 Hz packets cut from the same origin).
+/// The frame times at `hz` over the annotated span, first to last keyframe
+/// (`fsft_core::packet::rate_times`).
 pub fn frame_times<T: Trajectory + ?Sized>(trajectory: &T, hz: f64) -> Result<Vec<i64>> {
     if !(hz.is_finite() && hz > 0.0 && hz <= 1e6) {
         return Err(AnnotateError::BadOption {
@@ -21,11 +20,7 @@ pub fn frame_times<T: Trajectory + ?Sized>(trajectory: &T, hz: f64) -> Result<Ve
         });
     }
     let (start, end) = trajectory.span_micros();
-    let last = ((end - start) as f64 * hz * 1e-6).ceil() as u64 + 1;
-    Ok((0..=last)
-        .map(|k| rate_window(start, hz, k).0)
-        .take_while(|&t| t <= end)
-        .collect())
+    Ok(rate_times(start, end, hz).collect())
 }
 
 /// `(t_us, [cx, cy, w, h])` at each frame time at `hz`.
@@ -45,18 +40,26 @@ pub fn write_frames_csv(mut out: impl Write, frames: &[(i64, [f64; 4])]) -> std:
     Ok(())
 }
 
-/// Dense truth (a box every few ms, as the scene renderer writes it), linearly interpolated
-/// between its rows.
+/// Dense truth (a box every few ms, as the scene renderer writes it, or frames at a rate),
+/// linearly interpolated between its rows. Rows may hold invalid boxes (NaN, zero size: a target
+/// out of view); whoever scores against them decides what those count as.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DenseTruth {
     rows: Vec<Keyframe>,
 }
 
 impl DenseTruth {
-    /// Truth from rows with strictly increasing times (at least two).
+    /// Truth from rows with strictly increasing times (at least one).
     pub fn new(rows: Vec<Keyframe>) -> Result<Self> {
-        crate::keyframes::validate(&rows, 2)?;
+        crate::keyframes::validate_times(&rows, 1)?;
         Ok(Self { rows })
+    }
+
+    /// First and last row time, µs.
+    #[must_use]
+    pub fn span_micros(&self) -> (i64, i64) {
+        let (first, last) = (&self.rows[0], &self.rows[self.rows.len() - 1]);
+        (first.timestamp_micros, last.timestamp_micros)
     }
 
     /// The truth box at `t_micros`, or `None` outside the rows' span.

@@ -93,11 +93,22 @@ pub fn validate(keyframes: &[Keyframe], minimum: usize) -> Result<()> {
                 value: k.weight,
             });
         }
-        if index > 0 && k.timestamp_micros <= keyframes[index - 1].timestamp_micros {
+    }
+    validate_times(keyframes, minimum)
+}
+
+/// Checks only the count (at least `minimum`) and that times strictly increase: what a table of
+/// truth rows needs, whose boxes may be invalid (a target out of view) for the scorer to judge.
+pub fn validate_times(rows: &[Keyframe], minimum: usize) -> Result<()> {
+    if rows.len() < minimum {
+        return Err(AnnotateError::TooFewKeyframes { found: rows.len() });
+    }
+    for (index, pair) in rows.windows(2).enumerate() {
+        if pair[1].timestamp_micros <= pair[0].timestamp_micros {
             return Err(AnnotateError::NotIncreasing {
-                index,
-                t_micros: k.timestamp_micros,
-                previous_micros: keyframes[index - 1].timestamp_micros,
+                index: index + 1,
+                t_micros: pair[1].timestamp_micros,
+                previous_micros: pair[0].timestamp_micros,
             });
         }
     }

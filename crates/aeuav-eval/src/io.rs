@@ -6,7 +6,8 @@
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
-use aeuav_annotate::{FitOptions, SplineTrajectory};
+use aeuav_annotate::frames::DenseTruth;
+use aeuav_annotate::{FitOptions, Keyframe, SplineTrajectory};
 
 use crate::metrics::Rect;
 use crate::sequence::{Prediction, Predictions, Truth};
@@ -43,8 +44,8 @@ pub enum EvalError {
         /// What is missing.
         message: String,
     },
-    /// Keyframes that the annotator cannot fit.
-    #[error("fitting the ground truth of {}", path.display())]
+    /// Keyframes the annotator cannot fit, or truth rows out of time order.
+    #[error("the ground truth of {}", path.display())]
     Annotate {
         /// The keyframe file.
         path: PathBuf,
@@ -196,34 +197,32 @@ pub fn write_frame_indexed(path: &Path, rects: &[Rect]) -> Result<()> {
     out.flush().map_err(io)
 }
 
-/// Ground truth as timed rows (dense truth every step, or frames at a rate), linearly
-/// interpolated between rows; rows may be invalid (NaN, zero size): the protocol decides.
+/// Ground truth as timed rows (dense truth every step, or frames at a rate): the annotator's
+/// [`DenseTruth`], linearly interpolated between rows; rows may be invalid (NaN, zero size),
+/// the protocol decides.
 #[derive(Clone, Debug, PartialEq)]
-pub struct TruthTable {
-    times: Vec<i64>,
-    rects: Vec<Rect>,
-}
+pub struct TruthTable(DenseTruth);
 
 impl TruthTable {
     /// Rows with strictly increasing times (at least one).
     pub fn new(times: Vec<i64>, rects: Vec<Rect>, path: &Path) -> Result<Self> {
-        if times.is_empty() || times.len() != rects.len() {
+        if times.len() != rects.len() {
             return Err(EvalError::Unusable {
                 path: path.to_path_buf(),
-                message: "no ground-truth rows".into(),
+                message: format!("{} times for {} boxes", times.len(), rects.len()),
             });
         }
-        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(EvalError::Unusable {
+        let rows = times
+            .iter()
+            .zip(&rects)
+            .map(|(&t, r)| Keyframe::new(t, [r.cx, r.cy, r.w, r.h]))
+            .collect();
+        DenseTruth::new(rows)
+            .map(Self)
+            .map_err(|source| EvalError::Annotate {
                 path: path.to_path_buf(),
-                message: format!(
-                    "row {} at {} µs is not after the previous",
-                    k + 2,
-                    times[k + 1]
-                ),
-            });
-        }
-        Ok(Self { times, rects })
+                source,
+            })
     }
 
     /// Reads `t_us,cx,cy,w,h` (or `t_us,x,y,w,h`) CSV with a header.
@@ -259,27 +258,13 @@ impl TruthTable {
 
 impl Truth for TruthTable {
     fn span_micros(&self) -> (i64, i64) {
-        (self.times[0], self.times[self.times.len() - 1])
+        self.0.span_micros()
     }
 
     fn at(&self, t_micros: i64) -> Option<Rect> {
-        let i = self.times.partition_point(|&t| t <= t_micros);
-        if i == 0 {
-            return None;
-        }
-        let a = self.rects[i - 1];
-        if self.times[i - 1] == t_micros {
-            return Some(a);
-        }
-        let b = *self.rects.get(i)?;
-        let s = (t_micros - self.times[i - 1]) as f64 / (self.times[i] - self.times[i - 1]) as f64;
-        let lerp = |u: f64, v: f64| u + s * (v - u);
-        Some(Rect {
-            cx: lerp(a.cx, b.cx),
-            cy: lerp(a.cy, b.cy),
-            w: lerp(a.w, b.w),
-            h: lerp(a.h, b.h),
-        })
+        self.0
+            .at(t_micros)
+            .map(|[cx, cy, w, h]| Rect { cx, cy, w, h })
     }
 }
 

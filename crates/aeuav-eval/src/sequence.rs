@@ -60,17 +60,7 @@ pub enum Matching {
 /// the initial frame).
 #[must_use]
 pub fn frame_grid(span: (i64, i64), hz: f64) -> Vec<i64> {
-    let (start, end) = span;
-    if !(hz.is_finite() && hz > 0.0) || end < start {
-        return Vec::new();
-    }
-    // One past the last whole frame: the grid's times are floored, so frame k can be at `end`
-    // while k / hz is a hair beyond it.
-    let last = ((end - start) as f64 * hz * 1e-6).ceil() as u64 + 1;
-    (0..=last)
-        .map(|k| fsft_core::packet::rate_window(start, hz, k).0)
-        .take_while(|&t| t <= end)
-        .collect()
+    fsft_core::packet::rate_times(span.0, span.1, hz).collect()
 }
 
 /// The scores of one sequence.

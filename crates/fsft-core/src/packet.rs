@@ -328,6 +328,23 @@ pub fn rate_window(origin_micros: i64, hz: f64, k: u64) -> (i64, i64) {
     (at(k), at(k + 1))
 }
 
+/// The window starts of [`rate_window`] from `origin_micros` up to `end_micros` (inclusive):
+/// `origin + ⌊k·10⁶/hz⌋` for `k = 0, 1, …` (empty for a rate that is not positive and finite).
+/// Frame-level ground truth and the evaluator's frame grid are these times, so truth at 120 Hz
+/// falls on the boundaries of 120 Hz packets cut from the same origin.
+pub fn rate_times(origin_micros: i64, end_micros: i64, hz: f64) -> impl Iterator<Item = i64> {
+    let last = if hz.is_finite() && hz > 0.0 && end_micros >= origin_micros {
+        // One past the last whole window: the times are floored, so window k can start at
+        // `end` while k / hz is a hair beyond it.
+        ((end_micros - origin_micros) as f64 * hz * 1e-6).ceil() as u64 + 1
+    } else {
+        0
+    };
+    (0..last)
+        .map(move |k| rate_window(origin_micros, hz, k).0)
+        .take_while(move |&t| t <= end_micros)
+}
+
 impl EventBuffer {
     /// The events cut into windows of `1/hz` seconds from `start_micros` until `end_micros`
     /// (exclusive), as [`EventPacket::packets_at_rate`] does.
