@@ -205,7 +205,7 @@ pub struct TruthTable(DenseTruth);
 
 impl TruthTable {
     /// Rows with strictly increasing times (at least one).
-    pub fn new(times: Vec<i64>, rects: Vec<Rect>, path: &Path) -> Result<Self> {
+    pub fn new(times: &[i64], rects: &[Rect], path: &Path) -> Result<Self> {
         if times.len() != rects.len() {
             return Err(EvalError::Unusable {
                 path: path.to_path_buf(),
@@ -214,7 +214,7 @@ impl TruthTable {
         }
         let rows = times
             .iter()
-            .zip(&rects)
+            .zip(rects)
             .map(|(&t, r)| Keyframe::new(t, [r.cx, r.cy, r.w, r.h]))
             .collect();
         DenseTruth::new(rows)
@@ -228,11 +228,11 @@ impl TruthTable {
     /// Reads `t_us,cx,cy,w,h` (or `t_us,x,y,w,h`) CSV with a header.
     pub fn read_csv(path: &Path) -> Result<Self> {
         match read_predictions(path)? {
-            Predictions::Timestamped(rows) => Self::new(
-                rows.iter().map(|p| p.t_micros).collect(),
-                rows.iter().map(|p| p.rect).collect(),
-                path,
-            ),
+            Predictions::Timestamped(rows) => {
+                let times: Vec<i64> = rows.iter().map(|p| p.t_micros).collect();
+                let rects: Vec<Rect> = rows.iter().map(|p| p.rect).collect();
+                Self::new(&times, &rects, path)
+            }
             Predictions::FrameIndexed(_) => Err(EvalError::Unusable {
                 path: path.to_path_buf(),
                 message: "ground truth needs a header naming t_us (CSV t_us,cx,cy,w,h)".into(),
@@ -249,10 +249,10 @@ impl TruthTable {
                 message: "expected x,y,w,h rows without a header".into(),
             });
         };
-        let times = (0..rects.len() as u64)
+        let times: Vec<i64> = (0..rects.len() as u64)
             .map(|k| fsft_core::packet::rate_window(0, hz, k).0)
             .collect();
-        Self::new(times, rects, path)
+        Self::new(&times, &rects, path)
     }
 }
 

@@ -214,7 +214,8 @@ pub(crate) fn eval_scores(
         if times.len() != rows.len() {
             return Err(value_error("gt and gt_t_us differ in length"));
         }
-        table = TruthTable::new(times, rows, std::path::Path::new("<gt>")).map_err(value_error)?;
+        table =
+            TruthTable::new(&times, &rows, std::path::Path::new("<gt>")).map_err(value_error)?;
         &table
     };
     let frames = frame_grid(truth.span_micros(), hz);
