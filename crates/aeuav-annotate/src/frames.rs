@@ -2,7 +2,6 @@
 
 use std::io::Write;
 
-use fsft_core::BoundingBox;
 use fsft_core::packet::rate_times;
 
 use crate::error::{AnnotateError, Result};
@@ -96,17 +95,8 @@ pub fn mean_iou<T: Trajectory + ?Sized>(
         let (Some(want), Ok(got)) = (truth.at(t), trajectory.values_at(t)) else {
             continue;
         };
-        sum += as_box(got).iou(&as_box(want));
+        sum += crate::keyframes::bounding_box(got).iou(&crate::keyframes::bounding_box(want));
         frames += 1;
     }
     Ok((frames > 0).then(|| (sum / frames as f64, frames)))
-}
-
-fn as_box([cx, cy, w, h]: [f64; 4]) -> BoundingBox {
-    BoundingBox {
-        cx: cx as f32,
-        cy: cy as f32,
-        w: w as f32,
-        h: h as f32,
-    }
 }

@@ -16,6 +16,8 @@
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
+use fsft_core::BoundingBox;
+
 use crate::error::{AnnotateError, Field, Result};
 
 /// One annotated box: time, centre and size in sensor pixels, and the weight of its residual in
@@ -54,6 +56,23 @@ impl Keyframe {
     #[must_use]
     pub fn values(&self) -> [f64; 4] {
         [self.cx, self.cy, self.w, self.h]
+    }
+
+    /// The box, in the tracker's `f32` pixels.
+    #[must_use]
+    pub fn bounding_box(&self) -> BoundingBox {
+        bounding_box(self.values())
+    }
+}
+
+/// `[cx, cy, w, h]` as the tracker's `f32` box.
+#[must_use]
+pub fn bounding_box([cx, cy, w, h]: [f64; 4]) -> BoundingBox {
+    BoundingBox {
+        cx: cx as f32,
+        cy: cy as f32,
+        w: w as f32,
+        h: h as f32,
     }
 }
 

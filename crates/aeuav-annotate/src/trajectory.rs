@@ -94,13 +94,7 @@ pub trait Trajectory: Sync {
 
     /// The box at any time, under the extrapolation policy.
     fn box_at(&self, t_micros: i64) -> Result<BoundingBox> {
-        let [cx, cy, w, h] = self.values_at(t_micros)?;
-        Ok(BoundingBox {
-            cx: cx as f32,
-            cy: cy as f32,
-            w: w as f32,
-            h: h as f32,
-        })
+        self.values_at(t_micros).map(crate::keyframes::bounding_box)
     }
 }
 

@@ -350,7 +350,7 @@ pub struct SuiteArgs {
 }
 
 /// How to read an input file.
-#[derive(Debug, Default, Args)]
+#[derive(Debug, Args)]
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
     /// (evt3, evt2, dat, mcap, aedat4, csv, npy).

@@ -108,6 +108,17 @@ impl Rect {
     }
 }
 
+impl From<Rect> for fsft_core::BoundingBox {
+    fn from(r: Rect) -> Self {
+        Self {
+            cx: r.cx as f32,
+            cy: r.cy as f32,
+            w: r.w as f32,
+            h: r.h as f32,
+        }
+    }
+}
+
 impl From<fsft_core::BoundingBox> for Rect {
     fn from(b: fsft_core::BoundingBox) -> Self {
         Self {

@@ -91,7 +91,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         for sequence in &sequences {
             let events = events_of(&args.suite, &sequence.name)?;
-            let timing = run_sequence(&events, sequence, &configs, &pred_root)
+            let timing = run_sequence(&args.suite, &events, sequence, &configs, &pred_root)
                 .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
             eprintln!("{} at {hz} Hz: {timing}", sequence.name);
         }
@@ -121,45 +121,25 @@ fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
 /// The initial box: the first keyframe (what a user gives the tracker), else the truth at its
 /// start.
 fn init_box(
+    suite: &Path,
     sequence: &SuiteSequence,
     truth: &dyn aeuav_eval::Truth,
 ) -> anyhow::Result<BoundingBox> {
-    let keyframes = sequence_dir_keyframes(sequence);
-    if let Some(path) = keyframes
-        && let Ok(rows) =
-            aeuav_annotate::keyframes::read_csv_file(&path, aeuav_annotate::BoxConvention::Center)
-        && let Some(k) = rows.first()
-    {
-        return Ok(BoundingBox {
-            cx: k.cx as f32,
-            cy: k.cy as f32,
-            w: k.w as f32,
-            h: k.h as f32,
-        });
+    let keyframes = suite.join(format!("{}.keyframes.csv", sequence.name));
+    if keyframes.is_file() {
+        return super::track::first_keyframe(&keyframes);
     }
     let (start, _) = truth.span_micros();
-    let r = truth.at(start).context("the truth has no first box")?;
-    Ok(BoundingBox {
-        cx: r.cx as f32,
-        cy: r.cy as f32,
-        w: r.w as f32,
-        h: r.h as f32,
-    })
-}
-
-fn sequence_dir_keyframes(sequence: &SuiteSequence) -> Option<PathBuf> {
-    let path = match &sequence.truth {
-        suite::TruthSource::Table(p)
-        | suite::TruthSource::Keyframes(p)
-        | suite::TruthSource::FrameIndexed(p) => p,
-    };
-    let dir = path.parent()?;
-    Some(dir.join(format!("{}.keyframes.csv", sequence.name))).filter(|p| p.is_file())
+    truth
+        .at(start)
+        .map(BoundingBox::from)
+        .context("the truth has no first box")
 }
 
 /// Decodes and packetizes the sequence once, feeding every configuration's tracker each packet;
 /// writes each one's track and speed.
 fn run_sequence(
+    suite: &Path,
     events: &Path,
     sequence: &SuiteSequence,
     configs: &[Config],
@@ -169,12 +149,9 @@ fn run_sequence(
         return Ok("nothing to run".into());
     };
     let truth = suite::load_truth(sequence, hz, &aeuav_annotate::FitOptions::default())?;
-    let init = init_box(sequence, truth.as_ref())?;
+    let init = init_box(suite, sequence, truth.as_ref())?;
     let started = Instant::now();
-    let mut source = aeuav_io::open(
-        events,
-        &super::open_options(&crate::cli::InputArgs::default())?,
-    )?;
+    let mut source = aeuav_io::open(events, &aeuav_io::OpenOptions::default())?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
     let (start, _) = truth.span_micros();
     let mut packets = Packetizer::new(

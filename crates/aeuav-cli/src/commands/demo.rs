@@ -232,12 +232,7 @@ fn track_and_score(
     keyframes: &[Keyframe],
 ) -> anyhow::Result<()> {
     let first = keyframes.first().context("no keyframe")?;
-    let init = fsft_core::BoundingBox {
-        cx: first.cx as f32,
-        cy: first.cy as f32,
-        w: first.w as f32,
-        h: first.h as f32,
-    };
+    let init = first.bounding_box();
     let scene = renderer.config();
     let mut tracker = fsft_core::Tracker::new(
         fsft_core::TrackerConfig::default(),

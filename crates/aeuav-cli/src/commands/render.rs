@@ -108,14 +108,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         bail!("--scale must be in (0, 4], not {scale}");
     }
     let tolerance = (0.5e6 / args.hz) as i64;
-    let truth_at = |t: i64| {
-        truth.as_ref().and_then(|g| g.at(t)).map(|r| BoundingBox {
-            cx: r.cx as f32,
-            cy: r.cy as f32,
-            w: r.w as f32,
-            h: r.h as f32,
-        })
-    };
+    let truth_at = |t: i64| truth.as_ref().and_then(|g| g.at(t)).map(BoundingBox::from);
     let mut renderer = FrameRenderer::new(sensor, args.surface_ms.map(|ms| ms * 1e3))?;
     let mut mcap = if is_mcap {
         Some(FoxgloveMcap::create(&args.output, sensor, args.hz, scale)?)

@@ -231,28 +231,15 @@ fn parse_box(text: &str) -> anyhow::Result<BoundingBox> {
 }
 
 /// The first row of a `t_us,cx,cy,w,h` CSV.
-fn first_keyframe(path: &Path) -> anyhow::Result<BoundingBox> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let row = text
-        .lines()
-        .map(str::trim)
-        .find(|l| {
-            !l.is_empty()
-                && !l.starts_with('#')
-                && l.split(',')
-                    .next()
-                    .is_some_and(|f| f.trim().parse::<f64>().is_ok())
-        })
-        .with_context(|| format!("{} has no keyframe row t_us,cx,cy,w,h", path.display()))?;
-    let fields: Vec<&str> = row.split(',').collect();
-    if fields.len() < 5 {
-        bail!(
-            "{}: the first keyframe row {row:?} is not t_us,cx,cy,w,h",
-            path.display()
-        );
-    }
-    parse_box(&fields[1..5].join(",")).with_context(|| format!("{}", path.display()))
+/// The first keyframe of a keyframe CSV (`t_us,cx,cy,w,h`, corner boxes by header too), read
+/// by the annotator's reader.
+pub fn first_keyframe(path: &Path) -> anyhow::Result<BoundingBox> {
+    let keyframes =
+        aeuav_annotate::keyframes::read_csv_file(path, aeuav_annotate::BoxConvention::Center)?;
+    keyframes
+        .first()
+        .map(aeuav_annotate::Keyframe::bounding_box)
+        .with_context(|| format!("{} has no keyframe row t_us,cx,cy,w,h", path.display()))
 }
 
 fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
