@@ -172,15 +172,20 @@ pub fn draw_text(img: &mut RgbImage, font: &FontRef<'_>, x: f32, y: f32, px: f32
     }
 }
 
-/// Scales a frame by `scale` (1: as is).
+/// A frame scaled by `scale`; at scale 1 the frame itself, not a copy.
 #[must_use]
-pub fn scaled(frame: &RgbImage, scale: f32) -> RgbImage {
+pub fn scaled(frame: &RgbImage, scale: f32) -> std::borrow::Cow<'_, RgbImage> {
     if (scale - 1.0).abs() < 1e-6 {
-        return frame.clone();
+        return std::borrow::Cow::Borrowed(frame);
     }
     let w = ((frame.width() as f32 * scale).round() as u32).max(1);
     let h = ((frame.height() as f32 * scale).round() as u32).max(1);
-    image::imageops::resize(frame, w, h, image::imageops::FilterType::Triangle)
+    std::borrow::Cow::Owned(image::imageops::resize(
+        frame,
+        w,
+        h,
+        image::imageops::FilterType::Triangle,
+    ))
 }
 
 /// Where rendered frames go.
@@ -256,7 +261,7 @@ impl FrameSink {
     pub fn push(&mut self, frame: &RgbImage) -> anyhow::Result<()> {
         match self {
             Self::Gif(encoder, delay_ms) => {
-                let rgba = image::DynamicImage::ImageRgb8(frame.clone()).into_rgba8();
+                let rgba: image::RgbaImage = image::buffer::ConvertBuffer::convert(frame);
                 let delay = image::Delay::from_numer_denom_ms(*delay_ms, 1);
                 encoder.encode_frame(image::Frame::from_parts(rgba, 0, 0, delay))?;
             }
