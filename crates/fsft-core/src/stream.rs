@@ -516,7 +516,7 @@ mod tests {
 
     #[test]
     fn bad_events_are_dropped_and_counted() {
-        let (events, square) = square_events();
+        let square = MovingSquare::default();
         let mut stream = StreamingTracker::new(
             TrackerConfig::default(),
             StreamConfig::default(),
@@ -539,10 +539,10 @@ mod tests {
         let n = stream.poll(1_000 + 100_000, |_| {});
         assert_eq!(n, 12);
         let late = EventPacket::spanning(&[9], &[9], &[50_000], &[1]).expect("one event");
-        let _ = events;
         stream.push(&late, |_| {});
-        assert_eq!(stream.stats().too_old + stream.stats().out_of_order, 2);
-        assert_eq!(stream.stats().empty_packets, 11);
+        let s = stream.stats();
+        assert_eq!((s.too_old, s.out_of_order, s.accepted), (1, 1, 1));
+        assert_eq!(s.empty_packets, 11);
     }
 
     #[test]
