@@ -247,17 +247,22 @@ pub(crate) fn eval_scores(
 /// performance.json, CSV, Markdown and the plots. `attributes` gives each sequence's attributes;
 /// `hz` the rate shown; `test_fps` each tracker's speed.
 #[pyfunction]
-#[pyo3(signature = (results, out_dir, *, compat = "aeuav", hz = 0.0, attributes = None, test_fps = None))]
+#[pyo3(signature = (results, out_dir, *, hz, compat = "aeuav", attributes = None, test_fps = None))]
 pub(crate) fn eval_write_report(
     py: Python<'_>,
     results: &Bound<'_, PyDict>,
     out_dir: PathBuf,
-    compat: &str,
     hz: f64,
+    compat: &str,
     attributes: Option<HashMap<String, Vec<String>>>,
     test_fps: Option<HashMap<String, f64>>,
 ) -> PyResult<()> {
     let compat: Compat = compat.parse().map_err(value_error)?;
+    if !(hz.is_finite() && hz > 0.0) {
+        return Err(value_error(format!(
+            "hz must be the positive frame rate the scores were taken at, not {hz}"
+        )));
+    }
     let mut trackers = Vec::new();
     for (name, sequences) in results.iter() {
         let name: String = name.extract()?;
@@ -284,7 +289,7 @@ pub(crate) fn eval_write_report(
     let report = Report {
         protocol: Protocol::of(compat),
         matching: Matching::Timestamp {
-            tolerance_micros: (0.5e6 / hz.max(1e-9)).min(1e12) as i64,
+            tolerance_micros: (0.5e6 / hz).floor() as i64,
         },
         trackers,
     };

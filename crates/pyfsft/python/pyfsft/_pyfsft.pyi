@@ -213,8 +213,8 @@ def eval_write_report(
     results: Dict[str, Dict[str, Scores]],
     out_dir: str,
     *,
+    hz: float,
     compat: str = "aeuav",
-    hz: float = 0.0,
     attributes: Optional[Dict[str, List[str]]] = None,
     test_fps: Optional[Dict[str, float]] = None,
 ) -> None: ...

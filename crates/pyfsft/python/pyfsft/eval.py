@@ -79,14 +79,15 @@ def write_report(
     results: Mapping[str, Mapping[str, Scores]],
     out_dir: Union[str, "os.PathLike[str]"],
     *,
+    hz: float,
     compat: str = "aeuav",
-    hz: float = 0.0,
     attributes: Optional[Mapping[str, List[str]]] = None,
     test_fps: Optional[Mapping[str, float]] = None,
 ) -> None:
     """Writes ``report.json``, got10k's ``performance.json``, ``summary.csv``,
     ``sequences.csv``, ``report.md`` and the success, precision, normalized precision and
-    IoU-over-time plots (PNG and SVG) of ``{tracker: {sequence: Scores}}`` into ``out_dir``."""
+    IoU-over-time plots (PNG and SVG) of ``{tracker: {sequence: Scores}}`` into ``out_dir``;
+    ``hz`` is the frame rate the scores were taken at."""
     eval_write_report(
         {k: dict(v) for k, v in results.items()}, os.fspath(out_dir), compat=compat, hz=hz,
         attributes=None if attributes is None else dict(attributes),
