@@ -13,6 +13,18 @@ fn cli(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Runs the binary and fails the test with its stderr unless it succeeds.
+fn cli_ok(args: &[&str]) -> Output {
+    let out = cli(args);
+    assert!(
+        out.status.success(),
+        "{:?}: {}",
+        args,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn real(relative: &str) -> String {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/real")
@@ -23,16 +35,11 @@ fn real(relative: &str) -> String {
 
 #[test]
 fn info_json_reports_counts_and_topics() {
-    let out = cli(&[
+    let out = cli_ok(&[
         "info",
         "--json",
         &real("event_camera_py/test_events_1.mcap"),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["events"], 343_474);
     assert_eq!(report["triggers"], 4_157);
@@ -45,16 +52,11 @@ fn info_json_reports_counts_and_topics() {
 fn convert_to_evt3_then_info_agrees() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("pedestrians.raw").display().to_string();
-    let out = cli(&[
+    cli_ok(&[
         "convert",
         &real("expelliarmus/evt3_test_pedestrians.raw"),
         &out_path,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let out = cli(&["info", "--json", &out_path]);
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["events"], 5_000);
@@ -65,18 +67,13 @@ fn convert_to_evt3_then_info_agrees() {
 #[test]
 fn demo_renders_and_reads_back() {
     let dir = tempfile::tempdir().unwrap();
-    let out = cli(&[
+    let out = cli_ok(&[
         "demo",
         "--duration",
         "0.3",
         "-o",
         &dir.path().display().to_string(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(text.matches("reads back identical").count(), 2, "{text}");
 }
@@ -102,15 +99,10 @@ fn bad_input_fails_with_a_message_naming_the_file() {
 fn sim_then_track_writes_one_row_per_packet() {
     let dir = tempfile::tempdir().unwrap();
     let raw = dir.path().join("scene.raw").display().to_string();
-    let out = cli(&["sim", "--duration", "0.25", "--seed", "3", "-o", &raw]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    cli_ok(&["sim", "--duration", "0.25", "--seed", "3", "-o", &raw]);
     let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
     let track = dir.path().join("track.csv").display().to_string();
-    let out = cli(&[
+    let out = cli_ok(&[
         "track",
         &raw,
         "--init-from",
@@ -120,11 +112,6 @@ fn sim_then_track_writes_one_row_per_packet() {
         "-o",
         &track,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = std::fs::read_to_string(&track).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows[0], "t_us,cx,cy,w,h,confidence,status,latency_us");
@@ -158,7 +145,7 @@ fn init_auto_finds_the_target_of_a_sky_scene_or_says_why_not() {
     let dir = tempfile::tempdir().unwrap();
     let raw = dir.path().join("scene.raw").display().to_string();
     // A lit target at night against the sky (the demo's scene), the case a free search suits.
-    let out = cli(&[
+    cli_ok(&[
         "sim",
         "--light",
         "night-on",
@@ -171,11 +158,6 @@ fn init_auto_finds_the_target_of_a_sky_scene_or_says_why_not() {
         "-o",
         &raw,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let out = cli(&["track", &raw, "--init", "auto"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
@@ -228,12 +210,7 @@ fn npy_u8(path: &std::path::Path) -> Vec<u8> {
 fn annotate_writes_frames_and_one_label_per_event() {
     let dir = tempfile::tempdir().unwrap();
     let raw = dir.path().join("scene.raw").display().to_string();
-    let out = cli(&["sim", "--duration", "0.5", "--seed", "5", "-o", &raw]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    cli_ok(&["sim", "--duration", "0.5", "--seed", "5", "-o", &raw]);
     let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
     let truth = dir.path().join("scene.gt.csv").display().to_string();
     let (gt, labels) = (dir.path().join("gt120.csv"), dir.path().join("labels.npy"));
@@ -307,7 +284,7 @@ fn annotate_names_the_bad_keyframe() {
 /// A one-scene suite (`sim` output plus a manifest built from its sidecar) in `dir`.
 fn mini_suite(dir: &std::path::Path, name: &str, duration: &str) {
     let raw = dir.join(format!("{name}.raw")).display().to_string();
-    let out = cli(&[
+    cli_ok(&[
         "sim",
         "--light",
         "night-on",
@@ -318,11 +295,6 @@ fn mini_suite(dir: &std::path::Path, name: &str, duration: &str) {
         "-o",
         &raw,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap())
             .unwrap();
@@ -337,7 +309,7 @@ fn eval_scores_our_track_and_a_frame_indexed_result() {
     let pred = dir.path().join("pred");
     std::fs::create_dir_all(pred.join("fsft")).unwrap();
     std::fs::create_dir_all(pred.join("static")).unwrap();
-    let out = cli(&[
+    cli_ok(&[
         "track",
         &dir.path().join("scene.raw").display().to_string(),
         "--init-from",
@@ -345,11 +317,6 @@ fn eval_scores_our_track_and_a_frame_indexed_result() {
         "-o",
         &pred.join("fsft/scene.csv").display().to_string(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     // A tracker that never moves: the first keyframe as a corner box on every frame.
     let first: Vec<f64> = std::fs::read_to_string(dir.path().join("scene.keyframes.csv"))
         .unwrap()
@@ -464,7 +431,7 @@ fn bench_writes_the_resolution_and_ablation_tables() {
     let dir = tempfile::tempdir().unwrap();
     mini_suite(dir.path(), "scene", "0.5");
     let report = dir.path().join("bench");
-    let out = cli(&[
+    let out = cli_ok(&[
         "bench",
         &dir.path().display().to_string(),
         "--hz",
@@ -474,11 +441,6 @@ fn bench_writes_the_resolution_and_ablation_tables() {
         &report.display().to_string(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     for needle in [
         "Temporal resolution",
         "| 60 Hz | 120 Hz |",
@@ -503,7 +465,7 @@ fn bench_writes_the_resolution_and_ablation_tables() {
 /// A sim scene and a track CSV holding one known box on every packet.
 fn scene_with_known_track(dir: &std::path::Path) -> (String, String, String) {
     let raw = dir.join("scene.raw").display().to_string();
-    let out = cli(&[
+    cli_ok(&[
         "sim",
         "--light",
         "night-on",
@@ -514,11 +476,6 @@ fn scene_with_known_track(dir: &std::path::Path) -> (String, String, String) {
         "-o",
         &raw,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let track = dir.join("track.csv");
     let mut text = String::from("t_us,cx,cy,w,h,confidence,status\n");
     for k in 1..=20 {
@@ -537,7 +494,7 @@ fn render_draws_the_boxes_where_they_are() {
     let dir = tempfile::tempdir().unwrap();
     let (raw, track, gt) = scene_with_known_track(dir.path());
     let frames = dir.path().join("frames");
-    let out = cli(&[
+    cli_ok(&[
         "render",
         &raw,
         "--track",
@@ -551,11 +508,6 @@ fn render_draws_the_boxes_where_they_are() {
         "-o",
         &frames.display().to_string(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let png = image::open(frames.join("000003.png")).unwrap().into_rgb8();
     assert_eq!((png.width(), png.height()), (1280, 720));
     // The box 400,300,40,30 is outlined one pixel outside: x 379..=420, y 284..=315.
@@ -573,7 +525,7 @@ fn render_draws_the_boxes_where_they_are() {
     );
     // GIF at half scale, every frame.
     let gif = dir.path().join("out.gif");
-    let out = cli(&[
+    cli_ok(&[
         "render",
         &raw,
         "--track",
@@ -585,11 +537,6 @@ fn render_draws_the_boxes_where_they_are() {
         "-o",
         &gif.display().to_string(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
         std::fs::File::open(&gif).unwrap(),
     ))
@@ -627,7 +574,7 @@ fn track_to_mcap_holds_every_channel_foxglove_needs() {
     let (raw, _, keyframes_gt) = scene_with_known_track(dir.path());
     let _ = keyframes_gt;
     let path = dir.path().join("track.mcap");
-    let out = cli(&[
+    cli_ok(&[
         "track",
         &raw,
         "--init-from",
@@ -635,11 +582,6 @@ fn track_to_mcap_holds_every_channel_foxglove_needs() {
         "-o",
         &path.display().to_string(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let bytes = std::fs::read(&path).unwrap();
     let mut counts: std::collections::BTreeMap<String, (String, usize)> =
         std::collections::BTreeMap::new();
