@@ -6,6 +6,11 @@
 //!    and reactivated events ([`event_filter`](crate::fast_path::event_filter));
 //! 3. fit the normal-flow plane to the packet's events near the prediction
 //!    ([`direction`](crate::fast_path::direction));
+//!
+//!    Steps 2 and 3 and the slow pathway's event history share one pass over the packet, a
+//!    [`RegionScan`] that finds the events near the prediction without a branch per event: on a
+//!    dense background almost every event is far from the target, and three scans that each
+//!    branched on every event were most of the fast pathway's time.
 //! 4. generate candidates in the forward cone ([`crate::fast_path::candidates`]);
 //! 5. for each candidate, the occupancy patch (Hann-weighted), its FFT magnitude spectrum, and
 //!    its correlation with the template's ([`spectrum`](crate::fast_path::spectrum));
@@ -26,7 +31,7 @@ use crate::config::{DetectionMode, Refinement, SpectralWindow, TrackerConfig};
 use crate::error::ConfigError;
 use crate::fast_path::candidates;
 use crate::fast_path::direction::PlaneFit;
-use crate::fast_path::event_filter::{EventWindow, FilterStats, PixelRegion};
+use crate::fast_path::event_filter::{EventWindow, FilterStats, PixelRegion, RegionScan};
 use crate::fast_path::fast_fft_size;
 use crate::fast_path::spectrum::{Fft2d, NormalizedSpectrum};
 use crate::geometry::{BoundingBox, SensorGeometry};
@@ -119,6 +124,7 @@ pub struct Tracker {
     sensor: SensorGeometry,
     kalman: MotionFilter,
     window: EventWindow,
+    scan: RegionScan,
     fft: Fft2d,
     n: usize,
     apodisation: Vec<f32>,
@@ -172,6 +178,7 @@ impl Tracker {
         let kalman = config.kalman.filter((init_box.cx, init_box.cy));
         Ok(Self {
             window: EventWindow::new(sensor, f.window_micros),
+            scan: RegionScan::default(),
             fft: Fft2d::new(n),
             apodisation,
             region: vec![0.0; region_side * region_side],
@@ -314,22 +321,7 @@ impl Tracker {
             ..PacketDiagnostics::default()
         };
 
-        // The slow pathway keeps the events near the target (a region twice its ROI), from the
-        // packets that can fall inside the next activation's accumulation.
-        if self.config.ablation.correction && self.gathers(packet) {
-            let side = self.roi_side(true);
-            self.history
-                .push_region(packet, square_roi(predicted, side, self.sensor));
-        }
-
-        // 2. The window around the prediction.
-        let half = (self.region_side / 2) as f32;
-        let region = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
-        self.diagnostics.filter = if self.config.ablation.event_filter {
-            self.window.ingest(packet, region)
-        } else {
-            self.window.ingest_unfiltered(packet, region)
-        };
+        let fit = self.scan_packet(packet, predicted, radius);
         self.fill_region(predicted, end);
 
         if !self.initialized {
@@ -344,7 +336,7 @@ impl Tracker {
             return self.estimate(end, 0.0, TrackStatus::Initializing);
         }
 
-        let (confidence, mut status) = self.fast_step(packet, predicted, radius, dt_secs);
+        let (confidence, mut status) = self.fast_step(fit, predicted, radius, dt_secs);
         self.keep_on_sensor();
         self.positions.push(end, self.position.0, self.position.1);
 
@@ -360,18 +352,74 @@ impl Tracker {
         self.estimate(end, confidence, status)
     }
 
+    /// The one pass over the packet's events: the slow pathway keeps those near the target (a
+    /// region twice its ROI) from the packets that can fall inside the next activation's
+    /// accumulation; the window ingests those around the prediction (step 2); and the plane of
+    /// step 3 is fitted to those within the box's half side plus the search radius of it.
+    /// A [`RegionScan`] over the union of the three regions finds them; each consumer then tests
+    /// its own region. Returns the plane fit, when the direction is estimated this packet.
+    fn scan_packet(
+        &mut self,
+        packet: &EventPacket<'_>,
+        predicted: (f32, f32),
+        radius: f32,
+    ) -> Option<PlaneFit> {
+        let gather = (self.config.ablation.correction && self.gathers(packet))
+            .then(|| square_roi(predicted, self.roi_side(true), self.sensor));
+        let half = (self.region_side / 2) as f32;
+        let window = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
+        let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+        let mut fit = (self.initialized && self.config.ablation.direction)
+            .then(|| PlaneFit::new(predicted, packet.start_micros()));
+        // Pixel centres within `reach` of the prediction, with a pixel to spare for rounding.
+        let fit_region =
+            fit.map(|_| PixelRegion::around(predicted.0, predicted.1, reach + 1.0, self.sensor));
+        let union = window
+            .union(gather.unwrap_or(PixelRegion::EMPTY))
+            .union(fit_region.unwrap_or(PixelRegion::EMPTY));
+
+        let filtered = self.config.ablation.event_filter;
+        let leaving = self.window.begin_packet(packet);
+        let mut stats = FilterStats::default();
+        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
+        let (history, events) = (&mut self.history, &mut self.window);
+        self.scan.for_each_inside(xs, ys, union, |i| {
+            let (x, y, t) = (xs[i], ys[i], ts[i]);
+            if gather.is_some_and(|g| g.contains(x, y)) {
+                history.push(x, y, t);
+            }
+            if window.contains(x, y) {
+                if filtered {
+                    events.offer(x, y, t, leaving, &mut stats);
+                } else {
+                    events.offer_unfiltered(x, y, t, &mut stats);
+                }
+            }
+            if let Some(fit) = &mut fit {
+                let dx = f32::from(x) + 0.5 - predicted.0;
+                let dy = f32::from(y) + 0.5 - predicted.1;
+                if dx.abs() <= reach && dy.abs() <= reach {
+                    fit.add(x, y, t);
+                }
+            }
+        });
+        stats.outside = (xs.len() as u32) - stats.accepted - stats.repeated - stats.reactivated;
+        self.diagnostics.filter = stats;
+        fit
+    }
+
     /// Steps 3 to 6 of the fast pathway; updates the position and returns the confidence and
     /// the status.
     fn fast_step(
         &mut self,
-        packet: &EventPacket<'_>,
+        fit: Option<PlaneFit>,
         predicted: (f32, f32),
         radius: f32,
         dt_secs: f32,
     ) -> (f32, TrackStatus) {
         let fast = self.config.fast_path;
         // 3. Direction: the plane fit, else the Kalman velocity, else none.
-        let direction = self.direction(packet, predicted, radius, dt_secs);
+        let direction = self.direction(fit, dt_secs);
 
         // 4. Candidates.
         let cos_half_angle = fast.cone_half_angle_deg.to_radians().cos();
@@ -601,26 +649,10 @@ impl Tracker {
 
     /// The normal-flow direction near `predicted`: the plane fit when confident, else the
     /// Kalman velocity's direction when it moves at least half a pixel per packet, else none.
-    fn direction(
-        &mut self,
-        packet: &EventPacket<'_>,
-        predicted: (f32, f32),
-        radius: f32,
-        dt_secs: f32,
-    ) -> Option<(f32, f32)> {
-        if !self.config.ablation.direction {
-            return None;
-        }
-        let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
-        let mut fit = PlaneFit::new(predicted, packet.start_micros());
-        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
-        for i in 0..xs.len() {
-            let dx = f32::from(xs[i]) + 0.5 - predicted.0;
-            let dy = f32::from(ys[i]) + 0.5 - predicted.1;
-            if dx.abs() <= reach && dy.abs() <= reach {
-                fit.add(xs[i], ys[i], ts[i]);
-            }
-        }
+    /// The direction from the plane fitted in [`Self::scan_packet`], else the Kalman velocity,
+    /// else none.
+    fn direction(&mut self, fit: Option<PlaneFit>, dt_secs: f32) -> Option<(f32, f32)> {
+        let fit = fit?;
         match fit.solve() {
             Some(d) if d.confidence >= self.config.fast_path.min_direction_confidence => {
                 self.diagnostics.direction_from_plane = true;

@@ -46,6 +46,14 @@ pub struct PixelRegion {
 }
 
 impl PixelRegion {
+    /// The region with no pixel.
+    pub const EMPTY: Self = Self {
+        x0: 0,
+        y0: 0,
+        x1: 0,
+        y1: 0,
+    };
+
     /// The region of centre `(cx, cy)` and half side `half`, clipped to `sensor`.
     #[must_use]
     pub fn around(cx: f32, cy: f32, half: f32, sensor: SensorGeometry) -> Self {
@@ -64,6 +72,92 @@ impl PixelRegion {
     pub fn contains(&self, x: u16, y: u16) -> bool {
         x >= self.x0 && x < self.x1 && y >= self.y0 && y < self.y1
     }
+
+    /// Whether no pixel lies inside.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.x0 >= self.x1 || self.y0 >= self.y1
+    }
+
+    /// The smallest region holding both (an empty region adds nothing).
+    #[must_use]
+    pub fn union(self, other: Self) -> Self {
+        if other.is_empty() {
+            return self;
+        }
+        if self.is_empty() {
+            return other;
+        }
+        Self {
+            x0: self.x0.min(other.x0),
+            y0: self.y0.min(other.y0),
+            x1: self.x1.max(other.x1),
+            y1: self.y1.max(other.y1),
+        }
+    }
+}
+
+/// Events a [`RegionScan`] compacts at a time (a power of two: its indices are masked, so the
+/// scan has no bounds check).
+pub const SCAN_BLOCK: usize = 1024;
+
+/// Finds the events of a packet inside a region with one pass that has no data-dependent
+/// branch: every event writes its index into the next slot of a block, and only an event inside
+/// advances the slot. A dense background far from the target then costs a few instructions per
+/// event and no mispredicted branch; the caller's work runs on the compacted indices only.
+///
+/// Owns one block of indices (2 KB, allocated at construction).
+#[derive(Clone, Debug)]
+pub struct RegionScan {
+    indices: Box<[u16; SCAN_BLOCK]>,
+}
+
+impl Default for RegionScan {
+    fn default() -> Self {
+        Self {
+            indices: Box::new([0; SCAN_BLOCK]),
+        }
+    }
+}
+
+impl RegionScan {
+    /// Calls `f(i)` for every index `i` with `(xs[i], ys[i])` inside `region`, in increasing
+    /// order. `xs` and `ys` have the same length (a packet's columns).
+    pub fn for_each_inside(
+        &mut self,
+        xs: &[u16],
+        ys: &[u16],
+        region: PixelRegion,
+        mut f: impl FnMut(usize),
+    ) {
+        debug_assert_eq!(xs.len(), ys.len());
+        if region.is_empty() {
+            return;
+        }
+        let (w, h) = (region.x1 - region.x0, region.y1 - region.y0);
+        let indices = &mut *self.indices;
+        for (block, (bx, by)) in xs.chunks(SCAN_BLOCK).zip(ys.chunks(SCAN_BLOCK)).enumerate() {
+            let mut n = 0;
+            for (k, (&x, &y)) in bx.iter().zip(by).enumerate() {
+                // `n <= k < SCAN_BLOCK`: the mask never wraps.
+                indices[n & (SCAN_BLOCK - 1)] = k as u16;
+                let inside = (x.wrapping_sub(region.x0) < w) & (y.wrapping_sub(region.y0) < h);
+                n += usize::from(inside);
+            }
+            let base = block * SCAN_BLOCK;
+            for &k in &indices[..n] {
+                f(base + usize::from(k));
+            }
+        }
+    }
+}
+
+/// The times that make an event reactivated in one packet (from [`EventWindow::begin_packet`]):
+/// a pixel whose latest time lies in `[start − W, end − W)` leaves the window during it.
+#[derive(Clone, Copy, Debug)]
+pub struct Leaving {
+    lo: i64,
+    hi: i64,
 }
 
 /// The sliding occupancy window over the whole sensor.
@@ -109,38 +203,24 @@ impl EventWindow {
         self.window_micros
     }
 
-    /// The plane index of `(x, y)` when it lies in `region` and on the sensor.
+    /// The plane index of `(x, y)` when it lies on the sensor.
     #[inline]
-    fn pixel(&self, region: PixelRegion, x: u16, y: u16) -> Option<usize> {
+    fn pixel(&self, x: u16, y: u16) -> Option<usize> {
         let on_sensor = usize::from(x) < self.width && usize::from(y) < self.height;
-        (region.contains(x, y) && on_sensor).then(|| usize::from(y) * self.width + usize::from(x))
+        on_sensor.then(|| usize::from(y) * self.width + usize::from(x))
     }
 
     /// Ingests the events of `packet` that fall in `region`.
     pub fn ingest(&mut self, packet: &EventPacket<'_>, region: PixelRegion) -> FilterStats {
-        self.packet = self.packet.wrapping_add(1).max(1);
-        let (start, end) = (packet.start_micros(), packet.end_micros());
-        let (leave_lo, leave_hi) = (start - self.window_micros, end - self.window_micros);
+        let leaving = self.begin_packet(packet);
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         for i in 0..xs.len() {
-            let Some(p) = self.pixel(region, xs[i], ys[i]) else {
+            if region.contains(xs[i], ys[i]) {
+                self.offer(xs[i], ys[i], ts[i], leaving, &mut stats);
+            } else {
                 stats.outside += 1;
-                continue;
-            };
-            if self.packet_stamp[p] == self.packet {
-                self.last_micros[p] = self.last_micros[p].max(ts[i]);
-                stats.repeated += 1;
-                continue;
             }
-            let last = self.last_micros[p];
-            if last >= leave_lo && last < leave_hi {
-                stats.reactivated += 1;
-                continue;
-            }
-            self.last_micros[p] = ts[i];
-            self.packet_stamp[p] = self.packet;
-            stats.accepted += 1;
         }
         stats
     }
@@ -155,14 +235,57 @@ impl EventWindow {
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         for i in 0..xs.len() {
-            let Some(p) = self.pixel(region, xs[i], ys[i]) else {
+            if region.contains(xs[i], ys[i]) {
+                self.offer_unfiltered(xs[i], ys[i], ts[i], &mut stats);
+            } else {
                 stats.outside += 1;
-                continue;
-            };
-            self.last_micros[p] = self.last_micros[p].max(ts[i]);
-            stats.accepted += 1;
+            }
         }
         stats
+    }
+
+    /// Starts a packet for [`Self::offer`] (what [`Self::ingest`] does first): the events it
+    /// offers next count as one packet for the repeated-event rule.
+    pub fn begin_packet(&mut self, packet: &EventPacket<'_>) -> Leaving {
+        self.packet = self.packet.wrapping_add(1).max(1);
+        Leaving {
+            lo: packet.start_micros() - self.window_micros,
+            hi: packet.end_micros() - self.window_micros,
+        }
+    }
+
+    /// Offers one event of the packet begun by [`Self::begin_packet`] to the filter, counting it
+    /// in `stats`. Events off the sensor count as outside.
+    #[inline]
+    pub fn offer(&mut self, x: u16, y: u16, t: i64, leaving: Leaving, stats: &mut FilterStats) {
+        let Some(p) = self.pixel(x, y) else {
+            stats.outside += 1;
+            return;
+        };
+        if self.packet_stamp[p] == self.packet {
+            self.last_micros[p] = self.last_micros[p].max(t);
+            stats.repeated += 1;
+            return;
+        }
+        let last = self.last_micros[p];
+        if last >= leaving.lo && last < leaving.hi {
+            stats.reactivated += 1;
+            return;
+        }
+        self.last_micros[p] = t;
+        self.packet_stamp[p] = self.packet;
+        stats.accepted += 1;
+    }
+
+    /// Offers one event without filtering: the pixel keeps its latest time.
+    #[inline]
+    pub fn offer_unfiltered(&mut self, x: u16, y: u16, t: i64, stats: &mut FilterStats) {
+        let Some(p) = self.pixel(x, y) else {
+            stats.outside += 1;
+            return;
+        };
+        self.last_micros[p] = self.last_micros[p].max(t);
+        stats.accepted += 1;
     }
 
     /// Whether pixel `(x, y)` is on at time `now_micros` (its latest event is younger than the
@@ -299,5 +422,76 @@ mod tests {
         );
         assert_eq!((s.accepted, s.outside), (1, 1));
         assert!(!w.is_on(1, 1, 100));
+    }
+
+    #[test]
+    fn the_scan_finds_exactly_the_events_inside_in_order() {
+        // A pseudo-random cloud over 3.5 blocks, some coordinates past the region's edges
+        // (and wrapping below its origin), compared with the plain test.
+        let n = 3 * SCAN_BLOCK + SCAN_BLOCK / 2;
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let xs: Vec<u16> = (0..n).map(|_| (next() % 64) as u16).collect();
+        let ys: Vec<u16> = (0..n).map(|_| (next() % 64) as u16).collect();
+        let mut scan = RegionScan::default();
+        for region in [
+            PixelRegion {
+                x0: 10,
+                y0: 20,
+                x1: 30,
+                y1: 25,
+            },
+            PixelRegion {
+                x0: 0,
+                y0: 0,
+                x1: 64,
+                y1: 64,
+            },
+            PixelRegion {
+                x0: 63,
+                y0: 0,
+                x1: 64,
+                y1: 1,
+            },
+            PixelRegion::EMPTY,
+        ] {
+            let mut found = Vec::new();
+            scan.for_each_inside(&xs, &ys, region, |i| found.push(i));
+            let expected: Vec<usize> = (0..n).filter(|&i| region.contains(xs[i], ys[i])).collect();
+            assert_eq!(found, expected, "{region:?}");
+        }
+    }
+
+    #[test]
+    fn the_union_holds_both_regions_and_ignores_an_empty_one() {
+        let a = PixelRegion {
+            x0: 2,
+            y0: 3,
+            x1: 5,
+            y1: 9,
+        };
+        let b = PixelRegion {
+            x0: 4,
+            y0: 1,
+            x1: 8,
+            y1: 4,
+        };
+        assert_eq!(
+            a.union(b),
+            PixelRegion {
+                x0: 2,
+                y0: 1,
+                x1: 8,
+                y1: 9
+            }
+        );
+        assert_eq!(a.union(PixelRegion::EMPTY), a);
+        assert_eq!(PixelRegion::EMPTY.union(b), b);
+        assert!(PixelRegion::EMPTY.is_empty());
     }
 }

@@ -55,24 +55,30 @@ impl EventHistory {
 
     /// Keeps the events of `packet` inside `region`; returns how many.
     pub fn push_region(&mut self, packet: &EventPacket<'_>, region: PixelRegion) -> usize {
-        let cap = self.x.len();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         let mut kept = 0;
         for i in 0..xs.len() {
             if region.contains(xs[i], ys[i]) {
-                self.x[self.head] = xs[i];
-                self.y[self.head] = ys[i];
-                self.t[self.head] = ts[i];
-                self.head = if self.head + 1 == cap {
-                    0
-                } else {
-                    self.head + 1
-                };
+                self.push(xs[i], ys[i], ts[i]);
                 kept += 1;
             }
         }
-        self.len = (self.len + kept).min(cap);
         kept
+    }
+
+    /// Keeps one event (the oldest held is overwritten when full).
+    #[inline]
+    pub fn push(&mut self, x: u16, y: u16, t: i64) {
+        let cap = self.x.len();
+        self.x[self.head] = x;
+        self.y[self.head] = y;
+        self.t[self.head] = t;
+        self.head = if self.head + 1 == cap {
+            0
+        } else {
+            self.head + 1
+        };
+        self.len = (self.len + 1).min(cap);
     }
 
     /// Calls `f(x, y, t)` for every held event with `t ≥ since_micros`, newest first. Packets
