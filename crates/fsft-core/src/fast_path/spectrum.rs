@@ -2,11 +2,18 @@
 //! paper's Eq. `ncc`).
 //!
 //! [`Fft2d`] plans one length-`N` complex FFT with rustfft at construction and owns its buffers
-//! and scratch; [`Fft2d::magnitude`] runs the row passes over the whole buffer with
-//! `process_with_scratch`, transposes into a second buffer, runs the row passes again (the
-//! columns), and writes `|X|`. The spectrum is left **transposed** (index `v·N + u`): every patch
-//! and template uses the same layout, and the correlation does not care, so the transpose back
-//! is skipped (`../shared/notes/crates-and-speed.md` §6.3).
+//! and scratch. The patch is real, so [`Fft2d::magnitude`] does half the work of a complex 2-D
+//! FFT, in two passes of batched `process_with_scratch`:
+//! - **rows, two at a time**: rows `2p` and `2p + 1` go in as the real and imaginary parts of one
+//!   complex row, `z = a + i·b`; its FFT `Z` separates by Hermitian symmetry into
+//!   `A(v) = (Z(v) + Z*(−v))/2` and `B(v) = (Z(v) − Z*(−v))/(2i)` (`⌈N/2⌉` row FFTs, not `N`);
+//! - **columns, half of them**: the separated rows are written transposed, and only columns
+//!   `v = 0 ..= N/2` are transformed; the spectrum of a real image has
+//!   `|X(u, v)| = |X(−u, −v)|`, so the other columns' magnitudes are copies.
+//!
+//! The spectrum is left **transposed** (index `v·N + u`): every patch and template uses the same
+//! layout, and the correlation does not care, so the transpose back is skipped
+//! (`../shared/notes/crates-and-speed.md` §6.3).
 //!
 //! Correlation: `ρ = Σ (A − μ_A)(B − μ_B) / (‖A − μ_A‖·‖B − μ_B‖)`, in `[−1, 1]`; 0 when either
 //! spectrum is constant (an empty patch). [`NormalizedSpectrum`] stores `(A − μ_A)/‖A − μ_A‖`
@@ -63,22 +70,56 @@ impl Fft2d {
         let n = self.n;
         assert_eq!(image.len(), n * n, "image size");
         assert_eq!(magnitude.len(), n * n, "spectrum size");
-        for (c, &v) in self.buffer.iter_mut().zip(image) {
-            *c = Complex32::new(v, 0.0);
-        }
-        self.fft
-            .process_with_scratch(&mut self.buffer, &mut self.scratch);
-        for r in 0..n {
-            for c in 0..n {
-                self.transposed[c * n + r] = self.buffer[r * n + c];
+        let pairs = n.div_ceil(2);
+        // Rows 2p and 2p + 1 as one complex row (an odd last row pairs with zeros).
+        for (p, z) in self.buffer[..pairs * n].chunks_exact_mut(n).enumerate() {
+            let a = &image[2 * p * n..(2 * p + 1) * n];
+            if 2 * p + 1 < n {
+                let b = &image[(2 * p + 1) * n..(2 * p + 2) * n];
+                for ((z, &re), &im) in z.iter_mut().zip(a).zip(b) {
+                    *z = Complex32::new(re, im);
+                }
+            } else {
+                for (z, &re) in z.iter_mut().zip(a) {
+                    *z = Complex32::new(re, 0.0);
+                }
             }
         }
         self.fft
-            .process_with_scratch(&mut self.transposed, &mut self.scratch);
-        for (m, c) in magnitude.iter_mut().zip(&self.transposed) {
+            .process_with_scratch(&mut self.buffer[..pairs * n], &mut self.scratch);
+        // Separate each pair into its two rows' spectra, written transposed, columns 0..=n/2.
+        let half = n / 2 + 1;
+        for p in 0..pairs {
+            let z = &self.buffer[p * n..(p + 1) * n];
+            for v in 0..half {
+                let (zv, zm) = (z[v], z[(n - v) % n].conj());
+                // A = (Z(v) + Z*(−v))/2, B = −i·(Z(v) − Z*(−v))/2.
+                let d = zv - zm;
+                self.transposed[v * n + 2 * p] = (zv + zm) * 0.5;
+                if 2 * p + 1 < n {
+                    self.transposed[v * n + 2 * p + 1] = Complex32::new(d.im, -d.re) * 0.5;
+                }
+            }
+        }
+        self.fft
+            .process_with_scratch(&mut self.transposed[..half * n], &mut self.scratch);
+        for (m, c) in magnitude[..half * n]
+            .iter_mut()
+            .zip(&self.transposed[..half * n])
+        {
             // `norm()` is `hypot`, careful about overflow and several times slower; patch values
             // are at most 1 and n² at most 512², far from overflowing.
             *m = c.norm_sqr().sqrt();
+        }
+        // The other columns: |X(u, v)| = |X(−u, −v)|.
+        for v in half..n {
+            let (done, rest) = magnitude.split_at_mut(v * n);
+            let mirror = &done[(n - v) * n..(n - v + 1) * n];
+            let row = &mut rest[..n];
+            row[0] = mirror[0];
+            for u in 1..n {
+                row[u] = mirror[n - u];
+            }
         }
     }
 }
@@ -107,12 +148,9 @@ impl NormalizedSpectrum {
     /// When `spectrum` has another length.
     pub fn set(&mut self, spectrum: &[f32]) {
         assert_eq!(spectrum.len(), self.values.len(), "spectrum size");
-        let mean = spectrum.iter().sum::<f32>() / spectrum.len() as f32;
-        let norm = spectrum
-            .iter()
-            .map(|v| (v - mean) * (v - mean))
-            .sum::<f32>()
-            .sqrt();
+        let mean = lane_sum(spectrum) / spectrum.len() as f32;
+        let (_, norm2) = centred_dot_and_norm2(spectrum, spectrum, mean);
+        let norm = norm2.sqrt();
         self.valid = norm > f32::EPSILON * spectrum.len() as f32;
         let scale = if self.valid { 1.0 / norm } else { 0.0 };
         for (o, v) in self.values.iter_mut().zip(spectrum) {
@@ -143,18 +181,55 @@ impl NormalizedSpectrum {
         if !self.valid {
             return 0.0;
         }
-        let mean = other.iter().sum::<f32>() / other.len() as f32;
-        let (mut dot, mut norm2) = (0.0f32, 0.0f32);
-        for (t, v) in self.values.iter().zip(other) {
-            let d = v - mean;
-            dot += t * d;
-            norm2 += d * d;
-        }
+        let mean = lane_sum(other) / other.len() as f32;
+        let (dot, norm2) = centred_dot_and_norm2(&self.values, other, mean);
         if norm2 <= f32::EPSILON * other.len() as f32 {
             return 0.0;
         }
         (dot / norm2.sqrt()).clamp(-1.0, 1.0)
     }
+}
+
+/// Accumulator lanes of the reductions below: independent partial sums that the compiler keeps
+/// in one SIMD register, where a single running `f32` sum is a chain of dependent additions
+/// (about four cycles each; the correlation of every candidate is three such sums over `N²`).
+const LANES: usize = 8;
+
+/// `Σ values`, summed in [`LANES`] partial sums.
+fn lane_sum(values: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
+    let (chunks, rest) = values.as_chunks::<LANES>();
+    for chunk in chunks {
+        for (a, v) in acc.iter_mut().zip(chunk) {
+            *a += v;
+        }
+    }
+    acc.iter().sum::<f32>() + rest.iter().sum::<f32>()
+}
+
+/// `(Σ t·(v − mean), Σ (v − mean)²)` over `t` and `v` (of equal lengths), in [`LANES`] partial
+/// sums.
+fn centred_dot_and_norm2(t: &[f32], v: &[f32], mean: f32) -> (f32, f32) {
+    let (mut dot, mut norm2) = ([0.0f32; LANES], [0.0f32; LANES]);
+    let (t_chunks, t_rest) = t.as_chunks::<LANES>();
+    let (v_chunks, v_rest) = v.as_chunks::<LANES>();
+    for (tc, vc) in t_chunks.iter().zip(v_chunks) {
+        for k in 0..LANES {
+            let d = vc[k] - mean;
+            dot[k] += tc[k] * d;
+            norm2[k] += d * d;
+        }
+    }
+    let (mut dot_rest, mut norm2_rest) = (0.0f32, 0.0f32);
+    for (&tk, &vk) in t_rest.iter().zip(v_rest) {
+        let d = vk - mean;
+        dot_rest += tk * d;
+        norm2_rest += d * d;
+    }
+    (
+        dot.iter().sum::<f32>() + dot_rest,
+        norm2.iter().sum::<f32>() + norm2_rest,
+    )
 }
 
 #[cfg(test)]
@@ -193,7 +268,7 @@ mod tests {
 
     #[test]
     fn fft_matches_the_naive_dft() {
-        for n in [8, 12, 16] {
+        for n in [1, 2, 3, 8, 9, 12, 15, 16] {
             let image = pseudo_random_image(n, n as u32);
             let mut fft = Fft2d::new(n);
             let mut fast = vec![0.0; n * n];
