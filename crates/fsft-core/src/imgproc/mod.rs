@@ -69,6 +69,38 @@ pub(crate) fn reflect101(i: isize, n: usize) -> usize {
     }
     let n = n as isize;
     let period = 2 * n - 2;
-    let i = i.rem_euclid(period);
+    // One reflection covers every offset a window smaller than the image asks for; the
+    // division is for the rest.
+    let i = if (-period..2 * period).contains(&i) {
+        if i < 0 { -i } else { i }
+    } else {
+        i.rem_euclid(period)
+    };
+    let i = if i >= period { i - period } else { i };
     (if i >= n { period - i } else { i }) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reflect101;
+
+    #[test]
+    fn reflect101_is_opencvs_border_default_for_every_offset() {
+        // The definition: periodic with period 2n − 2, mirrored about 0 and n − 1.
+        let reference = |i: isize, n: usize| {
+            if n <= 1 {
+                return 0;
+            }
+            let period = 2 * n as isize - 2;
+            let i = i.rem_euclid(period);
+            (if i >= n as isize { period - i } else { i }) as usize
+        };
+        for n in 1..12 {
+            for i in -60..60 {
+                assert_eq!(reflect101(i, n), reference(i, n), "i {i}, n {n}");
+            }
+        }
+        assert_eq!(reflect101(-1, 8), 1);
+        assert_eq!(reflect101(8, 8), 6);
+    }
 }
