@@ -709,20 +709,25 @@ impl Tracker {
                 clip((at.1 - hh - y0).floor()),
                 clip((at.1 + hh - y0).ceil()),
             );
-            let (mut count, mut sx, mut sy) = (0.0f32, 0.0f32, 0.0f32);
+            // Counts and twice the coordinate sums of the on pixels (pixel centres are at
+            // half-integers), in integers: exact, and a branch-free loop over each row.
+            let (mut count, mut sx2, mut sy2) = (0u64, 0u64, 0u64);
             for r in r0..r1 {
-                for c in c0..c1 {
-                    if self.region[r * side + c] > 0.0 {
-                        count += 1.0;
-                        sx += c as f32 + 0.5;
-                        sy += r as f32 + 0.5;
-                    }
+                let (mut row_count, mut row_sx2) = (0u32, 0u32);
+                for (c, &v) in (c0..c1).zip(&self.region[r * side + c0..r * side + c1]) {
+                    let on = u32::from(v > 0.0);
+                    row_count += on;
+                    row_sx2 += on * (2 * c as u32 + 1);
                 }
+                count += u64::from(row_count);
+                sx2 += u64::from(row_sx2);
+                sy2 += u64::from(row_count) * (2 * r as u64 + 1);
             }
-            if count == 0.0 {
+            if count == 0 {
                 break;
             }
             found = true;
+            let (count, sx, sy) = (count as f32, sx2 as f32 / 2.0, sy2 as f32 / 2.0);
             let next = (x0 + sx / count, y0 + sy / count);
             let moved = (next.0 - at.0).hypot(next.1 - at.1);
             at = next;
@@ -738,15 +743,8 @@ impl Tracker {
         let side = self.region_side;
         let x0 = (center.0 - (side / 2) as f32).floor() as i32;
         let y0 = (center.1 - (side / 2) as f32).floor() as i32;
-        for r in 0..side {
-            let row = &mut self.region[r * side..(r + 1) * side];
-            for (c, v) in row.iter_mut().enumerate() {
-                *v = f32::from(u8::from(self.window.is_on(
-                    x0 + c as i32,
-                    y0 + r as i32,
-                    now,
-                )));
-            }
+        for (r, row) in self.region.chunks_exact_mut(side).enumerate() {
+            self.window.occupancy_row(x0, y0 + r as i32, now, row);
         }
     }
 

@@ -299,6 +299,33 @@ impl EventWindow {
         self.last_micros[y as usize * self.width + x as usize] > now_micros - self.window_micros
     }
 
+    /// Writes the occupancy of row `y` from column `x0` on at `now_micros` into `out` (1 for
+    /// on, 0 for off; pixels off the sensor are off): [`Self::is_on`] over a run of pixels, in
+    /// one pass over the row's times.
+    pub fn occupancy_row(&self, x0: i32, y: i32, now_micros: i64, out: &mut [f32]) {
+        if y < 0 || y as usize >= self.height {
+            out.fill(0.0);
+            return;
+        }
+        // Columns of `out` that fall on the sensor: [lo, hi).
+        let lo = usize::try_from(-i64::from(x0)).unwrap_or(0).min(out.len());
+        let hi = usize::try_from(self.width as i64 - i64::from(x0))
+            .unwrap_or(0)
+            .clamp(lo, out.len());
+        out[..lo].fill(0.0);
+        out[hi..].fill(0.0);
+        if lo < hi {
+            let start = y as usize * self.width + (i64::from(x0) + lo as i64) as usize;
+            let threshold = now_micros - self.window_micros;
+            for (o, &t) in out[lo..hi]
+                .iter_mut()
+                .zip(&self.last_micros[start..start + (hi - lo)])
+            {
+                *o = f32::from(u8::from(t > threshold));
+            }
+        }
+    }
+
     /// The latest event time of pixel `(x, y)`, if it is on at `now_micros`.
     #[inline]
     #[must_use]
@@ -493,5 +520,40 @@ mod tests {
         assert_eq!(a.union(PixelRegion::EMPTY), a);
         assert_eq!(PixelRegion::EMPTY.union(b), b);
         assert!(PixelRegion::EMPTY.is_empty());
+    }
+
+    #[test]
+    fn an_occupancy_row_is_is_on_over_the_run_off_the_sensor_too() {
+        let sensor = SensorGeometry {
+            width: 16,
+            height: 4,
+        };
+        let mut w = EventWindow::new(sensor, 1000);
+        let xs: Vec<u16> = (0..16).collect();
+        let ys = vec![2; 16];
+        let ts: Vec<i64> = (0..16).map(|i| 100 * i).collect();
+        let ps = vec![1; 16];
+        w.ingest(&packet(&xs, &ys, &ts, &ps, 0, 1600), everything());
+        let now = 1800;
+        for (x0, y) in [
+            (-5, 2),
+            (0, 2),
+            (7, 2),
+            (12, 2),
+            (20, 2),
+            (-30, 2),
+            (3, -1),
+            (3, 4),
+        ] {
+            let mut row = vec![9.0; 10];
+            w.occupancy_row(x0, y, now, &mut row);
+            for (c, &v) in row.iter().enumerate() {
+                let expected = f32::from(u8::from(w.is_on(x0 + c as i32, y, now)));
+                assert!(
+                    (v - expected).abs() < f32::EPSILON,
+                    "x0 {x0}, y {y}, column {c}"
+                );
+            }
+        }
     }
 }
