@@ -13,6 +13,10 @@
 //! chunks and prints the percentiles and the worst case of one call (target: under 1 ms at
 //! 120 Hz, the slow pathway included).
 //!
+//! The stated worst case of the streaming front: packets up to the default
+//! `max_events_per_packet` (2¹⁸), every event near a 70 px target (the largest patch), so that
+//! every region the tracker works on is full; `main` prints the worst `push` per load.
+//!
 //! The end-to-end path (`end_to_end_urban_120hz`): the urban scene written as EVT 3.0 bytes in
 //! memory, decoded, cut into 120 Hz packets and tracked, one core; `main` prints its real-time
 //! factor (seconds of recording per second of work, median of 7; target 30).
@@ -149,6 +153,7 @@ fn main() {
         report("sky night  ", sky(), variant);
     }
     streaming_report();
+    worst_case_report();
     let bytes = urban_evt3();
     let mut seconds: Vec<f64> = (0..7)
         .map(|_| {
@@ -202,6 +207,85 @@ fn streaming_report() {
         calls.len(),
         percentiles(&calls)
     );
+}
+
+/// Side of the square around the target that the worst-case stream fills, px: every event
+/// lands in the regions the tracker works on (the window, the plane fit, the slow pathway's
+/// history and its largest ROI, 256 px).
+const WORST_SQUARE_PX: u16 = 300;
+/// Largest side of the worst-case target, px: with the default patch scale (1.5) its patch is
+/// the largest the configuration allows (96², the most costly spectra).
+const WORST_TARGET_PX: f32 = 70.0;
+
+/// The stated worst case of the streaming front with the default configuration: packets as full
+/// as `max_events_per_packet` allows (2¹⁸ at 120 Hz, 31 Mev/s), every event near a 70 px target
+/// (uniformly random in a 300 px square around it), pushed in 1 ms chunks, with fewer events
+/// per packet for the scaling. Prints the percentiles and the maximum of one `push` per load.
+fn worst_case_report() {
+    const HZ: f64 = 120.0;
+    const DURATION_MICROS: i64 = 500_000;
+    let stream_config = fsft_core::StreamConfig::default();
+    let center = (640.0f32, 360.0f32);
+    let init = BoundingBox {
+        cx: center.0,
+        cy: center.1,
+        w: WORST_TARGET_PX,
+        h: WORST_TARGET_PX,
+    };
+    let mut state = 0x5851_f42d_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut chunk = EventBuffer::with_capacity(1 << 16);
+    for log2 in [12u32, 14, 16, 18] {
+        let per_packet = 1usize << log2;
+        let per_ms = (per_packet as f64 * HZ / 1000.0).round() as usize;
+        let mut stream = fsft_core::StreamingTracker::new(
+            TrackerConfig::default(),
+            stream_config,
+            SensorGeometry::EVK4_HD,
+            init,
+        )
+        .expect("valid");
+        let (mut calls, mut closing): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+        let x0 = center.0 as u16 - WORST_SQUARE_PX / 2;
+        let y0 = center.1 as u16 - WORST_SQUARE_PX / 2;
+        for ms in 0..DURATION_MICROS / 1000 {
+            chunk.clear();
+            for i in 0..per_ms {
+                let r = next();
+                let x = x0 + (r % u64::from(WORST_SQUARE_PX)) as u16;
+                let y = y0 + ((r >> 20) % u64::from(WORST_SQUARE_PX)) as u16;
+                let t = ms * 1000 + (i * 1000 / per_ms) as i64;
+                chunk.push_raw(x, y, t, (r >> 40) as u8 & 1);
+            }
+            let packet = chunk.packet(0..chunk.len(), ms * 1000, ms * 1000 + 1000);
+            let mut emitted = 0;
+            let clock = Instant::now();
+            stream.push(&packet, |e| {
+                black_box(e);
+                emitted += 1;
+            });
+            let us = clock.elapsed().as_secs_f64() * 1e6;
+            calls.push(us);
+            if emitted > 0 {
+                closing.push(us);
+            }
+        }
+        calls.sort_by(f64::total_cmp);
+        closing.sort_by(f64::total_cmp);
+        println!(
+            "worst case, {per_packet} events per packet near a {WORST_TARGET_PX} px target ({:.1} Mev/s), 1 ms chunks, 120 Hz: {} push calls; {}; the {} calls that closed a packet: {}",
+            per_packet as f64 * HZ * 1e-6,
+            calls.len(),
+            percentiles(&calls),
+            closing.len(),
+            percentiles(&closing)
+        );
+    }
 }
 
 /// The urban scene as RAW EVT 3.0 bytes (written through the file writer once, kept).
