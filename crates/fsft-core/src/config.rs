@@ -164,6 +164,11 @@ pub struct FastPathConfig {
     pub patch_scale: f32,
     /// Smallest and largest patch side, px. Defaults 16 and 96.
     pub patch_px_range: (usize, usize),
+    /// Largest FFT side, samples. A patch wider than this is sampled on a coarser grid: every
+    /// `b` px, each sample the mean of a `b × b` block, with `b = ⌈patch side / max_fft_size⌉`,
+    /// so the cost of a candidate stays bounded whatever the target's size (a 70 px target's
+    /// 96 px patch becomes 48 samples of 2 px instead of 96² spectra). Default 64.
+    pub max_fft_size: usize,
     /// Apodisation. Default Hann.
     pub spectral_window: SpectralWindow,
     /// Measurement refinement. Default event centroid.
@@ -197,6 +202,7 @@ impl Default for FastPathConfig {
             window_micros: 12_000,
             patch_scale: 1.5,
             patch_px_range: (16, 96),
+            max_fft_size: 64,
             spectral_window: SpectralWindow::Hann,
             refinement: Refinement::EventCentroid,
             match_threshold: 0.3,
@@ -678,6 +684,7 @@ impl TrackerConfig {
                 detail: "fast_path.patch_px_range must satisfy 4 <= min <= max <= 512",
             });
         }
+        count_in("fast_path.max_fft_size", f.max_fft_size, 4, 512)?;
         self.slow_path.validate()
     }
 }

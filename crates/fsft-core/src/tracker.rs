@@ -131,6 +131,13 @@ pub struct Tracker {
     /// Occupancy of the search region, row-major, `region_side²`.
     region: Vec<f32>,
     region_side: usize,
+    /// Region pixels per patch sample along each axis (1 unless the patch is wider than
+    /// `max_fft_size`).
+    bin: usize,
+    /// With `bin > 1`: the sums of the `bin × bin` blocks of the region image, each at its
+    /// top-left pixel, and the row sums they are made from.
+    binned: Vec<f32>,
+    binned_rows: Vec<f32>,
     patch: Vec<f32>,
     spectrum: Vec<f32>,
     best_patch: Vec<f32>,
@@ -171,9 +178,17 @@ impl Tracker {
         init_box.validate_in(sensor)?;
         let f = &config.fast_path;
         let side = (init_box.w.max(init_box.h) * f.patch_scale).ceil() as usize;
-        let n = fast_fft_size(side.clamp(f.patch_px_range.0, f.patch_px_range.1));
+        let side = side.clamp(f.patch_px_range.0, f.patch_px_range.1);
+        // A patch wider than the largest FFT is sampled every `bin` px.
+        let bin = side.div_ceil(f.max_fft_size).max(1);
+        let n = fast_fft_size(side.div_ceil(bin));
         let max_radius = f.max_search_radius_px.max(f.fixed_search_radius_px).ceil() as usize;
-        let region_side = n + 2 * max_radius + 4;
+        let region_side = n * bin + 2 * max_radius + 4;
+        let binned_len = if bin > 1 {
+            region_side * region_side
+        } else {
+            0
+        };
         let apodisation = apodisation(n, f.spectral_window);
         let kalman = config.kalman.filter((init_box.cx, init_box.cy));
         Ok(Self {
@@ -183,6 +198,9 @@ impl Tracker {
             apodisation,
             region: vec![0.0; region_side * region_side],
             region_side,
+            bin,
+            binned: vec![0.0; binned_len],
+            binned_rows: vec![0.0; binned_len],
             patch: vec![0.0; n * n],
             spectrum: vec![0.0; n * n],
             best_patch: vec![0.0; n * n],
@@ -243,10 +261,17 @@ impl Tracker {
         &self.config
     }
 
-    /// Side of the FFT patches, px.
+    /// Side of the FFT patches, samples (each sample covers [`Self::patch_bin`]² pixels).
     #[must_use]
-    pub fn patch_px(&self) -> usize {
+    pub fn patch_samples(&self) -> usize {
         self.n
+    }
+
+    /// Pixels per patch sample along each axis: 1, or more when the patch is wider than
+    /// `fast_path.max_fft_size`.
+    #[must_use]
+    pub fn patch_bin(&self) -> usize {
+        self.bin
     }
 
     /// Diagnostics of the last packet.
@@ -746,12 +771,24 @@ impl Tracker {
         for (r, row) in self.region.chunks_exact_mut(side).enumerate() {
             self.window.occupancy_row(x0, y0 + r as i32, now, row);
         }
+        if self.bin > 1 {
+            block_sums(
+                &self.region,
+                side,
+                self.bin,
+                &mut self.binned_rows,
+                &mut self.binned,
+            );
+        }
     }
 
     /// Copies the apodised `n × n` patch centred at `center + delta` from the region image into
     /// `self.patch`; returns the number of on pixels in it. Parts of the patch outside the region
     /// are off.
     fn extract_patch(&mut self, center: (f32, f32), delta: (f32, f32)) -> usize {
+        if self.bin > 1 {
+            return self.extract_binned_patch(center, delta);
+        }
         let (side, n) = (self.region_side, self.n);
         let x0 = (center.0 - (side / 2) as f32).floor() as i32;
         let y0 = (center.1 - (side / 2) as f32).floor() as i32;
@@ -780,6 +817,67 @@ impl Tracker {
         }
         count
     }
+
+    /// [`Self::extract_patch`] on the coarse grid: patch sample `(r, c)` is the mean of the
+    /// `bin × bin` block of the region at `(c·bin, r·bin)` from the patch's top-left corner.
+    /// Samples whose block starts outside the region are off. Returns the on pixels covered.
+    fn extract_binned_patch(&mut self, center: (f32, f32), delta: (f32, f32)) -> usize {
+        let (side, n, bin) = (self.region_side, self.n, self.bin);
+        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
+        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
+        let span = (n * bin) as f32;
+        let px = (center.0 + delta.0 - span / 2.0).round() as i32 - x0;
+        let py = (center.1 + delta.1 - span / 2.0).round() as i32 - y0;
+        let inv = 1.0 / (bin * bin) as f32;
+        let mut covered = 0.0f32;
+        for r in 0..n {
+            let out = &mut self.patch[r * n..(r + 1) * n];
+            let weights = &self.apodisation[r * n..(r + 1) * n];
+            let ry = py + (r * bin) as i32;
+            if ry < 0 || ry as usize >= side {
+                out.fill(0.0);
+                continue;
+            }
+            let row = &self.binned[ry as usize * side..(ry as usize + 1) * side];
+            for (c, (o, &w)) in out.iter_mut().zip(weights).enumerate() {
+                let rx = px + (c * bin) as i32;
+                let sum = if rx >= 0 && (rx as usize) < side {
+                    row[rx as usize]
+                } else {
+                    0.0
+                };
+                covered += sum;
+                *o = sum * inv * w;
+            }
+        }
+        covered as usize
+    }
+}
+
+/// `out[y][x] = Σ region[y + dy][x + dx]` over `dy, dx < bin`, the block clipped to the
+/// `side × side` region (pixels past its right and bottom edges count 0); `rows` holds the
+/// horizontal sums.
+fn block_sums(region: &[f32], side: usize, bin: usize, rows: &mut [f32], out: &mut [f32]) {
+    for (line, sums) in region.chunks_exact(side).zip(rows.chunks_exact_mut(side)) {
+        sums.copy_from_slice(line);
+        for dx in 1..bin.min(side) {
+            for (s, &v) in sums[..side - dx].iter_mut().zip(&line[dx..]) {
+                *s += v;
+            }
+        }
+    }
+    for y in 0..side {
+        let out_row = &mut out[y * side..(y + 1) * side];
+        out_row.copy_from_slice(&rows[y * side..(y + 1) * side]);
+        for dy in 1..bin.min(side - y) {
+            for (o, &v) in out_row
+                .iter_mut()
+                .zip(&rows[(y + dy) * side..(y + dy + 1) * side])
+            {
+                *o += v;
+            }
+        }
+    }
 }
 
 /// Most mean-shift steps of the centroid refinement.
@@ -805,4 +903,35 @@ fn apodisation(n: usize, window: SpectralWindow) -> Vec<f32> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::block_sums;
+
+    #[test]
+    fn block_sums_are_the_clipped_block_totals() {
+        let side = 7;
+        let region: Vec<f32> = (0..side * side).map(|i| ((i * 37) % 5) as f32).collect();
+        for bin in [1, 2, 3, 8] {
+            let (mut rows, mut out) = (vec![0.0; side * side], vec![0.0; side * side]);
+            block_sums(&region, side, bin, &mut rows, &mut out);
+            for y in 0..side {
+                for x in 0..side {
+                    let mut total = 0.0;
+                    for dy in 0..bin {
+                        for dx in 0..bin {
+                            if y + dy < side && x + dx < side {
+                                total += region[(y + dy) * side + x + dx];
+                            }
+                        }
+                    }
+                    assert!(
+                        (out[y * side + x] - total).abs() < 1e-6,
+                        "bin {bin} at ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
 }

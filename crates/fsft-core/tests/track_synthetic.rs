@@ -51,6 +51,35 @@ fn the_full_fast_path_keeps_a_moving_square() {
 }
 
 #[test]
+fn a_large_square_is_kept_with_coarse_patches_as_with_fine_ones() {
+    // A 60 px square: its 90 px patch is wider than the default largest FFT (64), so the
+    // patch is sampled every 2 px (48 samples); with a largest FFT of 128 it is not.
+    let scene = MovingSquare {
+        side_px: 60.0,
+        ..MovingSquare::default()
+    };
+    let coarse = TrackerConfig::default();
+    let tracker = Tracker::new(coarse.clone(), scene.sensor, scene.truth_at(0)).expect("valid");
+    assert_eq!((tracker.patch_bin(), tracker.patch_samples()), (2, 48));
+    let mut fine = TrackerConfig::default();
+    fine.fast_path.max_fft_size = 128;
+    let tracker = Tracker::new(fine.clone(), scene.sensor, scene.truth_at(0)).expect("valid");
+    assert_eq!((tracker.patch_bin(), tracker.patch_samples()), (1, 96));
+    for (name, config) in [("coarse", coarse), ("fine", fine)] {
+        let errors = track(config, &scene, 1_000_000, 120.0);
+        let late: Vec<f32> = errors
+            .iter()
+            .filter(|(t, _)| *t > 300_000)
+            .map(|&(_, e)| e)
+            .collect();
+        let mean = late.iter().sum::<f32>() / late.len() as f32;
+        assert!(mean < 4.0, "{name}: mean centre error {mean} px");
+        let worst = late.iter().copied().fold(0.0f32, f32::max);
+        assert!(worst < 10.0, "{name}: max error {worst} px");
+    }
+}
+
+#[test]
 fn every_ablation_runs() {
     let scene = MovingSquare::default();
     for variant in Variant::ALL {
