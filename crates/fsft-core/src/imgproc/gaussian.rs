@@ -4,7 +4,7 @@
 //! 0.3% of the mass). Border policy: reflect-101, OpenCV's default. A horizontal pass into the
 //! scratch, then a vertical pass into `out`: O(width·height·σ).
 //!
-//! Both passes compute [`BLOCK`] outputs at a time with the taps accumulated in registers (one
+//! Both passes compute 16 outputs at a time with the taps accumulated in registers (one
 //! load per tap and a single store, where folding tap by tap over a whole row loads and stores
 //! the row once per tap). Each row is first copied into a line padded by reflection, so the
 //! border pixels take the same path as the interior. The sums run over the taps in order, as a
