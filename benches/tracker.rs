@@ -358,7 +358,8 @@ fn slow_path_activation(bencher: Bencher<'_, '_>, mode: DetectionMode) {
     }
     let roi =
         fsft_core::slow_path::square_roi((target.cx, target.cy), side, SensorGeometry::EVK4_HD);
-    let mut detector = Detector::new(config.roi_px_range.1, config.roi_px_range.1);
+    let mut detector = Detector::new(config.roi_px_range.1, config.roi_px_range.1)
+        .with_max_samples(config.max_roi_samples);
     bencher.bench_local(|| {
         black_box(detector.detect(
             &history,

@@ -255,6 +255,11 @@ pub struct SlowPathConfig {
     pub roi_scale: f32,
     /// Smallest and largest ROI side, px. Defaults 48 and 256.
     pub roi_px_range: (usize, usize),
+    /// Largest ROI side an activation works on at one sample per pixel, px. A wider ROI (a
+    /// large target, a fast one, or a lost one searched in the largest ROI) is accumulated into
+    /// `b × b` pixel blocks, `b = ⌈side / max_roi_samples⌉`, so that one activation's cost is
+    /// bounded; the sizes of its operators below (σ, windows) are then in samples. Default 128.
+    pub max_roi_samples: usize,
     /// `σ` of the density map's Gaussian, px. Default 1.5.
     pub density_sigma_px: f32,
     /// Decay constant of the time surface `S = exp(−(now − t)/τ)`, µs. Default 10 000.
@@ -321,6 +326,7 @@ impl Default for SlowPathConfig {
             extrapolation_positions: 8,
             roi_scale: 3.0,
             roi_px_range: (48, 256),
+            max_roi_samples: 128,
             density_sigma_px: 1.5,
             time_surface_tau_micros: 10_000.0,
             gradient_threshold: 2.0,
@@ -387,6 +393,7 @@ impl SlowPathConfig {
                 detail: "slow_path.roi_px_range must satisfy 16 <= min <= max <= 1024",
             });
         }
+        count_in("slow_path.max_roi_samples", self.max_roi_samples, 16, 1024)?;
         self.validate_features()
     }
 

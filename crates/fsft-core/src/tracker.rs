@@ -218,7 +218,8 @@ impl Tracker {
             detector: Detector::new(
                 config.slow_path.roi_px_range.1,
                 config.slow_path.roi_px_range.1,
-            ),
+            )
+            .with_max_samples(config.slow_path.max_roi_samples),
             mode: config.slow_path.mode,
             contour_probe: None,
             packets_since_correction: 0,

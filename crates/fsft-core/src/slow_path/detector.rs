@@ -109,6 +109,10 @@ pub struct ActivationStats {
 #[derive(Clone, Debug)]
 pub struct Detector {
     max_pixels: usize,
+    /// Largest ROI side in samples (0: every ROI at one sample per pixel).
+    max_samples: usize,
+    /// Pixels per sample along each axis in the last activation.
+    bin: usize,
     counts: Image<f32>,
     latest: Image<i64>,
     surface: Image<f32>,
@@ -141,6 +145,8 @@ impl Detector {
         let n = w * h;
         Self {
             max_pixels: n,
+            max_samples: 0,
+            bin: 1,
             counts: Image::new(w, h),
             latest: Image::new(w, h),
             surface: Image::new(w, h),
@@ -165,6 +171,23 @@ impl Detector {
         }
     }
 
+    /// Samples a ROI wider than `max_samples` pixels on a coarser grid: `b × b` pixel blocks,
+    /// `b = ⌈side / max_samples⌉` (counts summed, latest times the latest of the block), so an
+    /// activation's cost is bounded whatever the ROI. The features' sizes (σ, windows) are then
+    /// in samples, which scale with the ROI, as the ROI scales with the target. 0 turns it off.
+    #[must_use]
+    pub fn with_max_samples(mut self, max_samples: usize) -> Self {
+        self.max_samples = max_samples;
+        self
+    }
+
+    /// Pixels per sample along each axis in the last activation (1 unless its ROI was wider than
+    /// the limit of [`Self::with_max_samples`]).
+    #[must_use]
+    pub fn bin(&self) -> usize {
+        self.bin
+    }
+
     /// Largest region, pixels.
     #[must_use]
     pub fn max_pixels(&self) -> usize {
@@ -177,12 +200,20 @@ impl Detector {
         &self.score
     }
 
-    /// Fills `counts` and `latest` over `region`; returns the events accumulated.
+    /// Fills `counts` and `latest` over `region` (in samples of `bin × bin` pixels); returns
+    /// the events accumulated.
     fn accumulate(&mut self, history: &EventHistory, region: PixelRegion, since: i64) -> usize {
-        let (w, h) = (
+        let (pw, ph) = (
             usize::from(region.x1 - region.x0),
             usize::from(region.y1 - region.y0),
         );
+        let bin = if self.max_samples > 0 {
+            pw.max(ph).div_ceil(self.max_samples).max(1)
+        } else {
+            1
+        };
+        self.bin = bin;
+        let (w, h) = (pw.div_ceil(bin), ph.div_ceil(bin));
         let (w, h) = if w * h > self.max_pixels {
             // A caller asked for more than the planes hold: keep the top-left part that fits.
             let h2 = (self.max_pixels / w.max(1)).max(1).min(h);
@@ -195,13 +226,15 @@ impl Detector {
         self.latest.reshape(w, h);
         self.latest.fill(NEVER);
         let (x0, y0) = (usize::from(region.x0), usize::from(region.y0));
+        // Pixels of the ROI that the (possibly clipped) planes cover.
+        let (x_limit, y_limit) = (pw.min(w * bin), ph.min(h * bin));
         let counts = self.counts.as_mut_slice();
         let latest = self.latest.as_mut_slice();
         let mut events = 0;
         history.for_each_since(since, |x, y, t| {
             let (x, y) = (usize::from(x), usize::from(y));
-            if x >= x0 && y >= y0 && x - x0 < w && y - y0 < h {
-                let i = (y - y0) * w + (x - x0);
+            if x >= x0 && y >= y0 && x - x0 < x_limit && y - y0 < y_limit {
+                let i = (y - y0) / bin * w + (x - x0) / bin;
                 counts[i] += 1.0;
                 latest[i] = latest[i].max(t);
                 events += 1;
@@ -296,6 +329,8 @@ impl Detector {
         let expected_area = expect
             .size
             .map_or(expect.max_side_px * expect.max_side_px, |(bw, bh)| bw * bh);
+        // In samples.
+        let expected_area = expected_area / (self.bin * self.bin) as f32;
         let share = config.score_area_factor * expected_area / (w * h) as f32;
         let quantile = config.score_quantile.max(1.0 - share);
         let q = percentile(self.score.as_slice(), quantile, &mut self.quantile).unwrap_or(0.0);
@@ -321,10 +356,11 @@ impl Detector {
     ) -> Option<Detection> {
         let (w, h) = (self.score.width(), self.score.height());
         let center = (w as f32 / 2.0, h as f32 / 2.0);
+        let bin = self.bin as f32;
         let prior_sigma = config.center_prior_box_sides
             * expect
                 .size
-                .map_or(w.max(h) as f32 / 2.0, |(bw, bh)| bw.max(bh));
+                .map_or(w.max(h) as f32 / 2.0, |(bw, bh)| bw.max(bh) / bin);
         // Components by score times the centre prior: the best MAX_SEEDS, by repeated scans.
         let weight = |c: &Component| {
             let (l, t, r, b) = c.bounds;
@@ -356,14 +392,16 @@ impl Detector {
             else {
                 continue;
             };
-            let (cw, ch) = ((r - l) as f32, (b - t) as f32);
+            // Sensor pixels from samples.
+            let (cw, ch) = ((r - l) as f32 * bin, (b - t) as f32 * bin);
+            let area = area * self.bin * self.bin;
             if !valid(cw, ch, area, expect, config) {
                 continue;
             }
             let detection = Detection {
                 bbox: BoundingBox {
-                    cx: f32::from(region.x0) + l as f32 + cw / 2.0,
-                    cy: f32::from(region.y0) + t as f32 + ch / 2.0,
+                    cx: f32::from(region.x0) + l as f32 * bin + cw / 2.0,
+                    cy: f32::from(region.y0) + t as f32 * bin + ch / 2.0,
                     w: cw,
                     h: ch,
                 },
@@ -640,6 +678,33 @@ mod tests {
                 "{mode:?}: {found:?} against {truth:?}, IoU {iou}"
             );
             assert!(stats.events > 0 && stats.valid >= 1);
+        }
+    }
+
+    #[test]
+    fn a_wide_roi_sampled_in_blocks_finds_a_large_square_in_sensor_pixels() {
+        // A 60 px square in a 200 px ROI with at most 128 samples a side: 2 × 2 px blocks.
+        let (history, square, now) = square_history(60.0, (300.0, -120.0), 2e6);
+        let truth = square.truth_at(now);
+        let config = SlowPathConfig::default();
+        let mut detector = Detector::new(256, 256).with_max_samples(128);
+        for mode in [DetectionMode::Contour, DetectionMode::Density] {
+            let region = roi((truth.cx + 10.0, truth.cy - 10.0), 200.0);
+            let (found, stats) = detector.detect(
+                &history,
+                region,
+                now,
+                mode,
+                Expectation::like(truth),
+                &config,
+            );
+            assert_eq!(detector.bin(), 2);
+            let found = found.unwrap_or_else(|| panic!("{mode:?}: nothing found, {stats:?}"));
+            let iou = found.bbox.iou(&truth);
+            assert!(
+                iou > 0.5,
+                "{mode:?}: {found:?} against {truth:?}, IoU {iou}"
+            );
         }
     }
 
