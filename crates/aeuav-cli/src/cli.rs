@@ -180,6 +180,10 @@ pub struct BenchArgs {
     /// Only these sequences (by name), for a quick run.
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
+    /// Tracker configuration file (TOML or JSON; missing fields take their defaults): every
+    /// variant starts from it, the ablations turning their components off.
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
     /// How results meet the truth.
     #[command(flatten)]
     pub scoring: ScoringArgs,

@@ -462,6 +462,53 @@ fn bench_writes_the_resolution_and_ablation_tables() {
     }
 }
 
+#[test]
+fn bench_runs_a_configuration_file_and_names_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    mini_suite(dir.path(), "scene", "0.5");
+    let suite = dir.path().display().to_string();
+    let run = |name: &str, config: Option<&str>| {
+        let report = dir.path().join(name);
+        let mut args = vec![
+            "bench".to_owned(),
+            suite.clone(),
+            "--hz".into(),
+            "120".into(),
+            "-o".into(),
+            report.display().to_string(),
+        ];
+        if let Some(text) = config {
+            let path = dir.path().join(format!("{name}.toml"));
+            std::fs::write(&path, text).unwrap();
+            args.extend(["--config".into(), path.display().to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        (cli(&args), report)
+    };
+    let (out, defaults) = run("defaults", None);
+    assert!(out.status.success());
+    // No candidate can reach a correlation of 1: the fast path never measures.
+    let (out, strict) = run("strict", Some("[fast_path]\nmatch_threshold = 1.0\n"));
+    assert!(out.status.success());
+    let track = |report: &std::path::Path| {
+        std::fs::read_to_string(report.join("pred/full-120hz/scene.csv")).unwrap()
+    };
+    assert_ne!(
+        track(&defaults),
+        track(&strict),
+        "the configuration is used"
+    );
+    let tables = std::fs::read_to_string(strict.join("tables.md")).unwrap();
+    assert!(tables.contains("strict.toml"), "{tables}");
+    let (out, _) = run("bad", Some("[fast_path]\nmatch_threshold = nan\n"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("bad.toml") && stderr.contains("fast_path.match_threshold"),
+        "{stderr}"
+    );
+}
+
 /// A sim scene and a track CSV holding one known box on every packet.
 fn scene_with_known_track(dir: &std::path::Path) -> (String, String, String) {
     let raw = dir.join("scene.raw").display().to_string();

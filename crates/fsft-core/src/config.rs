@@ -602,6 +602,15 @@ impl TrackerConfig {
         config
     }
 
+    /// This configuration with `variant`'s ablation switches (`Full` keeps this one's own).
+    #[must_use]
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        if variant != Variant::Full {
+            self.ablation = Self::variant(variant).ablation;
+        }
+        self
+    }
+
     /// Checks every number.
     ///
     /// # Errors

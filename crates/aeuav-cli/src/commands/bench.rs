@@ -71,6 +71,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if args.ablations && !rates.iter().any(|&r| same_rate(r, args.ablation_hz)) {
         rates.push(args.ablation_hz);
     }
+    let base = super::track::read_config(args.config.as_deref())?;
     let pred_root = args.output.join("pred");
     let mut done: Vec<Config> = Vec::new();
     for &hz in &rates {
@@ -91,7 +92,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         for sequence in &sequences {
             let events = events_of(&args.suite, &sequence.name)?;
-            let timing = run_sequence(&args.suite, &events, sequence, &configs, &pred_root)
+            let timing = run_sequence(&args.suite, &events, sequence, &configs, &base, &pred_root)
                 .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
             eprintln!("{} at {hz} Hz: {timing}", sequence.name);
         }
@@ -143,6 +144,7 @@ fn run_sequence(
     events: &Path,
     sequence: &SuiteSequence,
     configs: &[Config],
+    base: &TrackerConfig,
     pred_root: &Path,
 ) -> anyhow::Result<String> {
     let Some(&Config { hz, .. }) = configs.first() else {
@@ -163,7 +165,7 @@ fn run_sequence(
     )?;
     let mut trackers: Vec<Tracker> = configs
         .iter()
-        .map(|c| Tracker::new(TrackerConfig::variant(c.variant), sensor, init))
+        .map(|c| Tracker::new(base.clone().with_variant(c.variant), sensor, init))
         .collect::<Result<_, _>>()?;
     let mut estimates: Vec<Vec<Estimate>> = vec![Vec::new(); configs.len()];
     let mut latencies: Vec<Vec<u64>> = vec![Vec::new(); configs.len()];
@@ -250,6 +252,14 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
         "{sequences} sequences from `{}`; `{}` conventions; the truth of each sequence at each packet rate. Scores in %. Test FPS: tracker only; Actual FPS: file bytes to boxes (decoding and packetizing included); ATQ = SR-AUC × log₃₀(Actual FPS).\n",
         args.suite.display(),
         protocol.protocol.compat.name()
+    );
+    let _ = writeln!(
+        md,
+        "Tracker configuration: {}.\n",
+        args.config.as_ref().map_or_else(
+            || "the defaults".to_owned(),
+            |p| format!("`{}`", p.display())
+        )
     );
     md.push_str("## Temporal resolution (SR-AUC / PR@20)\n\n| tracker |");
     for (c, _) in &full {

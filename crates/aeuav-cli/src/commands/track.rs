@@ -254,26 +254,29 @@ fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
                 names.join(", ")
             )
         })?;
-    let mut config = match &args.config {
-        None => TrackerConfig::default(),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            if path.extension().is_some_and(|e| e == "json") {
-                serde_json::from_str(&text)
-                    .with_context(|| format!("parsing {}", path.display()))?
-            } else {
-                toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
-            }
-        }
-    };
-    let switches = TrackerConfig::variant(variant).ablation;
-    if variant != Variant::Full {
-        config.ablation = switches;
-    }
+    let config = read_config(args.config.as_deref())?.with_variant(variant);
     config
         .validate()
         .with_context(|| "the tracker configuration")?;
+    Ok(config)
+}
+
+/// The tracker configuration in `path` (TOML, or JSON by extension; missing fields take their
+/// defaults), validated; the defaults without a path.
+pub fn read_config(path: Option<&Path>) -> anyhow::Result<TrackerConfig> {
+    let Some(path) = path else {
+        return Ok(TrackerConfig::default());
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let config: TrackerConfig = if path.extension().is_some_and(|e| e == "json") {
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+    } else {
+        toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+    };
+    config
+        .validate()
+        .with_context(|| format!("the tracker configuration in {}", path.display()))?;
     Ok(config)
 }
 
