@@ -31,23 +31,25 @@ fn track(
 fn the_full_fast_path_keeps_a_moving_square() {
     let scene = MovingSquare::default();
     let errors = track(TrackerConfig::default(), &scene, 1_500_000, 120.0);
-    let late: Vec<f32> = errors
-        .iter()
-        .filter(|(t, _)| *t > 500_000)
-        .map(|&(_, e)| e)
-        .collect();
-    let mean = late.iter().sum::<f32>() / late.len() as f32;
+    let (mean, worst) = mean_and_worst_after(&errors, 500_000);
     // The occupancy window stands for its middle time: a lag of about speed × window / 2
     // (323 px/s × 6 ms ≈ 2 px) is expected.
     assert!(
         mean < 4.0,
         "mean centre error {mean} px over the last second"
     );
-    assert!(
-        late.iter().all(|&e| e < 8.0),
-        "max error {:?}",
-        late.iter().copied().fold(0.0f32, f32::max)
-    );
+    assert!(worst < 8.0, "max error {worst} px");
+}
+
+/// The mean and the largest centre error after `micros`.
+fn mean_and_worst_after(errors: &[(i64, f32)], micros: i64) -> (f32, f32) {
+    let late: Vec<f32> = errors
+        .iter()
+        .filter(|(t, _)| *t > micros)
+        .map(|&(_, e)| e)
+        .collect();
+    let mean = late.iter().sum::<f32>() / late.len() as f32;
+    (mean, late.iter().copied().fold(0.0f32, f32::max))
 }
 
 #[test]
@@ -67,14 +69,8 @@ fn a_large_square_is_kept_with_coarse_patches_as_with_fine_ones() {
     assert_eq!((tracker.patch_bin(), tracker.patch_samples()), (1, 96));
     for (name, config) in [("coarse", coarse), ("fine", fine)] {
         let errors = track(config, &scene, 1_000_000, 120.0);
-        let late: Vec<f32> = errors
-            .iter()
-            .filter(|(t, _)| *t > 300_000)
-            .map(|&(_, e)| e)
-            .collect();
-        let mean = late.iter().sum::<f32>() / late.len() as f32;
+        let (mean, worst) = mean_and_worst_after(&errors, 300_000);
         assert!(mean < 4.0, "{name}: mean centre error {mean} px");
-        let worst = late.iter().copied().fold(0.0f32, f32::max);
         assert!(worst < 10.0, "{name}: max error {worst} px");
     }
 }

@@ -654,15 +654,21 @@ mod tests {
         PixelRegion::around(center.0, center.1, side / 2.0, SENSOR)
     }
 
-    #[test]
-    fn both_modes_find_a_moving_square_among_noise() {
-        let (history, square, now) = square_history(24.0, (300.0, -120.0), 2e6);
+    /// Both modes find a `side` px square (with noise) in a `roi_side` px ROI whose centre is
+    /// `offset` px off the square's, with an IoU above 0.5; `check` sees the detector after
+    /// each activation.
+    fn both_modes_find_the_square(
+        side: f32,
+        offset: f32,
+        roi_side: f32,
+        detector: &mut Detector,
+        check: impl Fn(&Detector, &ActivationStats),
+    ) {
+        let (history, square, now) = square_history(side, (300.0, -120.0), 2e6);
         let truth = square.truth_at(now);
         let config = SlowPathConfig::default();
-        let mut detector = Detector::new(256, 256);
         for mode in [DetectionMode::Contour, DetectionMode::Density] {
-            // The ROI is off-centre by a third of the box, as a drifted track would leave it.
-            let region = roi((truth.cx + 8.0, truth.cy - 8.0), 96.0);
+            let region = roi((truth.cx + offset, truth.cy - offset), roi_side);
             let (found, stats) = detector.detect(
                 &history,
                 region,
@@ -671,41 +677,31 @@ mod tests {
                 Expectation::like(truth),
                 &config,
             );
+            check(detector, &stats);
             let found = found.unwrap_or_else(|| panic!("{mode:?}: nothing found, {stats:?}"));
             let iou = found.bbox.iou(&truth);
             assert!(
                 iou > 0.5,
                 "{mode:?}: {found:?} against {truth:?}, IoU {iou}"
             );
-            assert!(stats.events > 0 && stats.valid >= 1);
         }
+    }
+
+    #[test]
+    fn both_modes_find_a_moving_square_among_noise() {
+        // The ROI is off-centre by a third of the box, as a drifted track would leave it.
+        both_modes_find_the_square(24.0, 8.0, 96.0, &mut Detector::new(256, 256), |_, stats| {
+            assert!(stats.events > 0 && stats.valid >= 1);
+        });
     }
 
     #[test]
     fn a_wide_roi_sampled_in_blocks_finds_a_large_square_in_sensor_pixels() {
         // A 60 px square in a 200 px ROI with at most 128 samples a side: 2 × 2 px blocks.
-        let (history, square, now) = square_history(60.0, (300.0, -120.0), 2e6);
-        let truth = square.truth_at(now);
-        let config = SlowPathConfig::default();
         let mut detector = Detector::new(256, 256).with_max_samples(128);
-        for mode in [DetectionMode::Contour, DetectionMode::Density] {
-            let region = roi((truth.cx + 10.0, truth.cy - 10.0), 200.0);
-            let (found, stats) = detector.detect(
-                &history,
-                region,
-                now,
-                mode,
-                Expectation::like(truth),
-                &config,
-            );
-            assert_eq!(detector.bin(), 2);
-            let found = found.unwrap_or_else(|| panic!("{mode:?}: nothing found, {stats:?}"));
-            let iou = found.bbox.iou(&truth);
-            assert!(
-                iou > 0.5,
-                "{mode:?}: {found:?} against {truth:?}, IoU {iou}"
-            );
-        }
+        both_modes_find_the_square(60.0, 10.0, 200.0, &mut detector, |d, _| {
+            assert_eq!(d.bin(), 2);
+        });
     }
 
     #[test]
