@@ -159,24 +159,17 @@ fn process_never_allocates() {
                 StreamingTracker::new(TrackerConfig::default(), stream_config, *sensor, *init)
                     .unwrap();
             let (mut allocations, mut emitted) = (0, 0usize);
-            let n = events.len().min(400_000);
-            let mut i = 0;
-            while i < n {
-                let j = (i + chunk).min(n);
-                let packet = events.packet(
-                    i..j,
-                    events.timestamp_micros[i],
-                    events.timestamp_micros[j - 1] + 1,
-                );
+            let mut last = 0;
+            // The first 400 000 events or so.
+            for packet in events.chunks(chunk).take(400_000_usize.div_ceil(chunk)) {
                 let info = allocation_counter::measure(|| {
                     emitted += stream.push(&packet, |e| {
                         std::hint::black_box(e);
                     });
                 });
                 allocations += info.count_total as usize;
-                i = j;
+                last = packet.end_micros();
             }
-            let last = events.timestamp_micros[n - 1];
             let info = allocation_counter::measure(|| {
                 emitted += stream.poll(last + 50_000, |e| {
                     std::hint::black_box(e);

@@ -310,11 +310,27 @@ impl EventBuffer {
     /// A packet over every event held, spanning first to last event.
     #[must_use]
     pub fn as_packet(&self) -> EventPacket<'_> {
-        let (start, end) = match (self.timestamp_micros.first(), self.timestamp_micros.last()) {
+        self.spanning(0..self.len())
+    }
+
+    /// The events in consecutive chunks of `n` (the last may hold fewer; `n = 0` counts as 1),
+    /// each spanning its own first to last event: what a camera driver hands a streaming
+    /// consumer.
+    pub fn chunks(&self, n: usize) -> impl Iterator<Item = EventPacket<'_>> {
+        let n = n.max(1);
+        (0..self.len())
+            .step_by(n)
+            .map(move |i| self.spanning(i..(i + n).min(self.len())))
+    }
+
+    /// The packet of `range`, spanning its first to last event (empty: `[0, 0)`).
+    fn spanning(&self, range: std::ops::Range<usize>) -> EventPacket<'_> {
+        let ts = &self.timestamp_micros[range.clone()];
+        let (start, end) = match (ts.first(), ts.last()) {
             (Some(&a), Some(&b)) => (a.min(b), a.max(b) + 1),
             _ => (0, 0),
         };
-        self.packet(0..self.len(), start, end)
+        self.packet(range, start, end)
     }
 }
 
@@ -480,5 +496,27 @@ mod tests {
         assert_eq!(buffer.x, vec![7, 8, 9]);
         assert_eq!(buffer.as_packet().start_micros(), 700);
         assert_eq!(buffer.as_packet().end_micros(), 901);
+    }
+
+    #[test]
+    fn chunks_cover_every_event_once_each_spanning_its_own_times() {
+        let mut buffer = EventBuffer::default();
+        for i in 0..10u16 {
+            buffer.push_raw(i, 0, i64::from(i) * 100, 1);
+        }
+        let chunks: Vec<(Vec<u16>, i64, i64)> = buffer
+            .chunks(4)
+            .map(|p| (p.x().to_vec(), p.start_micros(), p.end_micros()))
+            .collect();
+        assert_eq!(
+            chunks,
+            vec![
+                (vec![0, 1, 2, 3], 0, 301),
+                (vec![4, 5, 6, 7], 400, 701),
+                (vec![8, 9], 800, 901)
+            ]
+        );
+        assert_eq!(buffer.chunks(0).count(), 10, "0 counts as 1");
+        assert_eq!(EventBuffer::default().chunks(3).count(), 0);
     }
 }

@@ -470,17 +470,8 @@ mod tests {
         )
         .expect("valid");
         let mut out = Vec::new();
-        let n = events.len();
-        let mut i = 0;
-        while i < n {
-            let j = (i + chunk).min(n);
-            let packet = events.packet(
-                i..j,
-                events.timestamp_micros[i],
-                events.timestamp_micros[j - 1] + 1,
-            );
+        for packet in events.chunks(chunk) {
             stream.push(&packet, |e| out.push(e.estimate));
-            i = j;
         }
         (out, stream.stats())
     }
