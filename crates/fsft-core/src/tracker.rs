@@ -716,8 +716,8 @@ impl Tracker {
     /// does not bias the result; returns `None` when the window holds no event.
     fn mean_shift(&self, region_center: (f32, f32), start: (f32, f32)) -> Option<(f32, f32)> {
         let side = self.region_side;
-        let x0 = (region_center.0 - (side / 2) as f32).floor();
-        let y0 = (region_center.1 - (side / 2) as f32).floor();
+        let (x0, y0) = self.region_origin(region_center);
+        let (x0, y0) = (x0 as f32, y0 as f32);
         // The window is the box grown by the patch scale: a target whose events lie on its outline
         // (a day silhouette) needs the whole outline inside, or each step drifts towards the
         // nearer edges.
@@ -764,11 +764,30 @@ impl Tracker {
         found.then_some(at)
     }
 
+    /// The sensor pixel at the top-left corner of the region image centred at `center`.
+    fn region_origin(&self, center: (f32, f32)) -> (i32, i32) {
+        let half = (self.region_side / 2) as f32;
+        (
+            (center.0 - half).floor() as i32,
+            (center.1 - half).floor() as i32,
+        )
+    }
+
+    /// The region pixel at the top-left corner of the patch centred at `center + delta` in the
+    /// region centred at `center` (the patch covers `n·bin` pixels a side).
+    fn patch_corner(&self, center: (f32, f32), delta: (f32, f32)) -> (i32, i32) {
+        let (x0, y0) = self.region_origin(center);
+        let half = (self.n * self.bin) as f32 / 2.0;
+        (
+            (center.0 + delta.0 - half).round() as i32 - x0,
+            (center.1 + delta.1 - half).round() as i32 - y0,
+        )
+    }
+
     /// Fills the region image with the window's occupancy around `center` at time `now`.
     fn fill_region(&mut self, center: (f32, f32), now: i64) {
         let side = self.region_side;
-        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
-        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
+        let (x0, y0) = self.region_origin(center);
         for (r, row) in self.region.chunks_exact_mut(side).enumerate() {
             self.window.occupancy_row(x0, y0 + r as i32, now, row);
         }
@@ -791,10 +810,7 @@ impl Tracker {
             return self.extract_binned_patch(center, delta);
         }
         let (side, n) = (self.region_side, self.n);
-        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
-        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
-        let px = (center.0 + delta.0 - n as f32 / 2.0).round() as i32 - x0;
-        let py = (center.1 + delta.1 - n as f32 / 2.0).round() as i32 - y0;
+        let (px, py) = self.patch_corner(center, delta);
         // Columns of the patch that fall inside the region: [c0, c1).
         let c0 = (-px).clamp(0, n as i32) as usize;
         let c1 = (side as i32 - px).clamp(0, n as i32) as usize;
@@ -824,11 +840,7 @@ impl Tracker {
     /// Samples whose block starts outside the region are off. Returns the on pixels covered.
     fn extract_binned_patch(&mut self, center: (f32, f32), delta: (f32, f32)) -> usize {
         let (side, n, bin) = (self.region_side, self.n, self.bin);
-        let x0 = (center.0 - (side / 2) as f32).floor() as i32;
-        let y0 = (center.1 - (side / 2) as f32).floor() as i32;
-        let span = (n * bin) as f32;
-        let px = (center.0 + delta.0 - span / 2.0).round() as i32 - x0;
-        let py = (center.1 + delta.1 - span / 2.0).round() as i32 - y0;
+        let (px, py) = self.patch_corner(center, delta);
         let inv = 1.0 / (bin * bin) as f32;
         let mut covered = 0.0f32;
         for r in 0..n {
