@@ -31,7 +31,9 @@ use crate::config::{DetectionMode, Refinement, SpectralWindow, TrackerConfig};
 use crate::error::ConfigError;
 use crate::fast_path::candidates;
 use crate::fast_path::direction::PlaneFit;
-use crate::fast_path::event_filter::{EventWindow, FilterStats, PixelRegion, RegionScan};
+use crate::fast_path::event_filter::{
+    EventWindow, FilterStats, PixelRegion, RegionScan, SCAN_BLOCK, select,
+};
 use crate::fast_path::fast_fft_size;
 use crate::fast_path::spectrum::{Fft2d, NormalizedSpectrum};
 use crate::geometry::{BoundingBox, SensorGeometry};
@@ -409,26 +411,38 @@ impl Tracker {
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         let (history, events) = (&mut self.history, &mut self.window);
-        self.scan.for_each_inside(xs, ys, union, |i| {
-            let (x, y, t) = (xs[i], ys[i], ts[i]);
-            if gather.is_some_and(|g| g.contains(x, y)) {
-                history.push(x, y, t);
-            }
-            if window.contains(x, y) {
-                if filtered {
-                    events.offer(x, y, t, leaving, &mut stats);
-                } else {
-                    events.offer_unfiltered(x, y, t, &mut stats);
+        // Block by block, each consumer narrows the block's indices to its own region without a
+        // branch, then runs on those: the regions overlap in no pattern a predictor could learn.
+        self.scan
+            .for_each_block_inside(xs, ys, union, |base, inside, spare| {
+                let end = (base + SCAN_BLOCK).min(xs.len());
+                let (xs, ys, ts) = (&xs[base..end], &ys[base..end], &ts[base..end]);
+                if let Some(g) = gather {
+                    for &k in select(inside, |k| g.contains(xs[k], ys[k]), spare) {
+                        let k = usize::from(k);
+                        history.push(xs[k], ys[k], ts[k]);
+                    }
                 }
-            }
-            if let Some(fit) = &mut fit {
-                let dx = f32::from(x) + 0.5 - predicted.0;
-                let dy = f32::from(y) + 0.5 - predicted.1;
-                if dx.abs() <= reach && dy.abs() <= reach {
-                    fit.add(x, y, t);
+                for &k in select(inside, |k| window.contains(xs[k], ys[k]), spare) {
+                    let (x, y, t) = (xs[usize::from(k)], ys[usize::from(k)], ts[usize::from(k)]);
+                    if filtered {
+                        events.offer(x, y, t, leaving, &mut stats);
+                    } else {
+                        events.offer_unfiltered(x, y, t, &mut stats);
+                    }
                 }
-            }
-        });
+                if let Some(fit) = &mut fit {
+                    let near = |k: usize| {
+                        let dx = f32::from(xs[k]) + 0.5 - predicted.0;
+                        let dy = f32::from(ys[k]) + 0.5 - predicted.1;
+                        (dx.abs() <= reach) & (dy.abs() <= reach)
+                    };
+                    for &k in select(inside, near, spare) {
+                        let k = usize::from(k);
+                        fit.add(xs[k], ys[k], ts[k]);
+                    }
+                }
+            });
         stats.outside = (xs.len() as u32) - stats.accepted - stats.repeated - stats.reactivated;
         self.diagnostics.filter = stats;
         fit

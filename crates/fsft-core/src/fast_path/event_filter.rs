@@ -70,7 +70,13 @@ impl PixelRegion {
     #[inline]
     #[must_use]
     pub fn contains(&self, x: u16, y: u16) -> bool {
-        x >= self.x0 && x < self.x1 && y >= self.y0 && y < self.y1
+        // Without short-circuits: one unsigned compare per axis and no branch (a coordinate
+        // below the origin wraps to a large offset).
+        let (w, h) = (
+            self.x1.saturating_sub(self.x0),
+            self.y1.saturating_sub(self.y0),
+        );
+        (x.wrapping_sub(self.x0) < w) & (y.wrapping_sub(self.y0) < h)
     }
 
     /// Whether no pixel lies inside.
@@ -104,18 +110,23 @@ pub const SCAN_BLOCK: usize = 1024;
 /// Finds the events of a packet inside a region with one pass that has no data-dependent
 /// branch: every event writes its index into the next slot of a block, and only an event inside
 /// advances the slot. A dense background far from the target then costs a few instructions per
-/// event and no mispredicted branch; the caller's work runs on the compacted indices only.
+/// event and no mispredicted branch; the caller's work runs on the compacted indices only, and
+/// [`select`] narrows them to a consumer's own region the same way.
 ///
-/// Owns one block of indices (2 KB, allocated at construction).
+/// Owns two blocks of indices and a block of flags (5 KB, allocated at construction).
 #[derive(Clone, Debug)]
 pub struct RegionScan {
     indices: Box<[u16; SCAN_BLOCK]>,
+    selected: Box<[u16; SCAN_BLOCK]>,
+    mask: Box<[u8; SCAN_BLOCK]>,
 }
 
 impl Default for RegionScan {
     fn default() -> Self {
         Self {
             indices: Box::new([0; SCAN_BLOCK]),
+            selected: Box::new([0; SCAN_BLOCK]),
+            mask: Box::new([0; SCAN_BLOCK]),
         }
     }
 }
@@ -130,26 +141,77 @@ impl RegionScan {
         region: PixelRegion,
         mut f: impl FnMut(usize),
     ) {
+        self.for_each_block_inside(xs, ys, region, |base, inside, _| {
+            for &k in inside {
+                f(base + usize::from(k));
+            }
+        });
+    }
+
+    /// The block form of [`Self::for_each_inside`]: calls `f(base, inside, spare)` once per
+    /// block of [`SCAN_BLOCK`] events starting at index `base`, with the offsets from `base` of
+    /// the block's events inside `region` in increasing order, and a spare block for [`select`].
+    pub fn for_each_block_inside(
+        &mut self,
+        xs: &[u16],
+        ys: &[u16],
+        region: PixelRegion,
+        mut f: impl FnMut(usize, &[u16], &mut [u16; SCAN_BLOCK]),
+    ) {
         debug_assert_eq!(xs.len(), ys.len());
         if region.is_empty() {
             return;
         }
-        let (w, h) = (region.x1 - region.x0, region.y1 - region.y0);
-        let indices = &mut *self.indices;
+        let (indices, selected, mask) = (&mut *self.indices, &mut *self.selected, &mut *self.mask);
         for (block, (bx, by)) in xs.chunks(SCAN_BLOCK).zip(ys.chunks(SCAN_BLOCK)).enumerate() {
-            let mut n = 0;
-            for (k, (&x, &y)) in bx.iter().zip(by).enumerate() {
-                // `n <= k < SCAN_BLOCK`: the mask never wraps.
-                indices[n & (SCAN_BLOCK - 1)] = k as u16;
-                let inside = (x.wrapping_sub(region.x0) < w) & (y.wrapping_sub(region.y0) < h);
-                n += usize::from(inside);
-            }
-            let base = block * SCAN_BLOCK;
-            for &k in &indices[..n] {
-                f(base + usize::from(k));
-            }
+            let n = compact(bx, by, region, mask, indices);
+            f(block * SCAN_BLOCK, &indices[..n], selected);
         }
     }
+}
+
+/// The indices of `from` for which `keep` holds, in order, written to `out` without a
+/// data-dependent branch (see [`RegionScan`]); `from` holds at most [`SCAN_BLOCK`] indices.
+pub fn select<'a>(
+    from: &[u16],
+    mut keep: impl FnMut(usize) -> bool,
+    out: &'a mut [u16; SCAN_BLOCK],
+) -> &'a [u16] {
+    let mut n = 0;
+    for &k in from {
+        // `n` counts the kept indices among those seen, so it never reaches the block's end
+        // before the last one; the mask keeps the store in bounds without a check.
+        out[n & (SCAN_BLOCK - 1)] = k;
+        n += usize::from(keep(usize::from(k)));
+    }
+    &out[..n]
+}
+
+/// The offsets `k < xs.len()` of the events inside `region`, written to `out` in order (at most
+/// [`SCAN_BLOCK`] events). The test runs first over the whole block into `mask`, where it
+/// vectorises; the compaction then only reads one byte per event.
+fn compact(
+    xs: &[u16],
+    ys: &[u16],
+    region: PixelRegion,
+    mask: &mut [u8; SCAN_BLOCK],
+    out: &mut [u16; SCAN_BLOCK],
+) -> usize {
+    debug_assert!(xs.len() <= SCAN_BLOCK && xs.len() == ys.len());
+    let (w, h) = (
+        region.x1.saturating_sub(region.x0),
+        region.y1.saturating_sub(region.y0),
+    );
+    for ((m, &x), &y) in mask.iter_mut().zip(xs).zip(ys) {
+        *m = u8::from(x.wrapping_sub(region.x0) < w) & u8::from(y.wrapping_sub(region.y0) < h);
+    }
+    let mut n = 0;
+    for (k, &m) in mask[..xs.len()].iter().enumerate() {
+        // `n <= k < SCAN_BLOCK`: the mask never wraps.
+        out[n & (SCAN_BLOCK - 1)] = k as u16;
+        n += usize::from(m);
+    }
+    n
 }
 
 /// The times that make an event reactivated in one packet (from [`EventWindow::begin_packet`]):
@@ -257,24 +319,24 @@ impl EventWindow {
     /// Offers one event of the packet begun by [`Self::begin_packet`] to the filter, counting it
     /// in `stats`. Events off the sensor count as outside.
     #[inline]
+    #[allow(clippy::needless_bitwise_bool)] // `&` on purpose: no branch (see below)
     pub fn offer(&mut self, x: u16, y: u16, t: i64, leaving: Leaving, stats: &mut FilterStats) {
         let Some(p) = self.pixel(x, y) else {
             stats.outside += 1;
             return;
         };
-        if self.packet_stamp[p] == self.packet {
-            self.last_micros[p] = self.last_micros[p].max(t);
-            stats.repeated += 1;
-            return;
-        }
-        let last = self.last_micros[p];
-        if last >= leaving.lo && last < leaving.hi {
-            stats.reactivated += 1;
-            return;
-        }
-        self.last_micros[p] = t;
-        self.packet_stamp[p] = self.packet;
-        stats.accepted += 1;
+        // The three outcomes as selects, without a branch: which one a pixel takes depends on
+        // its history, which no predictor guesses in a dense region.
+        let (stamp, last) = (self.packet_stamp[p], self.last_micros[p]);
+        let repeated = stamp == self.packet;
+        let reactivated = !repeated & (last >= leaving.lo) & (last < leaving.hi);
+        let accepted = !repeated & !reactivated;
+        let refreshed = if repeated { last.max(t) } else { t };
+        self.last_micros[p] = if reactivated { last } else { refreshed };
+        self.packet_stamp[p] = if accepted { self.packet } else { stamp };
+        stats.repeated += u32::from(repeated);
+        stats.reactivated += u32::from(reactivated);
+        stats.accepted += u32::from(accepted);
     }
 
     /// Offers one event without filtering: the pixel keeps its latest time.
@@ -492,6 +554,19 @@ mod tests {
             let expected: Vec<usize> = (0..n).filter(|&i| region.contains(xs[i], ys[i])).collect();
             assert_eq!(found, expected, "{region:?}");
         }
+    }
+
+    #[test]
+    fn select_keeps_exactly_the_chosen_indices_in_order() {
+        let from: Vec<u16> = (0..SCAN_BLOCK as u16).rev().step_by(3).collect();
+        let mut out = [0u16; SCAN_BLOCK];
+        for modulus in [1, 2, 7, usize::MAX] {
+            let keep = |k: usize| k % modulus == 0;
+            let expected: Vec<u16> = from.iter().copied().filter(|&k| keep(k.into())).collect();
+            assert_eq!(select(&from, keep, &mut out), expected, "every {modulus}th");
+        }
+        assert!(select(&from, |_| false, &mut out).is_empty());
+        assert!(select(&[], |_| true, &mut out).is_empty());
     }
 
     #[test]
