@@ -25,7 +25,7 @@
 //! [`Detector::detect`] allocates nothing.
 
 use crate::config::{DetectionMode, SlowPathConfig};
-use crate::fast_path::event_filter::PixelRegion;
+use crate::fast_path::event_filter::{PixelRegion, RegionScan};
 use crate::geometry::BoundingBox;
 use crate::image::Image;
 use crate::imgproc::{
@@ -135,6 +135,7 @@ pub struct Detector {
     components: ComponentScratch,
     found: Vec<Component>,
     quantile: Vec<f32>,
+    scan: RegionScan,
 }
 
 impl Detector {
@@ -168,6 +169,7 @@ impl Detector {
             components: ComponentScratch::new(n),
             found: Vec::with_capacity(MAX_COMPONENTS),
             quantile: vec![0.0; n],
+            scan: RegionScan::default(),
         }
     }
 
@@ -225,20 +227,33 @@ impl Detector {
         self.counts.fill(0.0);
         self.latest.reshape(w, h);
         self.latest.fill(NEVER);
-        let (x0, y0) = (usize::from(region.x0), usize::from(region.y0));
         // Pixels of the ROI that the (possibly clipped) planes cover.
         let (x_limit, y_limit) = (pw.min(w * bin), ph.min(h * bin));
+        let covered = PixelRegion {
+            x0: region.x0,
+            y0: region.y0,
+            x1: region.x0 + x_limit as u16,
+            y1: region.y0 + y_limit as u16,
+        };
+        let per_bin = Reciprocal::new(bin);
         let counts = self.counts.as_mut_slice();
         let latest = self.latest.as_mut_slice();
+        let scan = &mut self.scan;
         let mut events = 0;
-        history.for_each_since(since, |x, y, t| {
-            let (x, y) = (usize::from(x), usize::from(y));
-            if x >= x0 && y >= y0 && x - x0 < x_limit && y - y0 < y_limit {
-                let i = (y - y0) / bin * w + (x - x0) / bin;
-                counts[i] += 1.0;
-                latest[i] = latest[i].max(t);
-                events += 1;
-            }
+        // The walk compacts each block of held events to those inside without a branch (a
+        // quarter of the history falls in the ROI, at random), then bins those.
+        history.for_each_slice_since(since, |xs, ys, ts| {
+            scan.for_each_block_inside(xs, ys, covered, |base, inside, _| {
+                for &k in inside {
+                    let k = base + usize::from(k);
+                    let cx = per_bin.quotient(xs[k] - covered.x0);
+                    let cy = per_bin.quotient(ys[k] - covered.y0);
+                    let i = cy * w + cx;
+                    counts[i] += 1.0;
+                    latest[i] = latest[i].max(ts[k]);
+                }
+                events += inside.len();
+            });
         });
         events
     }
@@ -618,6 +633,28 @@ fn valid(w: f32, h: f32, area: usize, expect: Expectation, config: &SlowPathConf
     }
 }
 
+/// Division of a pixel offset by a fixed bin, as a multiply: `q = ⌊v · m / 2³²⌋` with
+/// `m = ⌊2³² / d⌋ + 1` equals `⌊v / d⌋` for every `v < 2¹⁶` and `d < 2¹⁶` (the error
+/// `v·(m − 2³²/d)/2³²` stays below `2⁻¹⁶ < 1/d`).
+#[derive(Clone, Copy, Debug)]
+struct Reciprocal {
+    m: u64,
+}
+
+impl Reciprocal {
+    fn new(d: usize) -> Self {
+        debug_assert!((1..1 << 16).contains(&d));
+        Self {
+            m: (1u64 << 32) / d as u64 + 1,
+        }
+    }
+
+    #[inline]
+    fn quotient(self, v: u16) -> usize {
+        ((u64::from(v) * self.m) >> 32) as usize
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -627,6 +664,16 @@ mod tests {
     use crate::{Event, Polarity};
 
     const SENSOR: SensorGeometry = SensorGeometry::EVK4_HD;
+
+    #[test]
+    fn the_reciprocal_divides_exactly() {
+        for d in (1..=40).chain([255, 256, 1000, 4097, 65_535]) {
+            let r = Reciprocal::new(d);
+            for v in 0..=u16::MAX {
+                assert_eq!(r.quotient(v), usize::from(v) / d, "{v} / {d}");
+            }
+        }
+    }
 
     /// A history of a square moving at `velocity` and uniform noise, over `duration` µs.
     fn square_history(

@@ -81,6 +81,39 @@ impl EventHistory {
         self.len = (self.len + 1).min(cap);
     }
 
+    /// The events [`Self::for_each_since`] visits, as contiguous column slices `f(xs, ys, ts)`
+    /// (each in arrival order, the newest slice first): at most two per call, so a caller can
+    /// run a branch-free pass over each.
+    pub fn for_each_slice_since(
+        &self,
+        since_micros: i64,
+        mut f: impl FnMut(&[u16], &[u16], &[i64]),
+    ) {
+        let cap = self.x.len();
+        let (mut left, mut end) = (self.len, self.head);
+        while left > 0 {
+            if end == 0 {
+                end = cap;
+            }
+            let start = end - left.min(end);
+            // From the newest back to the first older event, as the walk stops there.
+            let kept = self.t[start..end]
+                .iter()
+                .rev()
+                .take_while(|&&t| t >= since_micros)
+                .count();
+            let from = end - kept;
+            if kept > 0 {
+                f(&self.x[from..end], &self.y[from..end], &self.t[from..end]);
+            }
+            if from > start {
+                return;
+            }
+            left -= end - start;
+            end = start;
+        }
+    }
+
     /// Calls `f(x, y, t)` for every held event with `t ≥ since_micros`, newest first. Packets
     /// arrive in time order, so the walk stops at the first older event: the cost is the events
     /// visited, not the capacity.
@@ -122,5 +155,25 @@ mod tests {
         assert_eq!(seen, [(30, 600), (25, 500)]);
         history.clear();
         assert!(history.is_empty());
+    }
+
+    #[test]
+    fn the_slices_hold_the_events_the_walk_visits() {
+        // A ring of 5 that has wrapped (head in the middle), times in order, cut at every time.
+        let mut history = EventHistory::new(5);
+        for i in 0..8u16 {
+            history.push(i, 0, i64::from(i) * 10);
+        }
+        for since in [i64::MIN, 25, 30, 40, 45, 70, 71] {
+            let mut walk: Vec<u16> = Vec::new();
+            history.for_each_since(since, |x, _, _| walk.push(x));
+            let mut slices: Vec<u16> = Vec::new();
+            history.for_each_slice_since(since, |xs, _, ts| {
+                assert!(ts.iter().all(|&t| t >= since));
+                slices.extend(xs.iter().rev());
+            });
+            assert_eq!(slices, walk, "since {since}");
+        }
+        EventHistory::new(3).for_each_slice_since(0, |_, _, _| panic!("empty"));
     }
 }
