@@ -561,7 +561,7 @@ mod tests {
         let from: Vec<u16> = (0..SCAN_BLOCK as u16).rev().step_by(3).collect();
         let mut out = [0u16; SCAN_BLOCK];
         for modulus in [1, 2, 7, usize::MAX] {
-            let keep = |k: usize| k % modulus == 0;
+            let keep = |k: usize| k.is_multiple_of(modulus);
             let expected: Vec<u16> = from.iter().copied().filter(|&k| keep(k.into())).collect();
             assert_eq!(select(&from, keep, &mut out), expected, "every {modulus}th");
         }
