@@ -17,6 +17,11 @@
 //!   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
 //!   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
 //!   empty periods in between, each cheap).
+//! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the call
+//!   after the one that closed its packet ([`StreamConfig::defer_correction`], on by default),
+//!   so a call pays for a packet's fast step or an activation, rather than both. When the
+//!   activation corrects the state it emits that packet's estimate again, corrected, at the
+//!   same time; the state the next packet starts from is the one [`Tracker::process`] leaves.
 //! - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
 //!   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
 //!   depend on how the events were chunked.
@@ -91,6 +96,7 @@ impl Default for CameraIntrinsics {
 /// How the stream is cut and bounded.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct StreamConfig {
     /// Packets per second of sensor time, Hz. Default 120.
     pub packet_hz: f64,
@@ -100,6 +106,12 @@ pub struct StreamConfig {
     pub overflow: Overflow,
     /// The camera, for bearings. Default [`CameraIntrinsics::EVK4_HD_12MM`].
     pub camera: CameraIntrinsics,
+    /// Run the slow pathway's activation in the call after the one that closed its packet
+    /// ([`Tracker::process_deferred`]), so that one call does a packet or an activation, not
+    /// both. The packet's estimate is then the fast pathway's, and an activation that corrects
+    /// the state emits the corrected estimate of the same packet (same time) when it runs.
+    /// Default true; false runs [`Tracker::process`], one estimate per packet.
+    pub defer_correction: bool,
 }
 
 impl Default for StreamConfig {
@@ -109,6 +121,7 @@ impl Default for StreamConfig {
             max_events_per_packet: 1 << 18,
             overflow: Overflow::DropOldest,
             camera: CameraIntrinsics::EVK4_HD_12MM,
+            defer_correction: true,
         }
     }
 }
@@ -295,7 +308,7 @@ impl StreamingTracker {
             chunk.timestamp_micros(),
             chunk.polarity(),
         );
-        let mut emitted = 0;
+        let mut emitted = self.run_deferred(&mut emit);
         for i in 0..xs.len() {
             let (x, y, t) = (xs[i], ys[i], ts[i]);
             if !self.sensor.contains(x, y) {
@@ -314,8 +327,7 @@ impl StreamingTracker {
                 continue;
             }
             while t >= self.window.1 {
-                self.close_window(&mut emit);
-                emitted += 1;
+                emitted += self.close_window(&mut emit);
             }
             self.last_accepted = t;
             self.append(x, y, t, u8::from(ps[i] != 0));
@@ -331,10 +343,9 @@ impl StreamingTracker {
             self.start_clock(now_micros);
             return 0;
         }
-        let mut emitted = 0;
+        let mut emitted = self.run_deferred(&mut emit);
         while self.window.1 <= now_micros {
-            self.close_window(&mut emit);
-            emitted += 1;
+            emitted += self.close_window(&mut emit);
         }
         emitted
     }
@@ -385,7 +396,22 @@ impl StreamingTracker {
         self.stats.accepted += 1;
     }
 
-    fn close_window(&mut self, emit: &mut impl FnMut(&ControlEstimate)) {
+    /// Runs the activation the last closed packet left, emitting the corrected estimate if it
+    /// corrected the state; returns the estimates emitted (0 or 1).
+    fn run_deferred(&mut self, emit: &mut impl FnMut(&ControlEstimate)) -> usize {
+        let Some(estimate) = self.tracker.run_deferred() else {
+            return 0;
+        };
+        let control = self.control(estimate);
+        self.last = Some(control);
+        emit(&control);
+        1
+    }
+
+    /// Closes the open packet period; returns the estimates emitted (a deferred activation's
+    /// correction first, then the packet's).
+    fn close_window(&mut self, emit: &mut impl FnMut(&ControlEstimate)) -> usize {
+        let emitted = self.run_deferred(emit);
         if self.head != 0 {
             // The ring wrapped (drop-oldest): make the packet contiguous and in time order.
             self.x.rotate_left(self.head);
@@ -406,7 +432,11 @@ impl StreamingTracker {
             start,
             end,
         ) {
-            self.tracker.process(&packet)
+            if self.config.defer_correction {
+                self.tracker.process_deferred(&packet)
+            } else {
+                self.tracker.process(&packet)
+            }
         } else {
             self.tracker
                 .estimate(end, 0.0, crate::tracker::TrackStatus::Lost)
@@ -422,6 +452,7 @@ impl StreamingTracker {
         self.window_index += 1;
         let origin = self.origin.unwrap_or(start);
         self.window = rate_window(origin, self.config.packet_hz, self.window_index);
+        emitted + 1
     }
 
     fn control(&self, estimate: Estimate) -> ControlEstimate {
@@ -500,9 +531,32 @@ mod tests {
         let batch: Vec<Estimate> = events
             .packets_at_rate(120.0, t0, events.timestamp_micros[events.len() - 1] + 1)
             .map(|p| tracker.process(&p))
-            .take(whole.len())
             .collect();
-        assert_eq!(batch, whole);
+        // Deferred activations: a correction follows its packet's fast estimate, at the same
+        // time; keeping the later of each pair gives the batch estimates.
+        let corrections = whole
+            .windows(2)
+            .filter(|w| w[0].timestamp_micros == w[1].timestamp_micros)
+            .count();
+        assert!(corrections >= 3, "{corrections} corrections");
+        let mut superseded = whole.clone();
+        superseded.dedup_by(|later, earlier| {
+            let same = later.timestamp_micros == earlier.timestamp_micros;
+            if same {
+                *earlier = *later;
+            }
+            same
+        });
+        assert_eq!(superseded, batch[..superseded.len()]);
+        // Without deferral, one estimate per packet: the batch's, whatever the chunks.
+        let direct = StreamConfig {
+            defer_correction: false,
+            ..config
+        };
+        for chunk in [7, events.len()] {
+            let (chunked, _) = run(&events, &square, chunk, direct);
+            assert_eq!(chunked, batch[..chunked.len()], "chunks of {chunk}");
+        }
     }
 
     #[test]

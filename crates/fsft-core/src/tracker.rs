@@ -119,6 +119,15 @@ pub struct CorrectionDiagnostics {
     pub accepted: bool,
 }
 
+/// An activation due after a packet's fast step: what `correct` needs from that packet.
+#[derive(Clone, Copy, Debug)]
+struct Deferred {
+    now: i64,
+    predicted: (f32, f32),
+    confidence: f32,
+    status: TrackStatus,
+}
+
 /// The tracker.
 #[derive(Debug)]
 pub struct Tracker {
@@ -163,6 +172,8 @@ pub struct Tracker {
     packets_since_correction: u32,
     /// Activations in a row without an accepted detection.
     failed_activations: u32,
+    /// The activation `process_deferred` left for `run_deferred`.
+    deferred: Option<Deferred>,
 }
 
 impl Tracker {
@@ -226,6 +237,7 @@ impl Tracker {
             contour_probe: None,
             packets_since_correction: 0,
             failed_activations: 0,
+            deferred: None,
             kalman,
             n,
             sensor,
@@ -255,6 +267,7 @@ impl Tracker {
         self.contour_probe = None;
         self.packets_since_correction = 0;
         self.failed_activations = 0;
+        self.deferred = None;
         Ok(())
     }
 
@@ -319,6 +332,18 @@ impl Tracker {
     /// Processes one packet. Infallible and allocation-free: a sparse packet, events far from the
     /// target or a lost target are states of the [`Estimate`], not errors.
     pub fn process(&mut self, packet: &EventPacket<'_>) -> Estimate {
+        let fast = self.process_deferred(packet);
+        self.run_deferred().unwrap_or(fast)
+    }
+
+    /// [`Self::process`] without the slow pathway's activation: when one is due it waits for
+    /// [`Self::run_deferred`] (or the next packet, which runs it first), so one call does a
+    /// packet's fast step or an activation, not both. The estimate is the fast pathway's; the
+    /// state after `run_deferred` is the one `process` leaves, so later packets give the same
+    /// estimates either way.
+    pub fn process_deferred(&mut self, packet: &EventPacket<'_>) -> Estimate {
+        // An activation left from the previous packet runs first, as `process` would have.
+        self.run_deferred();
         let end = packet.end_micros();
         let dt_secs = match self.last_end_micros {
             Some(last) => (end - last) as f32 * 1e-6,
@@ -364,7 +389,7 @@ impl Tracker {
             return self.estimate(end, 0.0, TrackStatus::Initializing);
         }
 
-        let (confidence, mut status) = self.fast_step(fit, predicted, radius, dt_secs);
+        let (confidence, status) = self.fast_step(fit, predicted, radius, dt_secs);
         self.keep_on_sensor();
         self.positions.push(end, self.position.0, self.position.1);
 
@@ -372,12 +397,36 @@ impl Tracker {
             self.packets_since_correction += 1;
             if self.packets_since_correction >= self.config.slow_path.interval_packets {
                 self.packets_since_correction = 0;
-                if self.correct(end, predicted, status) {
-                    status = TrackStatus::Tracking;
-                }
+                self.deferred = Some(Deferred {
+                    now: end,
+                    predicted,
+                    confidence,
+                    status,
+                });
             }
         }
         self.estimate(end, confidence, status)
+    }
+
+    /// Runs the activation [`Self::process_deferred`] left, if any. Returns the packet's
+    /// estimate again, corrected, when the activation's detection reset the state (`None` when
+    /// nothing was pending or nothing was detected: the fast estimate stands). Infallible and
+    /// allocation-free; [`Self::diagnostics`] then holds the activation's.
+    pub fn run_deferred(&mut self) -> Option<Estimate> {
+        let Deferred {
+            now,
+            predicted,
+            confidence,
+            status,
+        } = self.deferred.take()?;
+        self.correct(now, predicted, status)
+            .then(|| self.estimate(now, confidence, TrackStatus::Tracking))
+    }
+
+    /// Whether an activation waits for [`Self::run_deferred`].
+    #[must_use]
+    pub fn has_deferred(&self) -> bool {
+        self.deferred.is_some()
     }
 
     /// The one pass over the packet's events: the slow pathway keeps those near the target (a
