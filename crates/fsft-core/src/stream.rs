@@ -17,9 +17,10 @@
 //!   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
 //!   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
 //!   empty periods in between, each cheap).
-//! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the call
-//!   after the one that closed its packet ([`StreamConfig::defer_correction`], on by default),
-//!   so a call pays for a packet's fast step or an activation, rather than both. When the
+//! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
+//!   calls after the one that closed its packet, half in each
+//!   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
+//!   step or half an activation, rather than both; a packet that closes first runs what is left. When the
 //!   activation corrects the state it emits that packet's estimate again, corrected, at the
 //!   same time; the state the next packet starts from is the one [`Tracker::process`] leaves.
 //! - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
@@ -106,9 +107,9 @@ pub struct StreamConfig {
     pub overflow: Overflow,
     /// The camera, for bearings. Default [`CameraIntrinsics::EVK4_HD_12MM`].
     pub camera: CameraIntrinsics,
-    /// Run the slow pathway's activation in the call after the one that closed its packet
-    /// ([`Tracker::process_deferred`]), so that one call does a packet or an activation, not
-    /// both. The packet's estimate is then the fast pathway's, and an activation that corrects
+    /// Run the slow pathway's activation in the two calls after the one that closed its packet,
+    /// half in each ([`Tracker::process_deferred`], [`Tracker::run_deferred_half`]), so that one
+    /// call does a packet or half an activation, not both. The packet's estimate is then the fast pathway's, and an activation that corrects
     /// the state emits the corrected estimate of the same packet (same time) when it runs.
     /// Default true; false runs [`Tracker::process`], one estimate per packet.
     pub defer_correction: bool,
@@ -308,7 +309,7 @@ impl StreamingTracker {
             chunk.timestamp_micros(),
             chunk.polarity(),
         );
-        let mut emitted = self.run_deferred(&mut emit);
+        let mut emitted = self.run_deferred(&mut emit, false);
         for i in 0..xs.len() {
             let (x, y, t) = (xs[i], ys[i], ts[i]);
             if !self.sensor.contains(x, y) {
@@ -343,7 +344,7 @@ impl StreamingTracker {
             self.start_clock(now_micros);
             return 0;
         }
-        let mut emitted = self.run_deferred(&mut emit);
+        let mut emitted = self.run_deferred(&mut emit, false);
         while self.window.1 <= now_micros {
             emitted += self.close_window(&mut emit);
         }
@@ -396,10 +397,16 @@ impl StreamingTracker {
         self.stats.accepted += 1;
     }
 
-    /// Runs the activation the last closed packet left, emitting the corrected estimate if it
-    /// corrected the state; returns the estimates emitted (0 or 1).
-    fn run_deferred(&mut self, emit: &mut impl FnMut(&ControlEstimate)) -> usize {
-        let Some(estimate) = self.tracker.run_deferred() else {
+    /// Runs the next half of the activation the last closed packet left (`all`: what remains of
+    /// it), emitting the corrected estimate if it corrected the state; returns the estimates
+    /// emitted (0 or 1).
+    fn run_deferred(&mut self, emit: &mut impl FnMut(&ControlEstimate), all: bool) -> usize {
+        let corrected = if all {
+            self.tracker.run_deferred()
+        } else {
+            self.tracker.run_deferred_half()
+        };
+        let Some(estimate) = corrected else {
             return 0;
         };
         let control = self.control(estimate);
@@ -411,7 +418,7 @@ impl StreamingTracker {
     /// Closes the open packet period; returns the estimates emitted (a deferred activation's
     /// correction first, then the packet's).
     fn close_window(&mut self, emit: &mut impl FnMut(&ControlEstimate)) -> usize {
-        let emitted = self.run_deferred(emit);
+        let emitted = self.run_deferred(emit, true);
         if self.head != 0 {
             // The ring wrapped (drop-oldest): make the packet contiguous and in time order.
             self.x.rotate_left(self.head);

@@ -126,6 +126,8 @@ struct Deferred {
     predicted: (f32, f32),
     confidence: f32,
     status: TrackStatus,
+    /// The ROI side, once the first half has run.
+    begun: Option<usize>,
 }
 
 /// The tracker.
@@ -402,25 +404,54 @@ impl Tracker {
                     predicted,
                     confidence,
                     status,
+                    begun: None,
                 });
             }
         }
         self.estimate(end, confidence, status)
     }
 
-    /// Runs the activation [`Self::process_deferred`] left, if any. Returns the packet's
-    /// estimate again, corrected, when the activation's detection reset the state (`None` when
-    /// nothing was pending or nothing was detected: the fast estimate stands). Infallible and
-    /// allocation-free; [`Self::diagnostics`] then holds the activation's.
+    /// Runs the activation [`Self::process_deferred`] left, if any (both its halves). Returns
+    /// the packet's estimate again, corrected, when the activation's detection reset the state
+    /// (`None` when nothing was pending or nothing was detected: the fast estimate stands).
+    /// Infallible and allocation-free; [`Self::diagnostics`] then holds the activation's.
     pub fn run_deferred(&mut self) -> Option<Estimate> {
-        let Deferred {
-            now,
-            predicted,
-            confidence,
-            status,
-        } = self.deferred.take()?;
-        self.correct(now, predicted, status)
-            .then(|| self.estimate(now, confidence, TrackStatus::Tracking))
+        while self.deferred.is_some() {
+            if let Some(corrected) = self.run_deferred_half() {
+                return Some(corrected);
+            }
+        }
+        None
+    }
+
+    /// Runs the next half of the deferred activation: first the accumulation and the features
+    /// every mode shares, then the mode's features, the segmentation and the correction (which
+    /// returns as [`Self::run_deferred`] does). A caller with spare calls between packets (an
+    /// autopilot's driver chunks) so spreads an activation over two of them.
+    pub fn run_deferred_half(&mut self) -> Option<Estimate> {
+        let deferred = self.deferred?;
+        match deferred.begun {
+            None => {
+                let side = self.begin_correction(deferred.now);
+                self.deferred = Some(Deferred {
+                    begun: Some(side),
+                    ..deferred
+                });
+                None
+            }
+            Some(side) => {
+                self.deferred = None;
+                let Deferred {
+                    now,
+                    predicted,
+                    confidence,
+                    status,
+                    ..
+                } = deferred;
+                self.finish_correction(now, predicted, status, side)
+                    .then(|| self.estimate(now, confidence, TrackStatus::Tracking))
+            }
+        }
     }
 
     /// Whether an activation waits for [`Self::run_deferred`].
@@ -604,15 +635,30 @@ impl Tracker {
         if gather { (2 * side).min(hi) } else { side }
     }
 
-    /// One activation of the slow pathway at `now`; returns whether a detection reset the state.
-    fn correct(&mut self, now: i64, predicted: (f32, f32), status: TrackStatus) -> bool {
-        let slow = self.config.slow_path;
+    /// The first half of an activation at `now` (the ROI, the accumulation and the features every
+    /// mode shares); returns the ROI side.
+    fn begin_correction(&mut self, now: i64) -> usize {
         let (center, _) = self
             .positions
             .extrapolate(now)
             .unwrap_or((self.position, (0.0, 0.0)));
         let side = self.roi_side(false);
         let region = square_roi(center, side, self.sensor);
+        self.detector
+            .begin(&self.history, region, now, &self.config.slow_path);
+        side
+    }
+
+    /// The second half of the activation [`Self::begin_correction`] started; returns whether a
+    /// detection reset the state.
+    fn finish_correction(
+        &mut self,
+        now: i64,
+        predicted: (f32, f32),
+        status: TrackStatus,
+        side: usize,
+    ) -> bool {
+        let slow = self.config.slow_path;
         let current = self.current_box();
         let expect = Expectation::like(current);
         let (detection, activation);
@@ -622,25 +668,12 @@ impl Tracker {
             // detection per activation keeps the worst case of a packet to one mode's cost.
             match self.contour_probe {
                 None => {
-                    (detection, activation) = self.detector.detect(
-                        &self.history,
-                        region,
-                        now,
-                        DetectionMode::Contour,
-                        expect,
-                        &slow,
-                    );
+                    (detection, activation) =
+                        self.detector.finish(DetectionMode::Contour, expect, &slow);
                     self.contour_probe = Some(detection.map_or(-1.0, |d| d.bbox.iou(&current)));
                 }
                 Some(contour) => {
-                    let (d, s) = self.detector.detect(
-                        &self.history,
-                        region,
-                        now,
-                        DetectionMode::Density,
-                        expect,
-                        &slow,
-                    );
+                    let (d, s) = self.detector.finish(DetectionMode::Density, expect, &slow);
                     activation = s;
                     let density = d.map_or(-1.0, |d| d.bbox.iou(&current));
                     (self.mode, detection) = if density > contour {
@@ -652,9 +685,7 @@ impl Tracker {
                 }
             }
         } else {
-            (detection, activation) =
-                self.detector
-                    .detect(&self.history, region, now, self.mode, expect, &slow);
+            (detection, activation) = self.detector.finish(self.mode, expect, &slow);
             if detection.is_none()
                 && slow.mode == DetectionMode::Auto
                 && self.failed_activations + 1 >= slow.mode_recheck_after

@@ -136,6 +136,16 @@ pub struct Detector {
     found: Vec<Component>,
     quantile: Vec<f32>,
     scan: RegionScan,
+    begun: Begun,
+}
+
+/// What [`Detector::begin`] leaves for [`Detector::finish`].
+#[derive(Clone, Copy, Debug)]
+struct Begun {
+    region: PixelRegion,
+    events: usize,
+    /// Whether the planes hold features to finish (else `finish` finds nothing).
+    ready: bool,
 }
 
 impl Detector {
@@ -170,6 +180,11 @@ impl Detector {
             found: Vec::with_capacity(MAX_COMPONENTS),
             quantile: vec![0.0; n],
             scan: RegionScan::default(),
+            begun: Begun {
+                region: PixelRegion::EMPTY,
+                events: 0,
+                ready: false,
+            },
         }
     }
 
@@ -260,6 +275,7 @@ impl Detector {
 
     /// Runs one activation over `region` at `now_micros` in `mode` (`Auto` is treated as
     /// contour: the caller resolves it). Returns the best valid detection and the statistics.
+    /// The same as [`Self::begin`] then [`Self::finish`].
     pub fn detect(
         &mut self,
         history: &EventHistory,
@@ -269,13 +285,29 @@ impl Detector {
         expect: Expectation,
         config: &SlowPathConfig,
     ) -> (Option<Detection>, ActivationStats) {
-        let mut stats = ActivationStats {
-            events: self.accumulate(history, region, now_micros - config.accumulation_micros),
-            ..ActivationStats::default()
+        self.begin(history, region, now_micros, config);
+        self.finish(mode, expect, config)
+    }
+
+    /// The first half of an activation, which needs neither the mode nor the expected box:
+    /// accumulation (step 1) and the time surface, density and gradient (step 2). Returns the
+    /// events accumulated. The planes keep them for [`Self::finish`].
+    pub fn begin(
+        &mut self,
+        history: &EventHistory,
+        region: PixelRegion,
+        now_micros: i64,
+        config: &SlowPathConfig,
+    ) -> usize {
+        let events = self.accumulate(history, region, now_micros - config.accumulation_micros);
+        self.begun = Begun {
+            region,
+            events,
+            ready: false,
         };
         let (w, h) = (self.counts.width(), self.counts.height());
-        if stats.events == 0 || w < 3 || h < 3 {
-            return (None, stats);
+        if events == 0 || w < 3 || h < 3 {
+            return events;
         }
         for plane in [
             &mut self.surface,
@@ -293,8 +325,32 @@ impl Detector {
         for plane in [&mut self.mask, &mut self.mask_tmp, &mut self.mask_out] {
             plane.reshape(w, h);
         }
-
         self.primary_features(now_micros, config);
+        self.begun.ready = true;
+        events
+    }
+
+    /// The second half of the activation [`Self::begin`] started: the mode's features and
+    /// their fusion (steps 3 and 4), the components and their validation (step 5).
+    pub fn finish(
+        &mut self,
+        mode: DetectionMode,
+        expect: Expectation,
+        config: &SlowPathConfig,
+    ) -> (Option<Detection>, ActivationStats) {
+        let Begun {
+            region,
+            events,
+            ready,
+        } = self.begun;
+        let mut stats = ActivationStats {
+            events,
+            ..ActivationStats::default()
+        };
+        if !ready {
+            return (None, stats);
+        }
+        self.begun.ready = false;
 
         // Features, fused as they are computed.
         self.score.fill(0.0);
