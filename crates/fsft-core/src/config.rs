@@ -169,6 +169,12 @@ pub struct FastPathConfig {
     /// so the cost of a candidate stays bounded whatever the target's size (a 70 px target's
     /// 96 px patch becomes 48 samples of 2 px instead of 96² spectra). Default 64.
     pub max_fft_size: usize,
+    /// Most events near the target one packet feeds to the window, the plane fit and the slow
+    /// pathway's history, events. A packet with more inside their regions keeps one in `s`,
+    /// `s = ⌈inside / max⌉` (an even subsample in time order, counted in the filter statistics
+    /// as skipped), so a burst costs a bounded time. Default 32 768 (about 4 Mev/s near the
+    /// target at 120 Hz).
+    pub max_events_near_target: usize,
     /// Apodisation. Default Hann.
     pub spectral_window: SpectralWindow,
     /// Measurement refinement. Default event centroid.
@@ -203,6 +209,7 @@ impl Default for FastPathConfig {
             patch_scale: 1.5,
             patch_px_range: (16, 96),
             max_fft_size: 64,
+            max_events_near_target: 1 << 15,
             spectral_window: SpectralWindow::Hann,
             refinement: Refinement::EventCentroid,
             match_threshold: 0.3,
@@ -249,6 +256,10 @@ pub struct SlowPathConfig {
     /// Events kept for the pathway (a ring over the events near the target), events. Default
     /// 262 144; when a burst overflows it, the accumulation is shorter than asked.
     pub history_capacity: usize,
+    /// Most events inside the ROI one activation accumulates, newest first, events. Default
+    /// 32 768; past it (a burst, or a large target in a dense scene) the accumulation is
+    /// shorter than `accumulation_micros`, and the activation's cost stays bounded.
+    pub max_accumulated_events: usize,
     /// Positions the ROI's linear extrapolation fits. Default 8 (2 to 64).
     pub extrapolation_positions: usize,
     /// ROI side over the box's larger side. Default 3.
@@ -323,6 +334,7 @@ impl Default for SlowPathConfig {
             interval_packets: 6,
             accumulation_micros: 20_000,
             history_capacity: 1 << 18,
+            max_accumulated_events: 1 << 15,
             extrapolation_positions: 8,
             roi_scale: 3.0,
             roi_px_range: (48, 256),
@@ -378,6 +390,12 @@ impl SlowPathConfig {
             "slow_path.history_capacity",
             self.history_capacity,
             1024,
+            1 << 26,
+        )?;
+        count_in(
+            "slow_path.max_accumulated_events",
+            self.max_accumulated_events,
+            256,
             1 << 26,
         )?;
         count_in(
@@ -701,6 +719,12 @@ impl TrackerConfig {
             });
         }
         count_in("fast_path.max_fft_size", f.max_fft_size, 4, 512)?;
+        count_in(
+            "fast_path.max_events_near_target",
+            f.max_events_near_target,
+            256,
+            1 << 26,
+        )?;
         self.slow_path.validate()
     }
 }

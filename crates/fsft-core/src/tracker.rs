@@ -491,10 +491,19 @@ impl Tracker {
         let mut stats = FilterStats::default();
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         let (history, events) = (&mut self.history, &mut self.window);
+        let budget = self.config.fast_path.max_events_near_target;
+        let (stride, skipped) = if xs.len() > budget {
+            let near = RegionScan::count_inside(xs, ys, union);
+            let stride = near.div_ceil(budget).max(1);
+            (stride, near - near.div_ceil(stride))
+        } else {
+            (1, 0)
+        };
+        stats.skipped = skipped as u32;
         // Block by block, each consumer narrows the block's indices to its own region without a
         // branch, then runs on those: the regions overlap in no pattern a predictor could learn.
         self.scan
-            .for_each_block_inside(xs, ys, union, |base, inside, spare| {
+            .for_each_block_inside_every(xs, ys, union, stride, |base, inside, spare| {
                 let end = (base + SCAN_BLOCK).min(xs.len());
                 let (xs, ys, ts) = (&xs[base..end], &ys[base..end], &ts[base..end]);
                 if let Some(g) = gather {
@@ -523,7 +532,8 @@ impl Tracker {
                     }
                 }
             });
-        stats.outside = (xs.len() as u32) - stats.accepted - stats.repeated - stats.reactivated;
+        stats.outside =
+            (xs.len() as u32) - stats.accepted - stats.repeated - stats.reactivated - stats.skipped;
         self.diagnostics.filter = stats;
         fit
     }

@@ -76,6 +76,49 @@ fn a_large_square_is_kept_with_coarse_patches_as_with_fine_ones() {
 }
 
 #[test]
+fn a_square_is_kept_on_a_budget_of_events_near_it() {
+    // Budgets far below the scene's events near the target: each packet feeds an even
+    // subsample, each activation its newest events; the estimates stay as good.
+    let scene = MovingSquare {
+        side_px: 60.0,
+        ..MovingSquare::default()
+    };
+    let mut config = TrackerConfig::default();
+    config.fast_path.max_events_near_target = 256;
+    config.slow_path.max_accumulated_events = 256;
+    let mut events = EventBuffer::default();
+    scene.render(1_000_000, &mut events);
+    let mut tracker = Tracker::new(config.clone(), scene.sensor, scene.truth_at(0)).expect("valid");
+    let (mut skipped, mut accumulated) = (0, 0);
+    for packet in events.packets_at_rate(120.0, 0, 1_000_000) {
+        tracker.process(&packet);
+        let d = tracker.diagnostics();
+        let f = d.filter;
+        assert_eq!(
+            (f.accepted + f.repeated + f.reactivated + f.outside + f.skipped) as usize,
+            packet.len(),
+            "every event counted once"
+        );
+        skipped += f.skipped;
+        if let Some(c) = d.correction {
+            assert!(c.stats.events <= 256, "{c:?}");
+            accumulated = accumulated.max(c.stats.events);
+        }
+    }
+    assert!(
+        skipped > 0 && accumulated == 256,
+        "{skipped} skipped, {accumulated}"
+    );
+    let errors = track(config, &scene, 1_000_000, 120.0);
+    let (mean, worst) = mean_and_worst_after(&errors, 300_000);
+    assert!(
+        mean < 4.0,
+        "mean centre error {mean} px ({skipped} skipped)"
+    );
+    assert!(worst < 10.0, "max error {worst} px");
+}
+
+#[test]
 fn every_ablation_runs() {
     let scene = MovingSquare::default();
     for variant in Variant::ALL {

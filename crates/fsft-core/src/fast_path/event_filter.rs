@@ -30,6 +30,9 @@ pub struct FilterStats {
     pub reactivated: u32,
     /// Events outside the region (not ingested).
     pub outside: u32,
+    /// Events near the target left out by the per-packet budget
+    /// (`fast_path.max_events_near_target`).
+    pub skipped: u32,
 }
 
 /// A rectangle of sensor pixels, `[x0, x1) × [y0, y1)`.
@@ -156,17 +159,61 @@ impl RegionScan {
         xs: &[u16],
         ys: &[u16],
         region: PixelRegion,
+        f: impl FnMut(usize, &[u16], &mut [u16; SCAN_BLOCK]),
+    ) {
+        self.for_each_block_inside_every(xs, ys, region, 1, f);
+    }
+
+    /// [`Self::for_each_block_inside`] keeping one in `stride` of the events inside (the first,
+    /// then every `stride`-th across blocks): an even subsample in time order.
+    pub fn for_each_block_inside_every(
+        &mut self,
+        xs: &[u16],
+        ys: &[u16],
+        region: PixelRegion,
+        stride: usize,
         mut f: impl FnMut(usize, &[u16], &mut [u16; SCAN_BLOCK]),
     ) {
         debug_assert_eq!(xs.len(), ys.len());
         if region.is_empty() {
             return;
         }
+        let stride = stride.max(1);
+        // The next kept event, counted in inside events from the current block's first.
+        let mut next = 0;
         let (indices, selected, mask) = (&mut *self.indices, &mut *self.selected, &mut *self.mask);
         for (block, (bx, by)) in xs.chunks(SCAN_BLOCK).zip(ys.chunks(SCAN_BLOCK)).enumerate() {
-            let n = compact(bx, by, region, mask, indices);
+            let mut n = compact(bx, by, region, mask, indices);
+            if stride > 1 {
+                let mut kept = 0;
+                while next < n {
+                    indices[kept] = indices[next];
+                    kept += 1;
+                    next += stride;
+                }
+                next -= n;
+                n = kept;
+            }
             f(block * SCAN_BLOCK, &indices[..n], selected);
         }
+    }
+
+    /// How many events of `xs, ys` lie inside `region` (one vectorised pass, nothing stored).
+    #[must_use]
+    pub fn count_inside(xs: &[u16], ys: &[u16], region: PixelRegion) -> usize {
+        let (w, h) = (
+            region.x1.saturating_sub(region.x0),
+            region.y1.saturating_sub(region.y0),
+        );
+        xs.iter()
+            .zip(ys)
+            .map(|(&x, &y)| {
+                usize::from(
+                    u8::from(x.wrapping_sub(region.x0) < w)
+                        & u8::from(y.wrapping_sub(region.y0) < h),
+                )
+            })
+            .sum()
     }
 }
 
@@ -553,6 +600,30 @@ mod tests {
             scan.for_each_inside(&xs, &ys, region, |i| found.push(i));
             let expected: Vec<usize> = (0..n).filter(|&i| region.contains(xs[i], ys[i])).collect();
             assert_eq!(found, expected, "{region:?}");
+        }
+    }
+
+    #[test]
+    fn the_strided_scan_keeps_every_nth_event_inside_across_blocks() {
+        let n = 2 * SCAN_BLOCK + 77;
+        let xs: Vec<u16> = (0..n).map(|i| (i * 7 % 50) as u16).collect();
+        let ys: Vec<u16> = (0..n).map(|i| (i * 13 % 40) as u16).collect();
+        let region = PixelRegion {
+            x0: 5,
+            y0: 3,
+            x1: 40,
+            y1: 30,
+        };
+        let inside: Vec<usize> = (0..n).filter(|&i| region.contains(xs[i], ys[i])).collect();
+        assert_eq!(RegionScan::count_inside(&xs, &ys, region), inside.len());
+        let mut scan = RegionScan::default();
+        for stride in [1, 2, 3, 1000] {
+            let mut kept = Vec::new();
+            scan.for_each_block_inside_every(&xs, &ys, region, stride, |base, found, _| {
+                kept.extend(found.iter().map(|&k| base + usize::from(k)));
+            });
+            let expected: Vec<usize> = inside.iter().copied().step_by(stride).collect();
+            assert_eq!(kept, expected, "stride {stride}");
         }
     }
 

@@ -25,7 +25,7 @@
 //! [`Detector::detect`] allocates nothing.
 
 use crate::config::{DetectionMode, SlowPathConfig};
-use crate::fast_path::event_filter::{PixelRegion, RegionScan};
+use crate::fast_path::event_filter::{PixelRegion, RegionScan, SCAN_BLOCK};
 use crate::geometry::BoundingBox;
 use crate::image::Image;
 use crate::imgproc::{
@@ -217,9 +217,15 @@ impl Detector {
         &self.score
     }
 
-    /// Fills `counts` and `latest` over `region` (in samples of `bin × bin` pixels); returns
-    /// the events accumulated.
-    fn accumulate(&mut self, history: &EventHistory, region: PixelRegion, since: i64) -> usize {
+    /// Fills `counts` and `latest` over `region` (in samples of `bin × bin` pixels) from the
+    /// newest `limit` events inside it since `since`; returns the events accumulated.
+    fn accumulate(
+        &mut self,
+        history: &EventHistory,
+        region: PixelRegion,
+        since: i64,
+        limit: usize,
+    ) -> usize {
         let (pw, ph) = (
             usize::from(region.x1 - region.x0),
             usize::from(region.y1 - region.y0),
@@ -256,19 +262,34 @@ impl Detector {
         let scan = &mut self.scan;
         let mut events = 0;
         // The walk compacts each block of held events to those inside without a branch (a
-        // quarter of the history falls in the ROI, at random), then bins those.
+        // quarter of the history falls in the ROI, at random), then bins those: newest block
+        // first, the newest of a block first, until `limit`.
         history.for_each_slice_since(since, |xs, ys, ts| {
-            scan.for_each_block_inside(xs, ys, covered, |base, inside, _| {
-                for &k in inside {
-                    let k = base + usize::from(k);
-                    let cx = per_bin.quotient(xs[k] - covered.x0);
-                    let cy = per_bin.quotient(ys[k] - covered.y0);
-                    let i = cy * w + cx;
-                    counts[i] += 1.0;
-                    latest[i] = latest[i].max(ts[k]);
+            let blocks = xs.len().div_ceil(SCAN_BLOCK);
+            for block in (0..blocks).rev() {
+                let base = block * SCAN_BLOCK;
+                let end = (base + SCAN_BLOCK).min(xs.len());
+                if events >= limit {
+                    return;
                 }
-                events += inside.len();
-            });
+                scan.for_each_block_inside(
+                    &xs[base..end],
+                    &ys[base..end],
+                    covered,
+                    |_, inside, _| {
+                        let take = inside.len().min(limit - events);
+                        for &k in &inside[inside.len() - take..] {
+                            let k = base + usize::from(k);
+                            let cx = per_bin.quotient(xs[k] - covered.x0);
+                            let cy = per_bin.quotient(ys[k] - covered.y0);
+                            let i = cy * w + cx;
+                            counts[i] += 1.0;
+                            latest[i] = latest[i].max(ts[k]);
+                        }
+                        events += take;
+                    },
+                );
+            }
         });
         events
     }
@@ -299,7 +320,12 @@ impl Detector {
         now_micros: i64,
         config: &SlowPathConfig,
     ) -> usize {
-        let events = self.accumulate(history, region, now_micros - config.accumulation_micros);
+        let events = self.accumulate(
+            history,
+            region,
+            now_micros - config.accumulation_micros,
+            config.max_accumulated_events,
+        );
         self.begun = Begun {
             region,
             events,
