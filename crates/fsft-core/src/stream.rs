@@ -351,6 +351,10 @@ impl StreamingTracker {
         emitted
     }
 
+    // Cold and out of line: inlined into `push`'s loop, LLVM speculates the window's two `floor`s
+    // out of this branch onto every event, and without SSE4.1 each is a library call.
+    #[cold]
+    #[inline(never)]
     fn start_clock(&mut self, t: i64) {
         self.origin = Some(t);
         self.window_index = 0;

@@ -16,6 +16,10 @@ use crate::image::Image;
 #[derive(Clone, Debug)]
 pub struct SkeletonScratch {
     deletions: Vec<usize>,
+    /// The pixels each subiteration's table must look at next.
+    candidates: [Vec<usize>; 2],
+    /// Bit `k` set: the pixel is in `candidates[k]`.
+    queued: Vec<u8>,
 }
 
 impl SkeletonScratch {
@@ -24,54 +28,96 @@ impl SkeletonScratch {
     pub fn new(pixels: usize) -> Self {
         Self {
             deletions: Vec::with_capacity(pixels),
+            candidates: [Vec::with_capacity(pixels), Vec::with_capacity(pixels)],
+            queued: vec![0; pixels],
         }
     }
 }
 
 /// Writes the skeleton of `input` into `out`.
 ///
+/// Only pixels whose neighbourhood changed since their subiteration last looked at them are
+/// looked at again (a pixel kept once is kept while its neighbours stay), so the cost is the
+/// foreground plus the deletions' neighbours, not a scan of the image per pass: a filled blob
+/// of side `s` takes about `s / 2` passes.
+///
 /// # Panics
 /// When the images differ in size or the scratch is smaller than the image.
 pub fn skeletonize(input: &Image<u8>, out: &mut Image<u8>, scratch: &mut SkeletonScratch) {
     assert!(input.same_size(out), "skeletonize: image sizes differ");
+    let n = input.as_slice().len();
     assert!(
-        scratch.deletions.capacity() >= input.as_slice().len(),
+        scratch.deletions.capacity() >= n && scratch.queued.len() >= n,
         "skeletonize: scratch too small"
     );
     let (w, h) = (input.width(), input.height());
-    for (o, &i) in out.as_mut_slice().iter_mut().zip(input.as_slice()) {
-        *o = if i != 0 { 255 } else { 0 };
+    let SkeletonScratch {
+        deletions,
+        candidates,
+        queued,
+    } = scratch;
+    for c in candidates.iter_mut() {
+        c.clear();
+    }
+    queued[..n].fill(0);
+    for (i, (o, &v)) in out
+        .as_mut_slice()
+        .iter_mut()
+        .zip(input.as_slice())
+        .enumerate()
+    {
+        *o = if v != 0 { 255 } else { 0 };
+        if v != 0 {
+            candidates[0].push(i);
+            candidates[1].push(i);
+            queued[i] = 0b11;
+        }
     }
     let img = out.as_mut_slice();
-    loop {
-        let mut changed = false;
-        for table in [&DELETE_FIRST, &DELETE_SECOND] {
-            scratch.deletions.clear();
-            for y in 0..h {
-                let interior_row = y > 0 && y + 1 < h;
-                for x in 0..w {
-                    let i = y * w + x;
-                    if img[i] == 0 {
+    let tables = [&DELETE_FIRST, &DELETE_SECOND];
+    // Two subiterations in a row that delete nothing: stable under both tables, as a pass of
+    // the plain scan that deletes nothing.
+    let (mut step, mut idle) = (0, 0);
+    while idle < 2 {
+        deletions.clear();
+        for &i in &candidates[step] {
+            queued[i] &= !(1 << step);
+            if img[i] == 0 {
+                continue;
+            }
+            let (x, y) = (i % w, i / w);
+            let mask = if y > 0 && y + 1 < h && x > 0 && x + 1 < w {
+                interior_mask(img, i, w)
+            } else {
+                border_mask(img, x, y, w, h)
+            };
+            if tables[step][usize::from(mask)] {
+                deletions.push(i);
+            }
+        }
+        candidates[step].clear();
+        for &i in deletions.iter() {
+            img[i] = 0;
+        }
+        for &i in deletions.iter() {
+            let (x, y) = (i % w, i / w);
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let j = ny * w + nx;
+                    if img[j] == 0 {
                         continue;
                     }
-                    let mask = if interior_row && x > 0 && x + 1 < w {
-                        interior_mask(img, i, w)
-                    } else {
-                        border_mask(img, x, y, w, h)
-                    };
-                    if table[usize::from(mask)] {
-                        scratch.deletions.push(i);
+                    for (k, list) in candidates.iter_mut().enumerate() {
+                        if queued[j] & (1 << k) == 0 {
+                            queued[j] |= 1 << k;
+                            list.push(j);
+                        }
                     }
                 }
             }
-            for &i in &scratch.deletions {
-                img[i] = 0;
-            }
-            changed |= !scratch.deletions.is_empty();
         }
-        if !changed {
-            return;
-        }
+        idle = if deletions.is_empty() { idle + 1 } else { 0 };
+        step ^= 1;
     }
 }
 
@@ -221,7 +267,12 @@ mod tests {
                 let mut input = Image::new(w, h);
                 // Blobs and strokes touching the borders, plus speckle.
                 for _ in 0..(w * h / 40).max(1) {
-                    let (cx, cy, r) = (next() % w, next() % h, 1 + next() % 4);
+                    let r = if next() % 8 == 0 {
+                        1 + next() % 20
+                    } else {
+                        1 + next() % 4
+                    };
+                    let (cx, cy) = (next() % w, next() % h);
                     for y in cy.saturating_sub(r)..(cy + r).min(h) {
                         for x in cx.saturating_sub(r)..(cx + r).min(w) {
                             input.set(x, y, 1);
