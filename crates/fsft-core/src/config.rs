@@ -131,6 +131,24 @@ pub enum Refinement {
     EventCentroid,
 }
 
+/// How the fast pathway estimates the motion direction (step 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum DirectionMethod {
+    /// One plane `t = a·x + b·y + c` over the packet's events near the prediction (the paper's
+    /// Eq. `plane_fitting` as written).
+    Plane,
+    /// Local planes: the gradient of the window's latest times over neighbouring on pixels
+    /// near the prediction, pooled. The edges of a closed target fire at the same times in
+    /// different places, so one plane over all of them has almost no slope; the local gradient
+    /// at each edge points along the motion.
+    LocalGradient,
+}
+
 /// The fast pathway (per-packet frequency-domain localization).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
@@ -155,8 +173,11 @@ pub struct FastPathConfig {
     pub candidate_step_px: f32,
     /// Most candidates per packet. Default 48.
     pub max_candidates: usize,
-    /// Plane-fit confidence below which the Kalman velocity (or no direction) is used. Default 0.3.
+    /// Direction confidence below which the Kalman velocity (or no direction) is used. Default
+    /// 0.3.
     pub min_direction_confidence: f32,
+    /// How the direction is estimated. Default local gradient.
+    pub direction_method: DirectionMethod,
     /// Sliding window of the event representation, µs. Default 12 000.
     pub window_micros: i64,
     /// Patch side over the box's larger side (the patch is then rounded up to a fast FFT size).
@@ -205,6 +226,7 @@ impl Default for FastPathConfig {
             candidate_step_px: 2.0,
             max_candidates: 48,
             min_direction_confidence: 0.3,
+            direction_method: DirectionMethod::LocalGradient,
             window_micros: 12_000,
             patch_scale: 1.5,
             patch_px_range: (16, 96),

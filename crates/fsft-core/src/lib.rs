@@ -52,8 +52,8 @@ pub mod synthetic;
 pub mod tracker;
 
 pub use config::{
-    Ablation, DetectionMode, FastPathConfig, KalmanConfig, MotionModel, Refinement, SlowPathConfig,
-    SpectralWindow, TrackerConfig, Variant,
+    Ablation, DetectionMode, DirectionMethod, FastPathConfig, KalmanConfig, MotionModel,
+    Refinement, SlowPathConfig, SpectralWindow, TrackerConfig, Variant,
 };
 pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};

@@ -4,8 +4,10 @@
 //! 1. predict the Kalman state over the packet's real `dt`; search radius `r = r0 + α·tr(P_xy)`;
 //! 2. ingest the packet's events near the prediction into the sliding window, dropping repeated
 //!    and reactivated events ([`event_filter`](crate::fast_path::event_filter));
-//! 3. fit the normal-flow plane to the packet's events near the prediction
-//!    ([`direction`](crate::fast_path::direction));
+//! 3. estimate the normal-flow direction near the prediction
+//!    ([`direction`](crate::fast_path::direction)): by default local planes, the pooled
+//!    gradient of the window's latest times; or one plane over the packet's events, as the
+//!    paper writes it ([`DirectionMethod`](crate::DirectionMethod));
 //!
 //!    Steps 2 and 3 and the slow pathway's event history share one pass over the packet, a
 //!    [`RegionScan`] that finds the events near the prediction without a branch per event: on a
@@ -27,10 +29,10 @@
 //! detector's planes); [`Tracker::process`] allocates nothing, whatever the packet (proven by
 //! `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::{DetectionMode, Refinement, SpectralWindow, TrackerConfig};
+use crate::config::{DetectionMode, DirectionMethod, Refinement, SpectralWindow, TrackerConfig};
 use crate::error::ConfigError;
 use crate::fast_path::candidates;
-use crate::fast_path::direction::PlaneFit;
+use crate::fast_path::direction::{GradientFit, PlaneFit};
 use crate::fast_path::event_filter::{
     EventWindow, FilterStats, PixelRegion, RegionScan, SCAN_BLOCK, select,
 };
@@ -100,8 +102,9 @@ pub struct PacketDiagnostics {
     pub candidates: usize,
     /// Search radius used, px.
     pub search_radius_px: f32,
-    /// Whether the plane fit gave the direction.
-    pub direction_from_plane: bool,
+    /// Whether the direction estimate (plane or local gradient) gave the cone, rather than the
+    /// Kalman velocity.
+    pub direction_measured: bool,
     /// The slow pathway's activation this packet, if it ran.
     pub correction: Option<CorrectionDiagnostics>,
 }
@@ -477,7 +480,9 @@ impl Tracker {
         let half = (self.region_side / 2) as f32;
         let window = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
         let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
-        let mut fit = (self.initialized && self.config.ablation.direction)
+        let mut fit = (self.initialized
+            && self.config.ablation.direction
+            && self.config.fast_path.direction_method == DirectionMethod::Plane)
             .then(|| PlaneFit::new(predicted, packet.start_micros()));
         // Pixel centres within `reach` of the prediction, with a pixel to spare for rounding.
         let fit_region =
@@ -548,8 +553,8 @@ impl Tracker {
         dt_secs: f32,
     ) -> (f32, TrackStatus) {
         let fast = self.config.fast_path;
-        // 3. Direction: the plane fit, else the Kalman velocity, else none.
-        let direction = self.direction(fit, dt_secs);
+        // 3. Direction: the estimate, else the Kalman velocity, else none.
+        let direction = self.direction(fit, predicted, radius, dt_secs);
 
         // 4. Candidates.
         let cos_half_angle = fast.cone_half_angle_deg.to_radians().cos();
@@ -777,15 +782,34 @@ impl Tracker {
         }
     }
 
-    /// The normal-flow direction near `predicted`: the plane fit when confident, else the
-    /// Kalman velocity's direction when it moves at least half a pixel per packet, else none.
-    /// The direction from the plane fitted in [`Self::scan_packet`], else the Kalman velocity,
-    /// else none.
-    fn direction(&mut self, fit: Option<PlaneFit>, dt_secs: f32) -> Option<(f32, f32)> {
-        let fit = fit?;
-        match fit.solve() {
+    /// The normal-flow direction near `predicted` (within the box's half side plus the search
+    /// radius): the estimate when confident (the window's local gradient, or the plane fitted in
+    /// [`Self::scan_packet`]), else the Kalman velocity's direction when it moves at least half
+    /// a pixel per packet, else none.
+    fn direction(
+        &mut self,
+        fit: Option<PlaneFit>,
+        predicted: (f32, f32),
+        radius: f32,
+        dt_secs: f32,
+    ) -> Option<(f32, f32)> {
+        if !self.config.ablation.direction {
+            return None;
+        }
+        let estimate = match self.config.fast_path.direction_method {
+            DirectionMethod::Plane => fit.and_then(|f| f.solve()),
+            DirectionMethod::LocalGradient => {
+                let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+                let region = PixelRegion::around(predicted.0, predicted.1, reach, self.sensor);
+                let mut gradient = GradientFit::default();
+                let now = self.last_end_micros.unwrap_or(0);
+                self.window.gradient(region, now, &mut gradient);
+                gradient.solve()
+            }
+        };
+        match estimate {
             Some(d) if d.confidence >= self.config.fast_path.min_direction_confidence => {
-                self.diagnostics.direction_from_plane = true;
+                self.diagnostics.direction_measured = true;
                 Some(d.unit)
             }
             _ if self.config.ablation.kalman => {

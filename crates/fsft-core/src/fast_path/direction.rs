@@ -1,6 +1,14 @@
 //! Normal-flow direction from a local spatiotemporal plane fit (the paper's Eqs. `plane_fitting`
 //! and `normal_flow_dir`): `min Σ (tᵢ − a·xᵢ − b·yᵢ − c)²`, direction `(a, b)/‖(a, b)‖`.
 //!
+//! Two estimators. [`PlaneFit`] is the equation as written, one plane over the packet's events
+//! near the prediction. On a closed target it is almost never confident: the leading and the
+//! trailing edge fire at the same times in different places, so the plane through both has
+//! little slope (`R²` stayed under 0.3 on the synthetic suites). [`GradientFit`] pools local
+//! planes instead, one intercept per pair of neighbouring pixels of the window's latest times;
+//! at each edge the local gradient points along the motion, so both edges agree. The tracker
+//! uses the second by default (`fast_path.direction_method`).
+//!
 //! Pixels an edge crosses later have later timestamps, so the plane's gradient `(a, b)` (s/px)
 //! points along the motion. Coordinates are centred on the window and times on their mean before
 //! the normal equations are formed (in `f64`), so the 3×3 system is well conditioned.
@@ -114,6 +122,69 @@ impl PlaneFit {
     }
 }
 
+/// Pooled local planes over a time plane: for neighbouring on pixels, the time difference along
+/// x (pairs `(x, y)`, `(x + 1, y)`) and along y. The least-squares gradient with one intercept
+/// per pair is `(a, b) = (mean Δt_x, mean Δt_y)`; the confidence is the share of `Σ Δt²` it
+/// explains (1 when every pair agrees). Nothing allocates.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GradientFit {
+    nx: f64,
+    ny: f64,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    syy: f64,
+}
+
+impl GradientFit {
+    /// Adds the time difference of a horizontal pair, µs (right minus left).
+    #[inline]
+    pub fn add_x(&mut self, dt_micros: i64) {
+        let d = dt_micros as f64 * 1e-6;
+        self.nx += 1.0;
+        self.sx += d;
+        self.sxx += d * d;
+    }
+
+    /// Adds the time difference of a vertical pair, µs (lower minus upper).
+    #[inline]
+    pub fn add_y(&mut self, dt_micros: i64) {
+        let d = dt_micros as f64 * 1e-6;
+        self.ny += 1.0;
+        self.sy += d;
+        self.syy += d * d;
+    }
+
+    /// Pairs added.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        (self.nx + self.ny) as usize
+    }
+
+    /// Solves the fit (`None` below [`MIN_FIT_EVENTS`] pairs along either axis, or without a
+    /// gradient).
+    #[must_use]
+    pub fn solve(&self) -> Option<Direction> {
+        let min = MIN_FIT_EVENTS as f64;
+        if self.nx < min || self.ny < min {
+            return None;
+        }
+        let (a, b) = (self.sx / self.nx, self.sy / self.ny);
+        let total = self.sxx + self.syy;
+        let norm = a.hypot(b);
+        if !(norm.is_finite() && norm > 1e-12 && total > 0.0) {
+            return None;
+        }
+        let explained = (self.nx * a * a + self.ny * b * b) / total;
+        let support = ((self.nx + self.ny) / MIN_CONFIDENT_EVENTS as f64).min(1.0);
+        Some(Direction {
+            unit: ((a / norm) as f32, (b / norm) as f32),
+            confidence: (explained.clamp(0.0, 1.0) * support) as f32,
+            speed_px_per_sec: (1.0 / norm) as f32,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,6 +207,49 @@ mod tests {
         );
         assert!((d.speed_px_per_sec - 200.0).abs() < 1.0, "{d:?}");
         assert!(d.confidence > 0.99);
+    }
+
+    #[test]
+    fn the_local_gradient_recovers_the_motion_of_both_edges_of_a_bar() {
+        // A bar 10 px wide moving at 250 px/s along (0.8, -0.6): its leading and trailing edges
+        // fire at the same times 10 px apart. One plane over both has little slope; the pooled
+        // local gradient has the full one.
+        let (dx, dy, v) = (0.8f64, -0.6f64, 250.0f64);
+        let time = |x: i64, y: i64, edge: f64| {
+            ((x as f64 * dx + y as f64 * dy - edge) / v * 1e6).round() as i64
+        };
+        let mut local = GradientFit::default();
+        let mut plane = PlaneFit::new((0.0, 0.0), 0);
+        for edge in [0.0, 10.0] {
+            // Pixels within 2 px of the edge line (the band it swept in 8 ms).
+            let band = |x: i64, y: i64| {
+                let s = x as f64 * dx + y as f64 * dy - edge;
+                (0.0..2.0).contains(&s)
+            };
+            for y in -20..20i64 {
+                for x in -20..20i64 {
+                    if !band(x, y) {
+                        continue;
+                    }
+                    plane.add((x + 40) as u16, (y + 40) as u16, time(x, y, edge));
+                    if band(x + 1, y) {
+                        local.add_x(time(x + 1, y, edge) - time(x, y, edge));
+                    }
+                    if band(x, y + 1) {
+                        local.add_y(time(x, y + 1, edge) - time(x, y, edge));
+                    }
+                }
+            }
+        }
+        let d = local.solve().unwrap();
+        assert!(
+            (d.unit.0 - 0.8).abs() < 0.05 && (d.unit.1 + 0.6).abs() < 0.05,
+            "{d:?}"
+        );
+        assert!(d.confidence > 0.9, "{d:?}");
+        let p = plane.solve().unwrap();
+        assert!(p.confidence < 0.3, "one plane over both edges: {p:?}");
+        assert!(GradientFit::default().solve().is_none(), "no pairs");
     }
 
     #[test]

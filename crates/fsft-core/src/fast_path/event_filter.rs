@@ -435,6 +435,44 @@ impl EventWindow {
         }
     }
 
+    /// Pools the time differences of neighbouring on pixels in `region` at `now_micros` into
+    /// `fit` (see [`GradientFit`](crate::fast_path::direction::GradientFit)).
+    pub fn gradient(
+        &self,
+        region: PixelRegion,
+        now_micros: i64,
+        fit: &mut crate::fast_path::direction::GradientFit,
+    ) {
+        let threshold = now_micros - self.window_micros;
+        let (x0, x1) = (
+            usize::from(region.x0),
+            usize::from(region.x1).min(self.width),
+        );
+        let (y0, y1) = (
+            usize::from(region.y0),
+            usize::from(region.y1).min(self.height),
+        );
+        if x0 + 1 >= x1 || y0 + 1 >= y1 {
+            return;
+        }
+        for y in y0..y1 {
+            let row = &self.last_micros[y * self.width + x0..y * self.width + x1];
+            for pair in row.windows(2) {
+                if pair[0] > threshold && pair[1] > threshold {
+                    fit.add_x(pair[1] - pair[0]);
+                }
+            }
+            if y + 1 < y1 {
+                let below = &self.last_micros[(y + 1) * self.width + x0..(y + 1) * self.width + x1];
+                for (&up, &down) in row.iter().zip(below) {
+                    if up > threshold && down > threshold {
+                        fit.add_y(down - up);
+                    }
+                }
+            }
+        }
+    }
+
     /// The latest event time of pixel `(x, y)`, if it is on at `now_micros`.
     #[inline]
     #[must_use]
@@ -666,6 +704,45 @@ mod tests {
         assert_eq!(a.union(PixelRegion::EMPTY), a);
         assert_eq!(PixelRegion::EMPTY.union(b), b);
         assert!(PixelRegion::EMPTY.is_empty());
+    }
+
+    #[test]
+    fn the_window_gradient_pools_pairs_of_on_pixels_only() {
+        // A time ramp t = 1000 + 100·x + 50·y over 8×8 pixels, and one stale pixel far older
+        // than the window that would break it: the gradient is (2, 1)/√5, every pair agreeing.
+        let sensor = SensorGeometry::new(16, 16).unwrap();
+        let mut w = EventWindow::new(sensor, 5000);
+        let (mut xs, mut ys, mut ts) = (vec![3u16], vec![3u16], vec![0i64]);
+        for y in 0..8u16 {
+            for x in 0..8u16 {
+                if (x, y) != (3, 3) {
+                    xs.push(x);
+                    ys.push(y);
+                    ts.push(2000 + 100 * i64::from(x) + 50 * i64::from(y));
+                }
+            }
+        }
+        let order: Vec<usize> = {
+            let mut o: Vec<usize> = (0..ts.len()).collect();
+            o.sort_by_key(|&i| ts[i]);
+            o
+        };
+        let pick = |v: &[u16]| order.iter().map(|&i| v[i]).collect::<Vec<u16>>();
+        let (xs, ys) = (pick(&xs), pick(&ys));
+        let ts: Vec<i64> = order.iter().map(|&i| ts[i]).collect();
+        let ps = vec![1u8; ts.len()];
+        w.ingest(&packet(&xs, &ys, &ts, &ps, 0, 3200), everything());
+        let mut fit = crate::fast_path::direction::GradientFit::default();
+        w.gradient(everything(), 6000, &mut fit);
+        // 8 rows of 7 horizontal pairs and 7 rows of 8 vertical ones, less the stale pixel's 4.
+        assert_eq!(fit.count(), 7 * 8 * 2 - 4);
+        let d = fit.solve().unwrap();
+        let s = 5f32.sqrt();
+        assert!(
+            (d.unit.0 - 2.0 / s).abs() < 1e-4 && (d.unit.1 - 1.0 / s).abs() < 1e-4,
+            "{d:?}"
+        );
+        assert!(d.confidence > 0.99, "{d:?}");
     }
 
     #[test]
