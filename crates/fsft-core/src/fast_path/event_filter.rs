@@ -205,13 +205,20 @@ impl RegionScan {
             region.x1.saturating_sub(region.x0),
             region.y1.saturating_sub(region.y0),
         );
-        xs.iter()
-            .zip(ys)
-            .map(|(&x, &y)| {
-                usize::from(
-                    u8::from(x.wrapping_sub(region.x0) < w)
-                        & u8::from(y.wrapping_sub(region.y0) < h),
-                )
+        // Counted in 16-bit lanes per block (at most SCAN_BLOCK each, no overflow), which the
+        // compiler vectorises; a sum in `usize` lanes it did not.
+        xs.chunks(SCAN_BLOCK)
+            .zip(ys.chunks(SCAN_BLOCK))
+            .map(|(bx, by)| {
+                let block: u16 = bx
+                    .iter()
+                    .zip(by)
+                    .map(|(&x, &y)| {
+                        u16::from(x.wrapping_sub(region.x0) < w)
+                            & u16::from(y.wrapping_sub(region.y0) < h)
+                    })
+                    .fold(0, u16::wrapping_add);
+                usize::from(block)
             })
             .sum()
     }
