@@ -262,6 +262,12 @@ pub struct TrackArgs {
     /// Tracker configuration file (TOML or JSON; missing fields take their defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Feed the streaming front (`StreamingTracker`, as an autopilot does) in chunks of this
+    /// many µs of events, with packets at `--hz`, and report the time of each `push` call; the
+    /// output then holds every estimate it emits (a deferred activation's correction is a
+    /// second row at its packet's time), each with the time of the call that emitted it.
+    #[arg(long, value_name = "US", conflicts_with = "events_per_packet")]
+    pub stream_chunk_us: Option<u32>,
     /// Ablation variant: full, without-kalman, without-direction, without-correction, origin.
     #[arg(long, default_value = "full")]
     pub variant: String,

@@ -122,6 +122,50 @@ fn sim_then_track_writes_one_row_per_packet() {
         rows[2]
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("latency p50"));
+
+    // The streaming front in 1 ms chunks: the same packets (a deferred activation's
+    // correction, when there is one, is an extra row at its packet's time).
+    let streamed = dir.path().join("streamed.csv").display().to_string();
+    let out = cli_ok(&[
+        "track",
+        &raw,
+        "--init-from",
+        &keyframes,
+        "--hz",
+        "120",
+        "--stream-chunk-us",
+        "1000",
+        "-o",
+        &streamed,
+    ]);
+    let summary = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        summary.contains("push calls of 1000 µs") && summary.contains("p99.9"),
+        "{summary}"
+    );
+    let times = |text: &str| -> Vec<String> {
+        let mut t: Vec<String> = text
+            .lines()
+            .skip(1)
+            .map(|r| r.split(',').next().unwrap().to_owned())
+            .collect();
+        t.dedup();
+        t
+    };
+    let batch_times = times(&text);
+    let stream_times = times(&std::fs::read_to_string(&streamed).unwrap());
+    assert_eq!(
+        stream_times,
+        batch_times[..stream_times.len()],
+        "the same packets"
+    );
+    assert!(
+        stream_times.len() >= batch_times.len() - 1,
+        "all but the open packet"
+    );
+    let out = cli(&["track", &raw, "--init", "auto", "--stream-chunk-us", "1000"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("needs a given initial box"));
 }
 
 #[test]

@@ -23,19 +23,14 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
     let config = load_config(args)?;
-    let span = match args.events_per_packet {
-        Some(n) => PacketSpan::Count(n),
-        None => PacketSpan::rate(args.hz),
-    };
+    let span = packet_span(args)?;
     let total_bytes = source.info().total_bytes;
     let bar = super::progress_bar(total_bytes);
     let mut packets = Packetizer::new(source.as_mut(), span)?;
-    let init = match (&args.init, &args.init_from) {
-        (Some(text), _) if text.trim() == "auto" => acquire(args, &mut packets, sensor, &config)?,
-        (Some(text), _) => parse_box(text)?,
-        (None, Some(path)) => first_keyframe(path)?,
-        (None, None) => bail!("give --init cx,cy,w,h, --init auto or --init-from keyframes.csv"),
-    };
+    let init = initial_box(args, &mut packets, sensor, &config)?;
+    if args.stream_chunk_us.is_some() {
+        return stream(args, &mut packets, sensor, config, init, &bar);
+    }
     let mut tracker = Tracker::new(config, sensor, init)
         .with_context(|| format!("starting the tracker on the {sensor} sensor"))?;
     let mut estimates: Vec<Estimate> = Vec::new();
@@ -115,6 +110,104 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     if corrections.activations > 0 {
         eprintln!("{corrections}");
     }
+    Ok(())
+}
+
+/// What the packetizer cuts: `--events-per-packet`, the streaming chunks, or `--hz` packets.
+fn packet_span(args: &TrackArgs) -> anyhow::Result<PacketSpan> {
+    Ok(match (args.events_per_packet, args.stream_chunk_us) {
+        (Some(n), _) => PacketSpan::Count(n),
+        (None, Some(0)) => bail!("--stream-chunk-us must be at least 1"),
+        (None, Some(us)) => PacketSpan::rate(1e6 / f64::from(us)),
+        (None, None) => PacketSpan::rate(args.hz),
+    })
+}
+
+/// The initial box: given, from a keyframe file, or found (`--init auto`).
+fn initial_box(
+    args: &TrackArgs,
+    packets: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
+    sensor: SensorGeometry,
+    config: &TrackerConfig,
+) -> anyhow::Result<BoundingBox> {
+    Ok(match (&args.init, &args.init_from) {
+        (Some(text), _) if text.trim() == "auto" && args.stream_chunk_us.is_some() => {
+            bail!("--stream-chunk-us needs a given initial box (--init cx,cy,w,h or --init-from)")
+        }
+        (Some(text), _) if text.trim() == "auto" => acquire(args, packets, sensor, config)?,
+        (Some(text), _) => parse_box(text)?,
+        (None, Some(path)) => first_keyframe(path)?,
+        (None, None) => bail!("give --init cx,cy,w,h, --init auto or --init-from keyframes.csv"),
+    })
+}
+
+/// `--stream-chunk-us`: the file's events pushed into a `StreamingTracker` in chunks of that
+/// many µs (the packetizer's windows), packets closing at `--hz`; prints the percentiles of one
+/// `push` call.
+fn stream(
+    args: &TrackArgs,
+    chunks: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
+    sensor: SensorGeometry,
+    config: TrackerConfig,
+    init: BoundingBox,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<()> {
+    let stream_config = fsft_core::StreamConfig {
+        packet_hz: args.hz,
+        ..fsft_core::StreamConfig::default()
+    };
+    let mut stream = fsft_core::StreamingTracker::new(config, stream_config, sensor, init)
+        .with_context(|| format!("starting the streaming tracker on the {sensor} sensor"))?;
+    let (mut estimates, mut emitted_ns) = (Vec::new(), Vec::new());
+    let mut calls_ns: Vec<u64> = Vec::new();
+    let started = Instant::now();
+    while let Some(chunk) = chunks
+        .next_packet()
+        .with_context(|| format!("reading {}", args.file.display()))?
+    {
+        let before = estimates.len();
+        let t0 = Instant::now();
+        stream.push(&chunk, |e| estimates.push(e.estimate));
+        let ns = t0.elapsed().as_nanos() as u64;
+        calls_ns.push(ns);
+        emitted_ns.resize(estimates.len(), ns);
+        if calls_ns.len().is_multiple_of(4096) && estimates.len() > before {
+            bar.set_position(chunks.source().bytes_read());
+        }
+    }
+    // The file's end closes the open packet, as the batch run's last packet.
+    if let Some((_, end)) = stream.window() {
+        let t0 = Instant::now();
+        stream.poll(end, |e| estimates.push(e.estimate));
+        emitted_ns.resize(estimates.len(), t0.elapsed().as_nanos() as u64);
+    }
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &args.output {
+        write_track(path, &estimates, &emitted_ns)?;
+    }
+    let stats = stream.stats();
+    calls_ns.sort_unstable();
+    let percentile = |q: f64| {
+        calls_ns
+            .get(((calls_ns.len() as f64 - 1.0) * q).round() as usize)
+            .map_or(0.0, |&v| v as f64 / 1000.0)
+    };
+    eprintln!(
+        "{} push calls of {} µs, {} packets, {} estimates ({} corrections), {} events ({} dropped on overflow); push p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
+        calls_ns.len(),
+        args.stream_chunk_us.unwrap_or_default(),
+        stats.packets,
+        estimates.len(),
+        estimates.len() as u64 - stats.packets.min(estimates.len() as u64),
+        stats.accepted,
+        stats.overflow_dropped,
+        percentile(0.5),
+        percentile(0.99),
+        percentile(0.999),
+        percentile(1.0),
+        wall
+    );
     Ok(())
 }
 
