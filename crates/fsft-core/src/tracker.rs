@@ -7,7 +7,7 @@
 //! 3. estimate the normal-flow direction near the prediction
 //!    ([`direction`](crate::fast_path::direction)): by default local planes, the pooled
 //!    gradient of the window's latest times; or one plane over the packet's events, as the
-//!    paper writes it ([`DirectionMethod`](crate::DirectionMethod));
+//!    paper writes it ([`DirectionMethod`]);
 //!
 //!    Steps 2 and 3 and the slow pathway's event history share one pass over the packet, a
 //!    [`RegionScan`] that finds the events near the prediction without a branch per event: on a
