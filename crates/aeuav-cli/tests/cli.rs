@@ -101,18 +101,23 @@ fn sim_then_track_writes_one_row_per_packet() {
     let raw = dir.path().join("scene.raw").display().to_string();
     cli_ok(&["sim", "--duration", "0.25", "--seed", "3", "-o", &raw]);
     let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
-    let track = dir.path().join("track.csv").display().to_string();
-    let out = cli_ok(&[
-        "track",
-        &raw,
-        "--init-from",
-        &keyframes,
-        "--hz",
-        "120",
-        "-o",
-        &track,
-    ]);
-    let text = std::fs::read_to_string(&track).unwrap();
+    let track = |output: &str, extra: &[&str]| {
+        let mut args = vec![
+            "track",
+            &raw,
+            "--init-from",
+            &keyframes,
+            "--hz",
+            "120",
+            "-o",
+            output,
+        ];
+        args.extend_from_slice(extra);
+        cli_ok(&args)
+    };
+    let batch = dir.path().join("track.csv").display().to_string();
+    let out = track(&batch, &[]);
+    let text = std::fs::read_to_string(&batch).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows[0], "t_us,cx,cy,w,h,confidence,status,latency_us");
     assert_eq!(rows.len() - 1, 30, "0.25 s at 120 Hz");
@@ -126,18 +131,7 @@ fn sim_then_track_writes_one_row_per_packet() {
     // The streaming front in 1 ms chunks: the same packets (a deferred activation's
     // correction, when there is one, is an extra row at its packet's time).
     let streamed = dir.path().join("streamed.csv").display().to_string();
-    let out = cli_ok(&[
-        "track",
-        &raw,
-        "--init-from",
-        &keyframes,
-        "--hz",
-        "120",
-        "--stream-chunk-us",
-        "1000",
-        "-o",
-        &streamed,
-    ]);
+    let out = track(&streamed, &["--stream-chunk-us", "1000"]);
     let summary = String::from_utf8_lossy(&out.stderr);
     assert!(
         summary.contains("push calls of 1000 µs") && summary.contains("p99.9"),

@@ -12,6 +12,9 @@ use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, V
 
 use crate::cli::TrackArgs;
 
+/// The packetizer over the opened file.
+type FilePackets<'a> = Packetizer<&'a mut (dyn aeuav_io::EventSource + 'static)>;
+
 /// Rate of the rendered frames in a `-o x.mcap` output, Hz.
 const MCAP_IMAGE_HZ: f64 = 15.0;
 /// Scale of those frames (half size keeps the file small).
@@ -126,7 +129,7 @@ fn packet_span(args: &TrackArgs) -> anyhow::Result<PacketSpan> {
 /// The initial box: given, from a keyframe file, or found (`--init auto`).
 fn initial_box(
     args: &TrackArgs,
-    packets: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
+    packets: &mut FilePackets<'_>,
     sensor: SensorGeometry,
     config: &TrackerConfig,
 ) -> anyhow::Result<BoundingBox> {
@@ -146,7 +149,7 @@ fn initial_box(
 /// `push` call.
 fn stream(
     args: &TrackArgs,
-    chunks: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
+    chunks: &mut FilePackets<'_>,
     sensor: SensorGeometry,
     config: TrackerConfig,
     init: BoundingBox,
@@ -247,7 +250,7 @@ impl std::fmt::Display for Corrections {
 /// `--init auto`: reads packets until the detector finds a target, within `--acquire-within`.
 fn acquire(
     args: &TrackArgs,
-    packets: &mut Packetizer<&mut (dyn aeuav_io::EventSource + 'static)>,
+    packets: &mut FilePackets<'_>,
     sensor: SensorGeometry,
     config: &TrackerConfig,
 ) -> anyhow::Result<BoundingBox> {
