@@ -128,7 +128,7 @@ fn sim_then_track_writes_one_row_per_packet() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("latency p50"));
 
-    // The streaming front in 1 ms chunks: the same packets (a deferred activation's
+    // The streaming front in 1 ms chunks: the same estimates (a deferred activation's
     // correction, when there is one, is an extra row at its packet's time).
     let streamed = dir.path().join("streamed.csv").display().to_string();
     let out = track(&streamed, &["--stream-chunk-us", "1000"]);
@@ -137,26 +137,27 @@ fn sim_then_track_writes_one_row_per_packet() {
         summary.contains("push calls of 1000 µs") && summary.contains("p99.9"),
         "{summary}"
     );
-    let times = |text: &str| -> Vec<String> {
-        let mut t: Vec<String> = text
+    // Rows without the latency column; of two rows at one time, the later (the correction).
+    let rows = |text: &str| -> Vec<(String, String)> {
+        let mut rows: Vec<(String, String)> = text
             .lines()
             .skip(1)
-            .map(|r| r.split(',').next().unwrap().to_owned())
+            .map(|r| {
+                let (head, _) = r.rsplit_once(',').unwrap();
+                (head.split(',').next().unwrap().to_owned(), head.to_owned())
+            })
             .collect();
-        t.dedup();
-        t
+        rows.dedup_by(|later, earlier| {
+            let same = later.0 == earlier.0;
+            if same {
+                earlier.1.clone_from(&later.1);
+            }
+            same
+        });
+        rows
     };
-    let batch_times = times(&text);
-    let stream_times = times(&std::fs::read_to_string(&streamed).unwrap());
-    assert_eq!(
-        stream_times,
-        batch_times[..stream_times.len()],
-        "the same packets"
-    );
-    assert!(
-        stream_times.len() >= batch_times.len() - 1,
-        "all but the open packet"
-    );
+    let streamed_rows = rows(&std::fs::read_to_string(&streamed).unwrap());
+    assert_eq!(streamed_rows, rows(&text), "the batch run's estimates");
     let out = cli(&["track", &raw, "--init", "auto", "--stream-chunk-us", "1000"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs a given initial box"));
