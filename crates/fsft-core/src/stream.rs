@@ -20,9 +20,10 @@
 //! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
 //!   calls after the one that closed its packet, half in each
 //!   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
-//!   step or half an activation, rather than both; a packet that closes first runs what is left. When the
-//!   activation corrects the state it emits that packet's estimate again, corrected, at the
-//!   same time; the state the next packet starts from is the one [`Tracker::process`] leaves.
+//!   step or half an activation, rather than both; a packet that closes first runs what is
+//!   left. When the activation corrects the state it emits that packet's estimate again,
+//!   corrected, at the same time; the state the next packet starts from is the one
+//!   [`Tracker::process`] leaves.
 //! - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
 //!   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
 //!   depend on how the events were chunked.
@@ -109,8 +110,9 @@ pub struct StreamConfig {
     pub camera: CameraIntrinsics,
     /// Run the slow pathway's activation in the two calls after the one that closed its packet,
     /// half in each ([`Tracker::process_deferred`], [`Tracker::run_deferred_half`]), so that one
-    /// call does a packet or half an activation, not both. The packet's estimate is then the fast pathway's, and an activation that corrects
-    /// the state emits the corrected estimate of the same packet (same time) when it runs.
+    /// call does a packet or half an activation, not both. The packet's estimate is then the
+    /// fast pathway's, and an activation that corrects the state emits the corrected estimate
+    /// of the same packet (same time) when it runs.
     /// Default true; false runs [`Tracker::process`], one estimate per packet.
     pub defer_correction: bool,
 }

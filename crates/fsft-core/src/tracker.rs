@@ -479,7 +479,7 @@ impl Tracker {
             .then(|| square_roi(predicted, self.roi_side(true), self.sensor));
         let half = (self.region_side / 2) as f32;
         let window = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
-        let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+        let reach = self.direction_reach(radius);
         let mut fit = (self.initialized
             && self.config.ablation.direction
             && self.config.fast_path.direction_method == DirectionMethod::Plane)
@@ -799,7 +799,7 @@ impl Tracker {
         let estimate = match self.config.fast_path.direction_method {
             DirectionMethod::Plane => fit.and_then(|f| f.solve()),
             DirectionMethod::LocalGradient => {
-                let reach = 0.5 * self.box_size.0.max(self.box_size.1) + radius;
+                let reach = self.direction_reach(radius);
                 let region = PixelRegion::around(predicted.0, predicted.1, reach, self.sensor);
                 let mut gradient = GradientFit::default();
                 let now = self.last_end_micros.unwrap_or(0);
@@ -890,6 +890,12 @@ impl Tracker {
             }
         }
         found.then_some(at)
+    }
+
+    /// Half side of the square around the prediction the direction is estimated over: the box's
+    /// half side plus the search radius, px.
+    fn direction_reach(&self, radius: f32) -> f32 {
+        0.5 * self.box_size.0.max(self.box_size.1) + radius
     }
 
     /// The sensor pixel at the top-left corner of the region image centred at `center`.

@@ -128,55 +128,64 @@ impl PlaneFit {
 /// explains (1 when every pair agrees). Nothing allocates.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GradientFit {
-    nx: f64,
-    ny: f64,
-    sx: f64,
-    sy: f64,
-    sxx: f64,
-    syy: f64,
+    x: AxisSums,
+    y: AxisSums,
+}
+
+/// Count, sum and sum of squares of one axis's time differences, s.
+#[derive(Clone, Copy, Debug, Default)]
+struct AxisSums {
+    n: f64,
+    s: f64,
+    ss: f64,
+}
+
+impl AxisSums {
+    #[inline]
+    fn add(&mut self, dt_micros: i64) {
+        let d = dt_micros as f64 * 1e-6;
+        self.n += 1.0;
+        self.s += d;
+        self.ss += d * d;
+    }
 }
 
 impl GradientFit {
     /// Adds the time difference of a horizontal pair, µs (right minus left).
     #[inline]
     pub fn add_x(&mut self, dt_micros: i64) {
-        let d = dt_micros as f64 * 1e-6;
-        self.nx += 1.0;
-        self.sx += d;
-        self.sxx += d * d;
+        self.x.add(dt_micros);
     }
 
     /// Adds the time difference of a vertical pair, µs (lower minus upper).
     #[inline]
     pub fn add_y(&mut self, dt_micros: i64) {
-        let d = dt_micros as f64 * 1e-6;
-        self.ny += 1.0;
-        self.sy += d;
-        self.syy += d * d;
+        self.y.add(dt_micros);
     }
 
     /// Pairs added.
     #[must_use]
     pub fn count(&self) -> usize {
-        (self.nx + self.ny) as usize
+        (self.x.n + self.y.n) as usize
     }
 
     /// Solves the fit (`None` below [`MIN_FIT_EVENTS`] pairs along either axis, or without a
     /// gradient).
     #[must_use]
     pub fn solve(&self) -> Option<Direction> {
+        let (x, y) = (self.x, self.y);
         let min = MIN_FIT_EVENTS as f64;
-        if self.nx < min || self.ny < min {
+        if x.n < min || y.n < min {
             return None;
         }
-        let (a, b) = (self.sx / self.nx, self.sy / self.ny);
-        let total = self.sxx + self.syy;
+        let (a, b) = (x.s / x.n, y.s / y.n);
+        let total = x.ss + y.ss;
         let norm = a.hypot(b);
         if !(norm.is_finite() && norm > 1e-12 && total > 0.0) {
             return None;
         }
-        let explained = (self.nx * a * a + self.ny * b * b) / total;
-        let support = ((self.nx + self.ny) / MIN_CONFIDENT_EVENTS as f64).min(1.0);
+        let explained = (x.n * a * a + y.n * b * b) / total;
+        let support = ((x.n + y.n) / MIN_CONFIDENT_EVENTS as f64).min(1.0);
         Some(Direction {
             unit: ((a / norm) as f32, (b / norm) as f32),
             confidence: (explained.clamp(0.0, 1.0) * support) as f32,

@@ -201,10 +201,6 @@ impl RegionScan {
     /// How many events of `xs, ys` lie inside `region` (one vectorised pass, nothing stored).
     #[must_use]
     pub fn count_inside(xs: &[u16], ys: &[u16], region: PixelRegion) -> usize {
-        let (w, h) = (
-            region.x1.saturating_sub(region.x0),
-            region.y1.saturating_sub(region.y0),
-        );
         // Counted in 16-bit lanes per block (at most SCAN_BLOCK each, no overflow), which the
         // compiler vectorises; a sum in `usize` lanes it did not.
         xs.chunks(SCAN_BLOCK)
@@ -213,10 +209,7 @@ impl RegionScan {
                 let block: u16 = bx
                     .iter()
                     .zip(by)
-                    .map(|(&x, &y)| {
-                        u16::from(x.wrapping_sub(region.x0) < w)
-                            & u16::from(y.wrapping_sub(region.y0) < h)
-                    })
+                    .map(|(&x, &y)| u16::from(region.contains(x, y)))
                     .fold(0, u16::wrapping_add);
                 usize::from(block)
             })
@@ -252,12 +245,8 @@ fn compact(
     out: &mut [u16; SCAN_BLOCK],
 ) -> usize {
     debug_assert!(xs.len() <= SCAN_BLOCK && xs.len() == ys.len());
-    let (w, h) = (
-        region.x1.saturating_sub(region.x0),
-        region.y1.saturating_sub(region.y0),
-    );
     for ((m, &x), &y) in mask.iter_mut().zip(xs).zip(ys) {
-        *m = u8::from(x.wrapping_sub(region.x0) < w) & u8::from(y.wrapping_sub(region.y0) < h);
+        *m = u8::from(region.contains(x, y));
     }
     let mut n = 0;
     for (k, &m) in mask[..xs.len()].iter().enumerate() {
