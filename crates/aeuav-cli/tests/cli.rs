@@ -161,6 +161,19 @@ fn sim_then_track_writes_one_row_per_packet() {
     let out = cli(&["track", &raw, "--init", "auto", "--stream-chunk-us", "1000"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs a given initial box"));
+    let mcap = dir.path().join("streamed.mcap").display().to_string();
+    let out = cli(&[
+        "track",
+        &raw,
+        "--init-from",
+        &keyframes,
+        "--stream-chunk-us",
+        "1000",
+        "-o",
+        &mcap,
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("writes .csv or .json"));
 }
 
 #[test]

@@ -90,11 +90,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         _ => {}
     }
     latencies_ns.sort_unstable();
-    let percentile = |q: f64| {
-        latencies_ns
-            .get(((latencies_ns.len() as f64 - 1.0) * q).round() as usize)
-            .map_or(0.0, |&v| v as f64 / 1000.0)
-    };
+    let percentile = |q: f64| percentile_us(&latencies_ns, q);
     let busy = busy_ns as f64 * 1e-9;
     let tracking_packets = estimates
         .iter()
@@ -114,6 +110,13 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         eprintln!("{corrections}");
     }
     Ok(())
+}
+
+/// The `q` quantile of sorted nanoseconds, µs (0 when there is none).
+fn percentile_us(sorted_ns: &[u64], q: f64) -> f64 {
+    sorted_ns
+        .get(((sorted_ns.len() as f64 - 1.0) * q).round() as usize)
+        .map_or(0.0, |&v| v as f64 / 1000.0)
 }
 
 /// What the packetizer cuts: `--events-per-packet`, the streaming chunks, or `--hz` packets.
@@ -155,6 +158,15 @@ fn stream(
     init: BoundingBox,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<()> {
+    if let Some(path) = args.output.as_ref().filter(|p| {
+        p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    }) {
+        bail!(
+            "{}: --stream-chunk-us writes .csv or .json (the Foxglove MCAP is for packet runs)",
+            path.display()
+        );
+    }
     let stream_config = fsft_core::StreamConfig {
         packet_hz: args.hz,
         ..fsft_core::StreamConfig::default()
@@ -168,13 +180,12 @@ fn stream(
         .next_packet()
         .with_context(|| format!("reading {}", args.file.display()))?
     {
-        let before = estimates.len();
         let t0 = Instant::now();
         stream.push(&chunk, |e| estimates.push(e.estimate));
         let ns = t0.elapsed().as_nanos() as u64;
         calls_ns.push(ns);
         emitted_ns.resize(estimates.len(), ns);
-        if calls_ns.len().is_multiple_of(4096) && estimates.len() > before {
+        if calls_ns.len().is_multiple_of(4096) {
             bar.set_position(chunks.source().bytes_read());
         }
     }
@@ -191,11 +202,7 @@ fn stream(
     }
     let stats = stream.stats();
     calls_ns.sort_unstable();
-    let percentile = |q: f64| {
-        calls_ns
-            .get(((calls_ns.len() as f64 - 1.0) * q).round() as usize)
-            .map_or(0.0, |&v| v as f64 / 1000.0)
-    };
+    let percentile = |q: f64| percentile_us(&calls_ns, q);
     eprintln!(
         "{} push calls of {} µs, {} packets, {} estimates ({} corrections), {} events ({} dropped on overflow); push p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         calls_ns.len(),
