@@ -1,5 +1,7 @@
 //! Helpers for the benches: where the real recordings are, loaded once outside the timed part.
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 use std::path::PathBuf;
 
 /// A real recording's bytes, from `../shared/data/real` (or `AEUAV_REAL_DATA`), loaded once and

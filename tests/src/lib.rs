@@ -1,6 +1,8 @@
 //! Helpers shared by the end-to-end tests: where the real recordings are, and reading a whole
 //! file into memory (test inputs are a few MB).
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 use std::path::PathBuf;
 
 use aeuav_io::{OpenOptions, Trigger};

@@ -25,6 +25,8 @@
 //! # Ok::<(), aeuav_annotate::AnnotateError>(())
 //! ```
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 pub mod banded;
 pub mod bspline;
 pub mod error;

@@ -1,5 +1,7 @@
 //! `aeuav-cli`: event-camera UAV tracking tools (FSFT tracker, AE-UAV benchmark).
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 mod cli;
 mod commands;
 mod render;

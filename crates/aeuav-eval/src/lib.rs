@@ -17,6 +17,8 @@
 //! convention). An invalid prediction (non-finite, zero or negative size) is a failure under the
 //! default protocol.
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 pub mod io;
 pub mod metrics;
 pub mod plot;

@@ -36,6 +36,34 @@ use fsft_core::{EventBuffer, SensorGeometry};
 use crate::error::ErrorKind;
 use crate::source::{Bounds, Trigger, WordDecoder};
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+use avx2::{Blocks, LANES};
+
+/// Without AVX2 there is no block loop: the scalar loop decodes every common word.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug)]
+enum Blocks {}
+
+#[cfg(not(target_arch = "x86_64"))]
+const LANES: usize = 8;
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Blocks {
+    fn detect() -> Option<Self> {
+        None
+    }
+
+    fn run(self, _: &mut Hot, _: &[u8], _: &mut Scratch) -> usize {
+        match self {}
+    }
+
+    fn flush(self, _: &Scratch, _: usize, _: i64, _: &mut EventBuffer) -> (u16, u16) {
+        match self {}
+    }
+}
+
 /// Width of the EVT 3.0 time base, bits.
 pub const TIME_BITS: u32 = 24;
 /// A TIME_HIGH this many units below the previous one is a wrap of the 24-bit time base.
@@ -114,15 +142,17 @@ const SCRATCH_MASK: usize = SCRATCH_SLOTS - 1;
 const BLOCK_WORDS: usize = 2048;
 
 /// Decoded events of the fast path, before they are appended to the caller's columns: `packed`
-/// holds `x | polarity << 11 | y << 16`, `t` the time (two stores a word instead of four).
+/// holds `x | polarity << 11 | y << 16`, `t` the 24-bit time `high << 12 | low` (two 4-byte
+/// stores a word). The slots filled between two flushes share one time base (`offset +
+/// loops·2²⁴`): a wrap of the time base flushes first.
 #[derive(Clone, Debug)]
 struct Scratch {
     packed: Box<[u32; SCRATCH_SLOTS]>,
-    t: Box<[i64; SCRATCH_SLOTS]>,
+    t: Box<[u32; SCRATCH_SLOTS]>,
 }
 
 impl Default for Scratch {
-    // 48 KB built on the stack once per decoder, then moved to the heap.
+    // 32 KB built on the stack once per decoder, then moved to the heap.
     #[allow(clippy::large_stack_arrays)]
     fn default() -> Self {
         Self {
@@ -134,22 +164,28 @@ impl Default for Scratch {
 
 impl Scratch {
     #[inline]
-    fn put(&mut self, n: usize, x: u16, y: u16, t: i64, polarity: u8) {
+    fn put(&mut self, n: usize, x: u16, y: u16, t: u32, polarity: u8) {
         debug_assert!(n < SCRATCH_SLOTS, "flush rule broken");
         self.packed[n & SCRATCH_MASK] =
             u32::from(x) | u32::from(polarity) << 11 | u32::from(y) << 16;
         self.t[n & SCRATCH_MASK] = t;
     }
 
-    /// Appends the first `n` events to `events`, returning the largest x and y seen.
-    fn flush(&self, n: usize, events: &mut EventBuffer) -> (u16, u16) {
+    /// Appends the first `n` events to `events`, their times on `time_base`, returning the
+    /// largest x and y seen (compiled for AVX2 too, through [`Blocks::flush`]).
+    // Always inlined: the AVX2 copy exists only if this body is compiled inside that function.
+    #[allow(clippy::inline_always)]
+    #[inline(always)]
+    fn flush(&self, n: usize, time_base: i64, events: &mut EventBuffer) -> (u16, u16) {
         let packed = &self.packed[..n];
         events.x.extend(packed.iter().map(|&v| (v & 0x07FF) as u16));
         events.y.extend(packed.iter().map(|&v| (v >> 16) as u16));
         events
             .polarity
             .extend(packed.iter().map(|&v| ((v >> 11) & 1) as u8));
-        events.timestamp_micros.extend_from_slice(&self.t[..n]);
+        events
+            .timestamp_micros
+            .extend(self.t[..n].iter().map(|&t| time_base + i64::from(t)));
         let x_max = packed
             .iter()
             .map(|&v| (v & 0x07FF) as u16)
@@ -176,6 +212,8 @@ pub struct Evt3Decoder {
     offset_micros: i64,
     state: State,
     scratch: Scratch,
+    /// The eight-word block loop, when the CPU has AVX2.
+    blocks: Option<Blocks>,
 }
 
 fn corrupt(word: u16) -> ErrorKind {
@@ -197,6 +235,7 @@ impl Evt3Decoder {
             offset_micros,
             state: State::default(),
             scratch: Scratch::default(),
+            blocks: Blocks::detect(),
         }
     }
 
@@ -284,11 +323,17 @@ impl Evt3Decoder {
         triggers: &mut Vec<Trigger>,
     ) -> Result<(), ()> {
         let offset = self.offset_micros;
-        let mut hot = Hot::from_state(&self.state, offset);
+        let mut hot = Hot::from_state(&self.state);
+        let mut loops = self.state.loops;
         let (mut base_x, mut vector_polarity) = (self.state.base_x, self.state.vector_polarity);
         let (mut x_max, mut y_max) = (0u16, 0u16);
-        let mut flush = |scratch: &Scratch, n: &mut usize, events: &mut EventBuffer| {
-            let (x, y) = scratch.flush(*n, events);
+        let blocks = self.blocks;
+        let mut flush = |scratch: &Scratch, n: &mut usize, loops: i64, events: &mut EventBuffer| {
+            let time_base = offset + (loops << TIME_BITS);
+            let (x, y) = match blocks {
+                Some(blocks) => blocks.flush(scratch, *n, time_base, events),
+                None => scratch.flush(*n, time_base, events),
+            };
             (x_max, y_max) = (x_max.max(x), y_max.max(y));
             *n = 0;
         };
@@ -296,23 +341,42 @@ impl Evt3Decoder {
             let count = block.len() / 2;
             // Flush rule, part 1: room for an ADDR_X event from every word of the block.
             if hot.n + count > SCRATCH_SLOTS {
-                flush(&self.scratch, &mut hot.n, events);
+                flush(&self.scratch, &mut hot.n, loops, events);
             }
             let mut at = 0;
-            loop {
-                at += hot.run_common(&block[at * 2..], &mut self.scratch);
-                if at >= count {
-                    break;
+            while at < count {
+                // Common words: by blocks of eight where the CPU allows, then one by one through
+                // the eight the block loop left (or, without it, up to the first rare word). Both
+                // loops would stop at once on a rare word, so a rare word next (a run of vector
+                // words) skips them.
+                if RARE_TYPES >> (block[at * 2 + 1] >> 4) & 1 == 0 {
+                    let end = match self.blocks {
+                        Some(blocks) => {
+                            at += blocks.run(&mut hot, &block[at * 2..], &mut self.scratch);
+                            (at + LANES).min(count)
+                        }
+                        None => count,
+                    };
+                    at += hot.run_common(&block[at * 2..end * 2], &mut self.scratch);
+                    if at == end {
+                        continue;
+                    }
                 }
-                // A rare word: vectors, triggers or an undefined type.
+                // A rare word (vectors, triggers or an undefined type) or a wrapping TIME_HIGH.
                 let word = u16::from_le_bytes([block[at * 2], block[at * 2 + 1]]);
                 let (kind, payload) = (word >> 12, word & 0x0FFF);
                 // Flush rule, part 2: room for one vector plus an ADDR_X event from every word
                 // still to come in the block.
                 if hot.n + MAX_EVENTS_PER_WORD + (count - at) > SCRATCH_SLOTS {
-                    flush(&self.scratch, &mut hot.n, events);
+                    flush(&self.scratch, &mut hot.n, loops, events);
                 }
                 match kind {
+                    TIME_HIGH => {
+                        // The slots filled so far are on the old time base.
+                        flush(&self.scratch, &mut hot.n, loops, events);
+                        loops += 1;
+                        hot.time_high = payload;
+                    }
                     VECT_BASE_X => {
                         base_x = payload & 0x07FF;
                         vector_polarity = (payload >> 11) as u8;
@@ -338,7 +402,7 @@ impl Evt3Decoder {
                         base_x = base_x.wrapping_add(bits);
                     }
                     EXT_TRIGGER => triggers.push(Trigger {
-                        timestamp_micros: hot.time(),
+                        timestamp_micros: offset + (loops << TIME_BITS) + i64::from(hot.time()),
                         channel: ((payload >> 8) & 0xF) as u8,
                         value: (payload & 1) as u8,
                     }),
@@ -347,12 +411,12 @@ impl Evt3Decoder {
                 at += 1;
             }
         }
-        flush(&self.scratch, &mut hot.n, events);
+        flush(&self.scratch, &mut hot.n, loops, events);
         // Bounds, checked on the maxima of each flush rather than per word.
         if self.bounds.excludes(u32::from(x_max), u32::from(y_max)) {
             return Err(());
         }
-        self.state = hot.into_state(offset, base_x, vector_polarity);
+        self.state = hot.into_state(loops, base_x, vector_polarity);
         Ok(())
     }
 }
@@ -363,31 +427,27 @@ struct Hot {
     y: u16,
     time_high: u16,
     time_low: u16,
-    /// `offset + loops·2²⁴ + high·2¹²`: the time but for TIME_LOW.
-    time_base: i64,
     /// Scratch slots filled.
     n: usize,
 }
 
 impl Hot {
-    fn from_state(s: &State, offset: i64) -> Self {
-        let time_base = offset + (s.loops << TIME_BITS) + (i64::from(s.time_high) << 12);
+    fn from_state(s: &State) -> Self {
         Self {
             y: s.y,
             time_high: s.time_high,
             time_low: s.time_low,
-            time_base,
             n: 0,
         }
     }
 
+    /// The 24-bit time, `high << 12 | low`.
     #[inline]
-    fn time(&self) -> i64 {
-        self.time_base + i64::from(self.time_low)
+    fn time(&self) -> u32 {
+        u32::from(self.time_high) << 12 | u32::from(self.time_low)
     }
 
-    fn into_state(self, offset: i64, base_x: u16, vector_polarity: u8) -> State {
-        let loops = (self.time_base - offset - (i64::from(self.time_high) << 12)) >> TIME_BITS;
+    fn into_state(self, loops: i64, base_x: u16, vector_polarity: u8) -> State {
         State {
             y: self.y,
             base_x,
@@ -401,8 +461,9 @@ impl Hot {
     }
 
     /// Decodes common words (ADDR_Y, ADDR_X, TIME_LOW, TIME_HIGH, OTHERS, CONTINUED) until a
-    /// rare one or the end; returns how many words it consumed. No data-dependent branch: every
-    /// word writes a candidate event into slot `n`, and only an ADDR_X advances `n`.
+    /// rare one, a wrapping TIME_HIGH or the end; returns how many words it consumed. No
+    /// data-dependent branch but TIME_HIGH's: every word writes a candidate event into slot `n`,
+    /// and only an ADDR_X advances `n`.
     ///
     /// The caller guarantees `n + words.len() / 2 <= SCRATCH_SLOTS` (the flush rule).
     #[inline(never)]
@@ -411,9 +472,9 @@ impl Hot {
             mut y,
             mut time_high,
             mut time_low,
-            mut time_base,
             mut n,
         } = *self;
+        let mut high_bits = u32::from(time_high) << 12;
         let packed = &mut *scratch.packed;
         let times = &mut *scratch.t;
         let (pairs, _) = words.as_chunks::<2>();
@@ -431,10 +492,13 @@ impl Hot {
             let roles = WORD_ROLES[kind];
             if roles & ROLE_HIGH != 0 {
                 // TIME_HIGH is about one word in seven; its branch is cheaper than the selects.
-                let wrap = i64::from(payload + WRAP_THRESHOLD_HIGH_UNITS <= time_high);
-                time_base +=
-                    (wrap << TIME_BITS) + ((i64::from(payload) - i64::from(time_high)) << 12);
+                if payload + WRAP_THRESHOLD_HIGH_UNITS <= time_high {
+                    // A wrap: the caller moves the scratch to a new time base.
+                    consumed = i;
+                    break;
+                }
                 time_high = payload;
+                high_bits = u32::from(payload) << 12;
             }
             time_low = if roles & ROLE_LOW != 0 {
                 payload
@@ -448,14 +512,13 @@ impl Hot {
             };
             // The payload keeps x in bits [10:0] and the polarity in bit 11; y goes above it.
             packed[n & SCRATCH_MASK] = u32::from(payload) | u32::from(y) << 16;
-            times[n & SCRATCH_MASK] = time_base + i64::from(time_low);
+            times[n & SCRATCH_MASK] = high_bits | u32::from(time_low);
             n += usize::from(roles & ROLE_X != 0);
         }
         *self = Self {
             y,
             time_high,
             time_low,
-            time_base,
             n,
         };
         consumed
@@ -854,15 +917,27 @@ mod tests {
     /// Events, triggers and the first fault (offset, message) of one decode.
     type Decoded = (EventBuffer, Vec<Trigger>, Option<(usize, String)>);
 
-    /// Decodes `words` cut at `cuts` with the fast path and with the reference path.
-    fn decode_both(
+    /// How a test decodes: the fast path with the block loop (when the CPU has it), the fast
+    /// path one word at a time, or the reference.
+    #[derive(Clone, Copy)]
+    enum Path {
+        Blocks,
+        Scalar,
+        Reference,
+    }
+
+    /// Decodes `words` cut at `cuts` on each path: blocks, scalar, reference.
+    fn decode_all_paths(
         words: &[u16],
         cuts: &[usize],
         geometry: Option<SensorGeometry>,
-    ) -> [Decoded; 2] {
+    ) -> [Decoded; 3] {
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-        let run = |fast: bool| {
+        let run = |path: Path| {
             let mut decoder = Evt3Decoder::new(geometry, 0);
+            if matches!(path, Path::Scalar) {
+                decoder.blocks = None;
+            }
             let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
             let mut start = 0;
             let mut bounds: Vec<usize> = cuts.iter().map(|c| (c * 2).min(bytes.len())).collect();
@@ -870,10 +945,10 @@ mod tests {
             bounds.sort_unstable();
             for end in bounds {
                 let chunk = &bytes[start..end];
-                let result = if fast {
-                    decoder.decode(chunk, &mut events, &mut triggers)
-                } else {
+                let result = if matches!(path, Path::Reference) {
                     decoder.decode_checked(chunk, &mut events, &mut triggers)
+                } else {
+                    decoder.decode(chunk, &mut events, &mut triggers)
                 };
                 if let Err((at, kind)) = result {
                     return (events, triggers, Some((start + at, kind.to_string())));
@@ -882,7 +957,22 @@ mod tests {
             }
             (events, triggers, None)
         };
-        [run(true), run(false)]
+        [run(Path::Blocks), run(Path::Scalar), run(Path::Reference)]
+    }
+
+    /// A TIME_HIGH payload from a few values, so that repeats (most TIME_HIGH words of a camera
+    /// file), steps and wraps (a step back of at least 2¹¹) all occur.
+    fn time_high_word() -> impl Strategy<Value = u16> {
+        proptest::sample::select(vec![0u16, 1, 2, 0x7FF, 0x800, 0xFFE, 0xFFF])
+            .prop_map(|p| word(TIME_HIGH, p))
+    }
+
+    #[test]
+    fn the_block_loop_is_tested_here() {
+        assert!(
+            !cfg!(target_arch = "x86_64") || Blocks::detect().is_some(),
+            "this machine has no AVX2: the property tests compare the scalar path only"
+        );
     }
 
     proptest::proptest! {
@@ -910,10 +1000,44 @@ mod tests {
             bounded in proptest::prelude::any::<bool>(),
         ) {
             let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
-            let [fast, reference] = decode_both(&words, &cuts, geometry);
-            proptest::prop_assert_eq!(&fast.0, &reference.0);
-            proptest::prop_assert_eq!(&fast.1, &reference.1);
-            proptest::prop_assert_eq!(&fast.2, &reference.2);
+            let [blocks, scalar, reference] = decode_all_paths(&words, &cuts, geometry);
+            proptest::prop_assert_eq!(&blocks, &reference);
+            proptest::prop_assert_eq!(&scalar, &reference);
+        }
+
+        /// Streams like a camera's: mostly ADDR_Y, ADDR_X (alone or in bursts along a row),
+        /// TIME_LOW and monitoring words, TIME_HIGH repeated, stepping and wrapping, vectors and
+        /// triggers rare, an undefined word now and then. Whole blocks of eight common words
+        /// (some all ADDR_X) reach the block loop, and all three paths agree on events, triggers
+        /// and the first fault, wherever the stream is cut.
+        #[test]
+        fn block_loop_agrees_on_camera_like_streams(
+            words in proptest::collection::vec(
+                proptest::prop_oneof![
+                    300 => (0u16..0x1000).prop_map(|p| vec![word(ADDR_Y, p & 0x3FF)]),
+                    300 => (0u16..0x1000).prop_map(|p| vec![word(ADDR_X, p)]),
+                    20 => proptest::collection::vec((0u16..0x1000).prop_map(|p| word(ADDR_X, p)), 2..24),
+                    300 => (0u16..0x1000).prop_map(|p| vec![word(TIME_LOW, p)]),
+                    150 => time_high_word().prop_map(|w| vec![w]),
+                    60 => (0u16..0x1000).prop_map(|p| vec![word(OTHERS, p)]),
+                    30 => (0u16..0x1000).prop_map(|p| vec![word(CONTINUED_12, p)]),
+                    30 => (0u16..0x1000).prop_map(|p| vec![word(CONTINUED_4, p)]),
+                    10 => (0u16..0x1000).prop_map(|p| vec![word(IMU, p)]),
+                    5 => (0u16..0x1000).prop_map(|p| vec![word(VECT_BASE_X, p & 0x3FF)]),
+                    5 => (0u16..0x1000).prop_map(|p| vec![word(VECT_12, p)]),
+                    3 => (0u16..0x1000).prop_map(|p| vec![word(EXT_TRIGGER, p)]),
+                    1 => proptest::prelude::any::<u16>().prop_map(|w| vec![w]),
+                ]
+                ,
+                0..5000,
+            ).prop_map(|runs| runs.concat()),
+            cuts in proptest::collection::vec(0usize..8000, 0..4),
+            bounded in proptest::prelude::any::<bool>(),
+        ) {
+            let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
+            let [blocks, scalar, reference] = decode_all_paths(&words, &cuts, geometry);
+            proptest::prop_assert_eq!(&blocks, &reference);
+            proptest::prop_assert_eq!(&scalar, &reference);
         }
     }
 }

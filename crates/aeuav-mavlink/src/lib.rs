@@ -7,6 +7,8 @@
 //! [`MavlinkTracker`] puts a [`StreamingTracker`] behind those messages; `examples/autopilot.rs`
 //! flies it.
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 use fsft_core::{
     BoundingBox, ConfigError, ControlEstimate, EventPacket, SensorGeometry, StreamConfig,
     StreamingTracker, TrackStatus, TrackerConfig,

@@ -20,6 +20,8 @@
 //! | [`output`] | events, dense truth, keyframes, labels, sidecar, preview |
 //! | [`suite`] | the standard benchmark suite |
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 pub mod background;
 pub mod camera;
 pub mod dvs;

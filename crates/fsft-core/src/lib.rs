@@ -37,6 +37,8 @@
 //! assert!(packet.iter().all(|e| sensor.contains(e.x, e.y)));
 //! ```
 
+#![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 pub mod config;
 pub mod error;
 pub mod event;

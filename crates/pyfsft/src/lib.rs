@@ -10,6 +10,9 @@
 //!   (invalid configuration or box), both `pyfsft.PyfsftError`; wrong arrays are `ValueError`s.
 //! - Long work (reading files, tracking a whole recording) releases the GIL.
 
+#![forbid(unsafe_code)]
+// unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
+
 // pyo3 extracts `#[pyfunction]` arguments (numpy views, paths) by value.
 #![allow(clippy::needless_pass_by_value)]
 
