@@ -739,6 +739,63 @@ pub fn time_offset_for(first_micros: i64) -> i64 {
     first_micros.div_euclid(1 << TIME_BITS) << TIME_BITS
 }
 
+/// Events, triggers and the first fault (offset, message) of one decode.
+#[cfg(any(test, feature = "fuzzing"))]
+type Decoded = (EventBuffer, Vec<Trigger>, Option<(usize, String)>);
+
+/// Decodes the EVT 3.0 words `bytes`, cut at the byte offsets `cuts` (rounded down to a word),
+/// on each path: the fast path with the block loop (when the CPU has it), the fast path one word
+/// at a time, and the reference.
+#[cfg(any(test, feature = "fuzzing"))]
+fn decode_on_every_path(
+    bytes: &[u8],
+    cuts: &[usize],
+    geometry: Option<SensorGeometry>,
+) -> [Decoded; 3] {
+    #[derive(Clone, Copy)]
+    enum Path {
+        Blocks,
+        Scalar,
+        Reference,
+    }
+    let bytes = &bytes[..bytes.len() & !1];
+    let mut ends: Vec<usize> = cuts.iter().map(|&c| c.min(bytes.len()) & !1).collect();
+    ends.push(bytes.len());
+    ends.sort_unstable();
+    let run = |path: Path| {
+        let mut decoder = Evt3Decoder::new(geometry, 0);
+        if matches!(path, Path::Scalar) {
+            decoder.blocks = None;
+        }
+        let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
+        let mut start = 0;
+        for &end in &ends {
+            let chunk = &bytes[start..end];
+            let result = if matches!(path, Path::Reference) {
+                decoder.decode_checked(chunk, &mut events, &mut triggers)
+            } else {
+                decoder.decode(chunk, &mut events, &mut triggers)
+            };
+            if let Err((at, kind)) = result {
+                return (events, triggers, Some((start + at, kind.to_string())));
+            }
+            start = end;
+        }
+        (events, triggers, None)
+    };
+    [run(Path::Blocks), run(Path::Scalar), run(Path::Reference)]
+}
+
+/// For the differential fuzz target: panics unless the three decoding paths give the same events,
+/// triggers and first fault on `bytes` cut at `cuts`.
+#[cfg(feature = "fuzzing")]
+#[doc(hidden)]
+pub fn assert_every_path_agrees(bytes: &[u8], cuts: &[usize], geometry: Option<SensorGeometry>) {
+    let [blocks, scalar, reference] = decode_on_every_path(bytes, cuts, geometry);
+    assert_eq!(blocks, reference, "block loop and reference differ");
+    assert_eq!(scalar, reference, "scalar loop and reference differ");
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -914,50 +971,15 @@ mod tests {
         ));
     }
 
-    /// Events, triggers and the first fault (offset, message) of one decode.
-    type Decoded = (EventBuffer, Vec<Trigger>, Option<(usize, String)>);
-
-    /// How a test decodes: the fast path with the block loop (when the CPU has it), the fast
-    /// path one word at a time, or the reference.
-    #[derive(Clone, Copy)]
-    enum Path {
-        Blocks,
-        Scalar,
-        Reference,
-    }
-
-    /// Decodes `words` cut at `cuts` on each path: blocks, scalar, reference.
+    /// Decodes `words` cut at `cuts` (word indices) on each path: blocks, scalar, reference.
     fn decode_all_paths(
         words: &[u16],
         cuts: &[usize],
         geometry: Option<SensorGeometry>,
     ) -> [Decoded; 3] {
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-        let run = |path: Path| {
-            let mut decoder = Evt3Decoder::new(geometry, 0);
-            if matches!(path, Path::Scalar) {
-                decoder.blocks = None;
-            }
-            let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
-            let mut start = 0;
-            let mut bounds: Vec<usize> = cuts.iter().map(|c| (c * 2).min(bytes.len())).collect();
-            bounds.push(bytes.len());
-            bounds.sort_unstable();
-            for end in bounds {
-                let chunk = &bytes[start..end];
-                let result = if matches!(path, Path::Reference) {
-                    decoder.decode_checked(chunk, &mut events, &mut triggers)
-                } else {
-                    decoder.decode(chunk, &mut events, &mut triggers)
-                };
-                if let Err((at, kind)) = result {
-                    return (events, triggers, Some((start + at, kind.to_string())));
-                }
-                start = end;
-            }
-            (events, triggers, None)
-        };
-        [run(Path::Blocks), run(Path::Scalar), run(Path::Reference)]
+        let cuts: Vec<usize> = cuts.iter().map(|c| c * 2).collect();
+        decode_on_every_path(&bytes, &cuts, geometry)
     }
 
     /// A TIME_HIGH payload from a few values, so that repeats (most TIME_HIGH words of a camera
