@@ -971,15 +971,20 @@ mod tests {
         ));
     }
 
-    /// Decodes `words` cut at `cuts` (word indices) on each path: blocks, scalar, reference.
-    fn decode_all_paths(
+    /// The block loop, the scalar loop and the reference agree on `words` cut at `cuts` (word
+    /// indices), with the EVK4 geometry check when `bounded`.
+    fn paths_agree(
         words: &[u16],
         cuts: &[usize],
-        geometry: Option<SensorGeometry>,
-    ) -> [Decoded; 3] {
+        bounded: bool,
+    ) -> Result<(), proptest::test_runner::TestCaseError> {
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         let cuts: Vec<usize> = cuts.iter().map(|c| c * 2).collect();
-        decode_on_every_path(&bytes, &cuts, geometry)
+        let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
+        let [blocks, scalar, reference] = decode_on_every_path(&bytes, &cuts, geometry);
+        proptest::prop_assert_eq!(&blocks, &reference);
+        proptest::prop_assert_eq!(&scalar, &reference);
+        Ok(())
     }
 
     /// A TIME_HIGH payload from a few values, so that repeats (most TIME_HIGH words of a camera
@@ -1021,10 +1026,7 @@ mod tests {
             cuts in proptest::collection::vec(0usize..3000, 0..4),
             bounded in proptest::prelude::any::<bool>(),
         ) {
-            let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
-            let [blocks, scalar, reference] = decode_all_paths(&words, &cuts, geometry);
-            proptest::prop_assert_eq!(&blocks, &reference);
-            proptest::prop_assert_eq!(&scalar, &reference);
+            paths_agree(&words, &cuts, bounded)?;
         }
 
         /// Streams like a camera's: mostly ADDR_Y, ADDR_X (alone or in bursts along a row),
@@ -1049,17 +1051,13 @@ mod tests {
                     5 => (0u16..0x1000).prop_map(|p| vec![word(VECT_12, p)]),
                     3 => (0u16..0x1000).prop_map(|p| vec![word(EXT_TRIGGER, p)]),
                     1 => proptest::prelude::any::<u16>().prop_map(|w| vec![w]),
-                ]
-                ,
+                ],
                 0..5000,
             ).prop_map(|runs| runs.concat()),
             cuts in proptest::collection::vec(0usize..8000, 0..4),
             bounded in proptest::prelude::any::<bool>(),
         ) {
-            let geometry = bounded.then_some(SensorGeometry::EVK4_HD);
-            let [blocks, scalar, reference] = decode_all_paths(&words, &cuts, geometry);
-            proptest::prop_assert_eq!(&blocks, &reference);
-            proptest::prop_assert_eq!(&scalar, &reference);
+            paths_agree(&words, &cuts, bounded)?;
         }
     }
 }
