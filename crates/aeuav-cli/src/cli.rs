@@ -174,8 +174,9 @@ pub struct BenchArgs {
     /// `--ablation-hz`.
     #[arg(long)]
     pub ablations: bool,
-    /// Rate of the ablation table, Hz.
-    #[arg(long, default_value_t = 120.0)]
+    /// Rate of the ablation table, Hz. The paper's ablation table is at FSFT's best rate on
+    /// AE-UAV, 60 Hz (its full-system row is the 60 Hz result of the comparison table).
+    #[arg(long, default_value_t = 60.0)]
     pub ablation_hz: f64,
     /// Only these sequences (by name), for a quick run.
     #[arg(long, value_delimiter = ',')]

@@ -496,9 +496,11 @@ fn bench_writes_the_resolution_and_ablation_tables() {
     for needle in [
         "Temporal resolution",
         "| 60 Hz | 120 Hz |",
-        "Ablation at 120 Hz",
-        "FSFT w/o Kalman @ 120 Hz",
-        "Origin @ 120 Hz",
+        "Ablation at 60 Hz",
+        "FSFT w/o Kalman @ 60 Hz",
+        "Origin @ 60 Hz",
+        "Paired by sequence",
+        "| FSFT @ 60 Hz − FSFT w/o correction @ 60 Hz | 1 |",
         "night-lights-on",
     ] {
         assert!(stdout.contains(needle), "{needle} missing from\n{stdout}");
@@ -507,10 +509,24 @@ fn bench_writes_the_resolution_and_ablation_tables() {
         "tables.md",
         "resolution/success.png",
         "ablation/precision.svg",
-        "pred/full-60hz/scene.csv",
-        "pred/origin-120hz/scene.speed.json",
+        "pred/full-120hz/scene.csv",
+        "pred/origin-60hz/scene.speed.json",
     ] {
         assert!(report.join(file).is_file(), "{file}");
+    }
+    // Four comparisons with the full tracker, three steps of the paper's order.
+    let paired: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(report.join("ablation/paired.json")).unwrap(),
+    )
+    .unwrap();
+    let rows = paired.as_array().unwrap();
+    assert_eq!(rows.len(), 7);
+    assert_eq!(rows[6]["a"], "FSFT w/o correction @ 60 Hz");
+    assert_eq!(rows[6]["b"], "Origin @ 60 Hz");
+    for row in rows {
+        let (wins, losses, ties) = (&row["wins"], &row["losses"], &row["ties"]);
+        let n = wins.as_u64().unwrap() + losses.as_u64().unwrap() + ties.as_u64().unwrap();
+        assert_eq!(n, 1, "one sequence: {row}");
     }
 }
 

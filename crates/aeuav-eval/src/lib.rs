@@ -19,6 +19,7 @@
 
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
+pub mod compare;
 pub mod io;
 pub mod metrics;
 pub mod plot;
@@ -27,6 +28,7 @@ pub mod report;
 pub mod sequence;
 pub mod suite;
 
+pub use compare::{PairedComparison, compare};
 pub use fsft_core::BoundingBox;
 pub use io::{EvalError, SplineTruth, TrajectoryTruth, TruthTable};
 pub use metrics::{PRECISION_THRESHOLD_PX, Rect, SUCCESS_THRESHOLDS};
@@ -332,6 +334,55 @@ mod tests {
             (aware.curves.precision_curve[20] - 1.0).abs() < 1e-12
                 && aware.curves.precision_curve[19] < 0.1
         );
+    }
+
+    #[test]
+    fn paired_comparison_pairs_by_name_and_counts_wins() {
+        // Boxes `offset` px right of the truth.
+        let seq = |name: &str, offset: f64| {
+            let mut predictions = exact((1..=100).map(|k| k * 10_000));
+            for p in &mut predictions {
+                p.rect.cx += offset;
+            }
+            SequenceResult {
+                name: name.into(),
+                attributes: vec![],
+                scores: score(&Predictions::Timestamped(predictions), MATCH, Compat::Aeuav),
+                speed: Speed::default(),
+            }
+        };
+        let a = TrackerResult::new(
+            "A",
+            100.0,
+            vec![seq("s0", 0.0), seq("s1", 0.0), seq("s2", 0.0)],
+        );
+        // B is 8 px off on s0 and s2, matches A on s1, and has a sequence A lacks.
+        let b = TrackerResult::new(
+            "B",
+            100.0,
+            vec![
+                seq("s2", 8.0),
+                seq("s1", 0.0),
+                seq("s0", 8.0),
+                seq("s9", 0.0),
+            ],
+        );
+        let c = compare(&a, &b).expect("shared sequences");
+        assert_eq!((c.sequences, c.wins, c.losses, c.ties), (3, 2, 0, 1));
+        let lag =
+            a.sequences[0].scores.curves.success_auc - b.sequences[2].scores.curves.success_auc;
+        assert!(
+            lag > 1.0,
+            "an 8 px offset on a 20 px box costs score: {lag}"
+        );
+        assert!((c.mean_difference - 2.0 * lag / 3.0).abs() < 1e-9);
+        assert!(c.interval_95.0 >= 0.0 && c.interval_95.1 <= lag + 1e-9);
+        assert!((c.sign_test_p - 0.5).abs() < 1e-12, "2 wins of 2: p = 2/4");
+        let reverse = compare(&b, &a).expect("shared sequences");
+        assert!((reverse.mean_difference + c.mean_difference).abs() < 1e-12);
+        assert_eq!((reverse.wins, reverse.losses), (0, 2));
+        let alone = TrackerResult::new("D", 100.0, vec![seq("s7", 0.0)]);
+        assert!(compare(&a, &alone).is_none());
     }
 
     #[test]

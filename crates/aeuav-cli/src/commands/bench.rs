@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use aeuav_eval::compare::{PairedComparison, compare, paired_table};
 use aeuav_eval::report::{attribute_table, overall_table};
 use aeuav_eval::suite::{self, SuiteSequence};
 use aeuav_eval::{Report, TrackerResult};
@@ -216,6 +217,25 @@ fn run_sequence(
     Ok(summary)
 }
 
+/// The full tracker against each variant, then each step of the paper's ordering (full > w/o
+/// direction > w/o Kalman > w/o correction > Origin), paired by sequence.
+fn paired_ablation(at_ref: &[&(Config, TrackerResult)]) -> Vec<PairedComparison> {
+    const ORDER: [Variant; 5] = [
+        Variant::Full,
+        Variant::WithoutDirection,
+        Variant::WithoutKalman,
+        Variant::WithoutCorrection,
+        Variant::Origin,
+    ];
+    let result = |v: Variant| at_ref.iter().find(|(c, _)| c.variant == v).map(|(_, r)| r);
+    let against_full = ORDER[1..].iter().map(|&v| (Variant::Full, v));
+    let steps = ORDER[1..].windows(2).map(|w| (w[0], w[1]));
+    against_full
+        .chain(steps)
+        .filter_map(|(a, b)| compare(result(a)?, result(b)?))
+        .collect()
+}
+
 fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow::Result<()> {
     let protocol = super::eval::options(&args.scoring, args.ablation_hz)?;
     let full: Vec<&(Config, TrackerResult)> = results
@@ -289,6 +309,14 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
         md.push_str(&overall_table(
             &at_ref.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
         ));
+        let paired = paired_ablation(&at_ref);
+        let path = args.output.join("ablation").join("paired.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&paired)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        md.push_str(
+            "\n### Paired by sequence (SR-AUC, points)\n\nThe full tracker against each variant, then the paper's order pair by pair. A gap is resolved when its 95 % paired-bootstrap interval excludes zero; the sign test counts sequences, so a few large losses cannot outweigh many small wins as they can in a mean.\n\n",
+        );
+        md.push_str(&paired_table(&paired));
     }
     let _ = writeln!(
         md,
