@@ -140,7 +140,9 @@ pub struct EvalArgs {
     #[arg(long, value_name = "DIR")]
     pub gt: std::path::PathBuf,
     /// Results: `<seq>.csv` (our track output, or any CSV naming `t_us`) or `<seq>.txt`
-    /// (frame-indexed `x,y,w,h`); a directory of such directories holds several trackers.
+    /// (frame-indexed `x,y,w,h`); a directory of such directories holds several trackers. With
+    /// several, the first is also compared with each other one, paired by sequence
+    /// (`paired.json`: mean SR-AUC difference, 95 % bootstrap interval, wins, sign test).
     #[arg(long, value_name = "DIR")]
     pub pred: Vec<std::path::PathBuf>,
     /// The suite manifest (sequence list and attributes); default `<gt>/manifest.json` if present.

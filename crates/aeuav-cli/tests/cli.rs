@@ -433,6 +433,15 @@ fn eval_scores_our_track_and_a_frame_indexed_result() {
         md.contains("night-lights-on") && md.contains("| fsft |"),
         "{md}"
     );
+    // The first tracker against the other, paired by sequence.
+    let paired: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("paired.json")).unwrap())
+            .unwrap();
+    assert_eq!(paired[0]["a"], "fsft");
+    assert_eq!(paired[0]["b"], "static");
+    assert_eq!(paired[0]["sequences"], 1);
+    assert_eq!(paired[0]["wins"], 1);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| fsft − static | 1 |"));
 }
 
 #[test]

@@ -121,6 +121,19 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     };
     report.write(&args.output)?;
     print!("{}", aeuav_eval::report::overall_table(&report.trackers));
+    // With several trackers, the first against each other one, paired by sequence.
+    if let [first, others @ ..] = report.trackers.as_slice()
+        && !others.is_empty()
+    {
+        let paired: Vec<_> = others
+            .iter()
+            .filter_map(|other| aeuav_eval::compare(first, other))
+            .collect();
+        let path = args.output.join("paired.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&paired)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        print!("\n{}", aeuav_eval::compare::paired_table(&paired));
+    }
     eprintln!(
         "{} sequences at {hz} Hz, {} conventions → {}",
         sequences.len(),
