@@ -3,8 +3,9 @@
 //! A block of eight 16-bit words is decoded without a branch on its content:
 //!
 //! 1. The word types of the block are looked up in one shuffle; a block holding a word this loop
-//!    does not handle (vectors, triggers, undefined types) or a TIME_HIGH with a new value (about
-//!    one in 2,000 words of an EVK4 recording; a wrap is one of them) is left to the scalar loop.
+//!    does not handle (vectors, triggers, undefined types) or a TIME_HIGH with a new value (one
+//!    word in 1,780 of faery/evt3.raw, an EVK4 recording: 2,630 of its 673,000 TIME_HIGH words;
+//!    a wrap is one of them) is left to the scalar loop.
 //! 2. The row and TIME_LOW each word sees are "the last one set at or before this lane, else the
 //!    carry from the previous block": each lane that sets one gets the key `(lane + 1) << 12 |
 //!    value`, and a prefix maximum over the eight lanes (three shift-and-max steps) picks the
