@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, Seek, Write};
 
 use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::OpenOptions;
 use crate::error::{Error, ErrorKind, Location, Result};
@@ -60,19 +60,19 @@ int32 sec
 uint32 nanosec
 ";
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize)]
 struct Time {
     sec: i32,
     nanosec: u32,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize)]
 struct Header {
     stamp: Time,
     frame_id: String,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize)]
 struct EventPacketMsg {
     header: Header,
     height: u32,
@@ -248,7 +248,7 @@ impl<R: BufRead + Send> McapReader<R> {
                     .get(TIME_OFFSET_METADATA_KEY)
                     .and_then(|v| v.parse::<i64>().ok())
                     .unwrap_or(0);
-                reader.decoder = Some(match packet.encoding.as_str() {
+                reader.decoder = Some(match packet.encoding {
                     "evt3" => PayloadDecoder::Evt3(Evt3Decoder::new(Some(geometry), offset)),
                     "libcaer_cmp" => PayloadDecoder::LibcaerCmp(LibcaerCmpDecoder::new()),
                     other => {
@@ -260,7 +260,7 @@ impl<R: BufRead + Send> McapReader<R> {
                 reader
                     .info
                     .header
-                    .push(("encoding".into(), packet.encoding.clone()));
+                    .push(("encoding".into(), packet.encoding.to_owned()));
                 reader.info.event_topic.clone_from(&reader.topic);
             }
             None if reader.topic.is_none() => {
@@ -302,33 +302,159 @@ impl<R: BufRead + Send> McapReader<R> {
         }
     }
 
-    fn parse(&self, message: &mcap::Message<'_>) -> Result<EventPacketMsg> {
-        let data: &[u8] = &message.data;
-        let bad = |detail: String| {
+    fn parse<'m>(&self, message: &'m mcap::Message<'_>) -> Result<EventPacketView<'m>> {
+        let packet = EventPacketView::parse(&message.data).map_err(|(at, detail)| {
             Error::new(
                 ErrorKind::BadMessage { detail },
-                self.location(0),
+                self.location(at as u64),
                 self.events_total,
             )
-        };
-        if data.len() < 4 {
-            return Err(bad(format!(
-                "CDR message of {} bytes has no encapsulation header",
-                data.len()
-            )));
-        }
-        if data[0] != 0 || data[1] > 1 {
-            return Err(bad(format!(
-                "CDR representation 0x{:02x}{:02x} is not plain CDR (XCDR2 is not supported)",
-                data[0], data[1]
-            )));
-        }
-        let packet: EventPacketMsg =
-            cdr::deserialize(data).map_err(|e| bad(format!("CDR: {e}")))?;
+        })?;
         if packet.is_bigendian {
-            return Err(bad("big-endian event payloads are not supported".into()));
+            return Err(Error::new(
+                ErrorKind::BadMessage {
+                    detail: "big-endian event payloads are not supported".into(),
+                },
+                self.location(0),
+                self.events_total,
+            ));
         }
         Ok(packet)
+    }
+}
+
+/// The fields of a CDR-encoded `event_camera_msgs/msg/EventPacket` the reader uses, borrowed
+/// from the message: the event payload is not copied.
+///
+/// Parsed by hand, every length checked against the bytes left before anything is read or
+/// reserved: a corrupt length prefix is an error at its byte offset, never an allocation of
+/// what it claims (the `cdr` crate reserves a sequence's claimed length before checking it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct EventPacketView<'a> {
+    height: u32,
+    width: u32,
+    time_base: u64,
+    encoding: &'a str,
+    is_bigendian: bool,
+    events: &'a [u8],
+}
+
+/// A cursor over a plain-CDR body: primitives aligned to their size, relative to the body's
+/// start (after the 4-byte encapsulation header).
+struct CdrCursor<'a> {
+    body: &'a [u8],
+    pos: usize,
+    little_endian: bool,
+}
+
+impl<'a> CdrCursor<'a> {
+    /// The byte offset of the cursor in the whole message.
+    fn offset(&self) -> usize {
+        CDR_HEADER_BYTES + self.pos
+    }
+
+    fn take(
+        &mut self,
+        n: usize,
+        align: usize,
+        field: &str,
+    ) -> std::result::Result<&'a [u8], (usize, String)> {
+        let start = self.pos.next_multiple_of(align);
+        match start.checked_add(n).filter(|&end| end <= self.body.len()) {
+            Some(end) => {
+                self.pos = end;
+                Ok(&self.body[start..end])
+            }
+            None => Err((
+                CDR_HEADER_BYTES + start.min(self.body.len()),
+                format!(
+                    "CDR field {field} needs {n} bytes at body byte {start}, the message body has {}",
+                    self.body.len()
+                ),
+            )),
+        }
+    }
+
+    fn u32(&mut self, field: &str) -> std::result::Result<u32, (usize, String)> {
+        let b: [u8; 4] = self.take(4, 4, field)?.try_into().unwrap_or_default();
+        Ok(if self.little_endian {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        })
+    }
+
+    fn u64(&mut self, field: &str) -> std::result::Result<u64, (usize, String)> {
+        let b: [u8; 8] = self.take(8, 8, field)?.try_into().unwrap_or_default();
+        Ok(if self.little_endian {
+            u64::from_le_bytes(b)
+        } else {
+            u64::from_be_bytes(b)
+        })
+    }
+
+    /// A `sequence<uint8>`: a 32-bit length, then the bytes.
+    fn bytes(&mut self, field: &str) -> std::result::Result<&'a [u8], (usize, String)> {
+        let n = self.u32(field)?;
+        self.take(n as usize, 1, field)
+    }
+
+    /// A string: a 32-bit length counting a terminating NUL, then the bytes.
+    fn string(&mut self, field: &str) -> std::result::Result<&'a str, (usize, String)> {
+        let at = self.offset();
+        let raw = self.bytes(field)?;
+        let raw = raw.strip_suffix(&[0]).unwrap_or(raw);
+        std::str::from_utf8(raw).map_err(|_| (at, format!("CDR field {field} is not UTF-8")))
+    }
+}
+
+/// Bytes of the CDR encapsulation header (representation identifier and options).
+const CDR_HEADER_BYTES: usize = 4;
+
+impl<'a> EventPacketView<'a> {
+    /// Parses a message; the error carries the byte offset of the fault in the message.
+    fn parse(data: &'a [u8]) -> std::result::Result<Self, (usize, String)> {
+        if data.len() < CDR_HEADER_BYTES {
+            return Err((
+                0,
+                format!(
+                    "CDR message of {} bytes has no encapsulation header",
+                    data.len()
+                ),
+            ));
+        }
+        if data[0] != 0 || data[1] > 1 {
+            return Err((
+                0,
+                format!(
+                    "CDR representation 0x{:02x}{:02x} is not plain CDR (XCDR2 is not supported)",
+                    data[0], data[1]
+                ),
+            ));
+        }
+        let mut c = CdrCursor {
+            body: &data[CDR_HEADER_BYTES..],
+            pos: 0,
+            little_endian: data[1] == 1,
+        };
+        c.u32("header.stamp.sec")?;
+        c.u32("header.stamp.nanosec")?;
+        c.string("header.frame_id")?;
+        let height = c.u32("height")?;
+        let width = c.u32("width")?;
+        c.u64("seq")?;
+        let time_base = c.u64("time_base")?;
+        let encoding = c.string("encoding")?;
+        let is_bigendian = c.take(1, 1, "is_bigendian")?[0] != 0;
+        let events = c.bytes("events")?;
+        Ok(Self {
+            height,
+            width,
+            time_base,
+            encoding,
+            is_bigendian,
+            events,
+        })
     }
 }
 
@@ -365,15 +491,15 @@ impl<R: BufRead + Send> EventSource for McapReader<R> {
         let before = events.len();
         let result = match &mut self.decoder {
             Some(PayloadDecoder::Evt3(d)) if packet.encoding == "evt3" => {
-                d.decode(&packet.events, events, triggers)
+                d.decode(packet.events, events, triggers)
             }
             Some(PayloadDecoder::LibcaerCmp(d)) if packet.encoding == "libcaer_cmp" => {
-                d.decode_message(&packet.events, packet.time_base, geometry, events)
+                d.decode_message(packet.events, packet.time_base, geometry, events)
             }
             _ => Err((
                 0,
                 ErrorKind::UnsupportedEncoding {
-                    encoding: packet.encoding.clone(),
+                    encoding: packet.encoding.to_owned(),
                 },
             )),
         };
@@ -624,5 +750,71 @@ impl<W: Write + Seek> McapWriter<W> {
         self.flush_message()?;
         self.writer.finish()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(events: Vec<u8>, encoding: &str) -> EventPacketMsg {
+        EventPacketMsg {
+            header: Header {
+                stamp: Time {
+                    sec: 17,
+                    nanosec: 5,
+                },
+                frame_id: "cam".into(),
+            },
+            height: 720,
+            width: 1280,
+            seq: 3,
+            time_base: 0x0123_4567_89AB_CDEF,
+            encoding: encoding.into(),
+            is_bigendian: false,
+            events,
+        }
+    }
+
+    #[test]
+    fn parses_what_the_writer_encodes_in_both_byte_orders() {
+        let payload: Vec<u8> = (0..=255).collect();
+        let msg = message(payload.clone(), "evt3");
+        let le = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).unwrap();
+        let be = cdr::serialize::<_, _, cdr::CdrBe>(&msg, cdr::Infinite).unwrap();
+        for data in [&le, &be] {
+            let view = EventPacketView::parse(data).unwrap();
+            assert_eq!(
+                (view.width, view.height, view.time_base, view.encoding),
+                (1280, 720, 0x0123_4567_89AB_CDEF, "evt3")
+            );
+            assert!(!view.is_bigendian);
+            assert_eq!(view.events, &payload[..]);
+        }
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_at_an_offset_inside_the_message() {
+        let msg = message(vec![7; 40], "libcaer_cmp");
+        let data = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).unwrap();
+        for n in 0..data.len() {
+            let (at, detail) = EventPacketView::parse(&data[..n]).unwrap_err();
+            assert!(at <= n, "offset {at} past the {n} bytes: {detail}");
+        }
+    }
+
+    #[test]
+    fn a_huge_claimed_length_is_refused_without_reserving_it() {
+        let msg = message(vec![1, 2, 3, 4], "evt3");
+        let mut data = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).unwrap();
+        // The events length prefix sits 4 + 4 bytes before the end: claim 2.4 GB.
+        let at = data.len() - 8;
+        data[at..at + 4].copy_from_slice(&2_400_000_000u32.to_le_bytes());
+        let (offset, detail) = EventPacketView::parse(&data).unwrap_err();
+        assert!(
+            detail.contains("events") && detail.contains("2400000000"),
+            "{detail}"
+        );
+        assert_eq!(offset, data.len() - 4);
     }
 }
