@@ -271,10 +271,31 @@ impl<R: BufRead + Send> McapReader<R> {
         Ok(reader)
     }
 
+    /// The next message of the `mcap` crate's reader. A panic inside that crate on corrupt input
+    /// (it has one: a record longer than its chunk underflows a count where overflow checks are
+    /// on) becomes an error here; the caller never reads this file again after an error.
+    fn next_raw(&mut self) -> Result<Option<mcap::Message<'static>>> {
+        let messages = &mut self.messages;
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| messages.next())) {
+            Ok(None) => Ok(None),
+            Ok(Some(Ok(message))) => Ok(Some(message)),
+            Ok(Some(Err(e))) => Err(Error::new(
+                ErrorKind::Mcap(e),
+                self.location(0),
+                self.events_total,
+            )),
+            Err(_) => Err(Error::new(
+                ErrorKind::BadMessage {
+                    detail: "the mcap library failed on a corrupt record or chunk".into(),
+                },
+                self.location(0),
+                self.events_total,
+            )),
+        }
+    }
+
     fn next_event_message(&mut self) -> Result<Option<mcap::Message<'static>>> {
-        while let Some(message) = self.messages.next() {
-            let message = message
-                .map_err(|e| Error::new(ErrorKind::Mcap(e), self.location(0), self.events_total))?;
+        while let Some(message) = self.next_raw()? {
             let schema = message
                 .channel
                 .schema
@@ -801,6 +822,48 @@ mod tests {
             let (at, detail) = EventPacketView::parse(&data[..n]).unwrap_err();
             assert!(at <= n, "offset {at} past the {n} bytes: {detail}");
         }
+    }
+
+    /// A fuzzed file (271 bytes) whose uncompressed chunk holds a record longer than the chunk:
+    /// `mcap` 0.26.0 underflows its remaining-bytes count there (a panic where overflow checks
+    /// are on, as in tests).
+    const RECORD_LONGER_THAN_ITS_CHUNK: &str = concat!(
+        "894d434150300d0a01420000000000000004000000726f733236000000636f6e7665727465642066726f6d20",
+        "726f73626167207332716c69746533206279206120707974686f6e206d636170207772697465720653770800",
+        "00000000b5889de9f9c27a17c14fb51bfac27a17ffffffffffff000000000000000000005b00000000000000",
+        "0000000000000000000000000000000000000000000000000000000000000000000000000000000000000000",
+        "0000000000000000000000000000000000000000000000000000000000000000000000000000000000000000",
+        "000000000000000000000000000000000000000069aae4d76de1524925db777d57108b27b0ccf35dc0489cc1",
+        "d20df0037f2ed3",
+    );
+
+    #[test]
+    fn a_panic_of_the_mcap_crate_on_corrupt_input_is_an_error() {
+        let bytes: Vec<u8> = (0..RECORD_LONGER_THAN_ITS_CHUNK.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&RECORD_LONGER_THAN_ITS_CHUNK[i..i + 2], 16).unwrap())
+            .collect();
+        let options = crate::OpenOptions {
+            format: Some(crate::Format::Mcap),
+            ..crate::OpenOptions::default()
+        };
+        let opened = crate::open_reader(
+            std::io::Cursor::new(bytes),
+            std::path::Path::new("fuzzed.mcap"),
+            &options,
+        );
+        // Where overflow checks are off the crate wraps and reports the record as too large;
+        // where they are on (tests) it panics, and the reader turns that into this error.
+        let Err(error) = opened else {
+            panic!("a corrupt file opened");
+        };
+        assert!(
+            matches!(
+                error.kind,
+                ErrorKind::Mcap(_) | ErrorKind::BadMessage { .. }
+            ),
+            "{error:#}"
+        );
     }
 
     #[test]
