@@ -396,22 +396,24 @@ impl<'a> CdrCursor<'a> {
         }
     }
 
+    /// `N` bytes aligned to `N`, in little-endian order whatever the stream's.
+    fn le_bytes<const N: usize>(
+        &mut self,
+        field: &str,
+    ) -> std::result::Result<[u8; N], (usize, String)> {
+        let mut b: [u8; N] = self.take(N, N, field)?.try_into().unwrap_or([0; N]);
+        if !self.little_endian {
+            b.reverse();
+        }
+        Ok(b)
+    }
+
     fn u32(&mut self, field: &str) -> std::result::Result<u32, (usize, String)> {
-        let b: [u8; 4] = self.take(4, 4, field)?.try_into().unwrap_or_default();
-        Ok(if self.little_endian {
-            u32::from_le_bytes(b)
-        } else {
-            u32::from_be_bytes(b)
-        })
+        Ok(u32::from_le_bytes(self.le_bytes(field)?))
     }
 
     fn u64(&mut self, field: &str) -> std::result::Result<u64, (usize, String)> {
-        let b: [u8; 8] = self.take(8, 8, field)?.try_into().unwrap_or_default();
-        Ok(if self.little_endian {
-            u64::from_le_bytes(b)
-        } else {
-            u64::from_be_bytes(b)
-        })
+        Ok(u64::from_le_bytes(self.le_bytes(field)?))
     }
 
     /// A `sequence<uint8>`: a 32-bit length, then the bytes.
