@@ -271,6 +271,11 @@ impl<R: BufRead + Send> McapReader<R> {
         Ok(reader)
     }
 
+    /// An error of this reader at `payload_byte` of the current message.
+    fn error_at(&self, kind: ErrorKind, payload_byte: u64) -> Error {
+        Error::new(kind, self.location(payload_byte), self.events_total)
+    }
+
     /// The next message of the `mcap` crate's reader. A panic inside that crate on corrupt input
     /// (it has one: a record longer than its chunk underflows a count where overflow checks are
     /// on) becomes an error here; the caller never reads this file again after an error.
@@ -279,17 +284,12 @@ impl<R: BufRead + Send> McapReader<R> {
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| messages.next())) {
             Ok(None) => Ok(None),
             Ok(Some(Ok(message))) => Ok(Some(message)),
-            Ok(Some(Err(e))) => Err(Error::new(
-                ErrorKind::Mcap(e),
-                self.location(0),
-                self.events_total,
-            )),
-            Err(_) => Err(Error::new(
+            Ok(Some(Err(e))) => Err(self.error_at(ErrorKind::Mcap(e), 0)),
+            Err(_) => Err(self.error_at(
                 ErrorKind::BadMessage {
                     detail: "the mcap library failed on a corrupt record or chunk".into(),
                 },
-                self.location(0),
-                self.events_total,
+                0,
             )),
         }
     }
@@ -324,23 +324,8 @@ impl<R: BufRead + Send> McapReader<R> {
     }
 
     fn parse<'m>(&self, message: &'m mcap::Message<'_>) -> Result<EventPacketView<'m>> {
-        let packet = EventPacketView::parse(&message.data).map_err(|(at, detail)| {
-            Error::new(
-                ErrorKind::BadMessage { detail },
-                self.location(at as u64),
-                self.events_total,
-            )
-        })?;
-        if packet.is_bigendian {
-            return Err(Error::new(
-                ErrorKind::BadMessage {
-                    detail: "big-endian event payloads are not supported".into(),
-                },
-                self.location(0),
-                self.events_total,
-            ));
-        }
-        Ok(packet)
+        EventPacketView::parse(&message.data)
+            .map_err(|(at, detail)| self.error_at(ErrorKind::BadMessage { detail }, at as u64))
     }
 }
 
@@ -356,7 +341,6 @@ struct EventPacketView<'a> {
     width: u32,
     time_base: u64,
     encoding: &'a str,
-    is_bigendian: bool,
     events: &'a [u8],
 }
 
@@ -468,14 +452,16 @@ impl<'a> EventPacketView<'a> {
         c.u64("seq")?;
         let time_base = c.u64("time_base")?;
         let encoding = c.string("encoding")?;
-        let is_bigendian = c.take(1, 1, "is_bigendian")?[0] != 0;
+        let at = c.offset();
+        if c.take(1, 1, "is_bigendian")?[0] != 0 {
+            return Err((at, "big-endian event payloads are not supported".into()));
+        }
         let events = c.bytes("events")?;
         Ok(Self {
             height,
             width,
             time_base,
             encoding,
-            is_bigendian,
             events,
         })
     }
@@ -529,11 +515,7 @@ impl<R: BufRead + Send> EventSource for McapReader<R> {
         self.events_total += (events.len() - before) as u64;
         if let Err((at, kind)) = result {
             self.finished = true;
-            return Err(Error::new(
-                kind,
-                self.location(at as u64),
-                self.events_total,
-            ));
+            return Err(self.error_at(kind, at as u64));
         }
         self.message_index += 1;
         Ok(true)
@@ -811,9 +793,19 @@ mod tests {
                 (view.width, view.height, view.time_base, view.encoding),
                 (1280, 720, 0x0123_4567_89AB_CDEF, "evt3")
             );
-            assert!(!view.is_bigendian);
             assert_eq!(view.events, &payload[..]);
         }
+    }
+
+    #[test]
+    fn a_big_endian_payload_is_refused_at_its_flag() {
+        let mut msg = message(vec![1, 2], "evt3");
+        msg.is_bigendian = true;
+        let data = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).unwrap();
+        let (at, detail) = EventPacketView::parse(&data).unwrap_err();
+        assert!(detail.contains("big-endian"), "{detail}");
+        // The offset is the flag byte itself.
+        assert_eq!(data[at], 1, "offset {at} is the flag");
     }
 
     #[test]
