@@ -330,6 +330,10 @@ pub struct SceneArgs {
     /// Render step, microseconds (1 to 1000).
     #[arg(long, default_value_t = 1000)]
     pub step_us: i64,
+    /// Passes of distractors near the target: another drone, a bird by day, a distant strobe
+    /// at night (0 to 64).
+    #[arg(long, default_value_t = 0)]
+    pub distractors: u32,
     /// The event file: `.raw` (EVT 3.0) or `.mcap`. Truth (`.gt.csv`), keyframes
     /// (`.keyframes.csv`) and the sidecar (`.json`) are written beside it.
     #[arg(short, long)]
@@ -360,6 +364,9 @@ pub struct SuiteArgs {
     /// Also write per-event labels for each sequence.
     #[arg(long)]
     pub labels: bool,
+    /// Passes of distractors near the target in every sequence (0 to 64).
+    #[arg(long, default_value_t = 0)]
+    pub distractors: u32,
 }
 
 /// How to read an input file.

@@ -333,6 +333,51 @@ fn annotate_names_the_bad_keyframe() {
     assert!(run(&good, &["--knots", "often"]).contains("--knots"));
 }
 
+#[test]
+fn sim_lists_its_distractors_in_the_sidecar_and_refuses_too_many() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("crowded.raw").display().to_string();
+    let run = |n: &str| {
+        cli(&[
+            "sim",
+            "--light",
+            "night-on",
+            "--duration",
+            "1.5",
+            "--seed",
+            "8",
+            "--distractors",
+            n,
+            "-o",
+            &raw,
+        ])
+    };
+    let ok = run("2");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("crowded.json")).unwrap())
+            .unwrap();
+    let passes = sidecar["distractors"].as_array().unwrap();
+    assert_eq!(passes.len(), 2);
+    assert_eq!(sidecar["tags"]["distractors"], true);
+    for pass in passes {
+        let kind = pass["kind"].as_str().unwrap();
+        assert!(matches!(kind, "drone" | "strobe"), "night kinds: {kind}");
+        assert!(pass["miss_px"].as_f64().unwrap() > 0.0);
+    }
+    let refused = run("65");
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("distractors") && stderr.contains("65"),
+        "{stderr}"
+    );
+}
+
 /// A one-scene suite (`sim` output plus a manifest built from its sidecar) in `dir`.
 fn mini_suite(dir: &std::path::Path, name: &str, duration: &str) {
     let raw = dir.join(format!("{name}.raw")).display().to_string();

@@ -14,6 +14,7 @@
 //! | [`camera`] | pinhole projection |
 //! | [`motion`] | target range and direction, camera rotation |
 //! | [`target`] | the silhouette, its coverage of a pixel, its exact box |
+//! | [`distractor`] | other drones, birds and strobes passing near the target |
 //! | [`background`] | log-intensity panoramas |
 //! | [`dvs`] | the event pixel |
 //! | [`render`] | one scene, step by step |
@@ -24,6 +25,7 @@
 
 pub mod background;
 pub mod camera;
+pub mod distractor;
 pub mod dvs;
 pub mod error;
 pub mod motion;

@@ -10,6 +10,7 @@ use fsft_core::{BoundingBox, EventBuffer};
 use serde::Serialize;
 
 use crate::camera::Camera;
+use crate::distractor::{Distractor, Pass};
 use crate::error::SimError;
 use crate::render::{SceneConfig, SceneRenderer, StepTruth, noisy_keyframes};
 use crate::scenario::{Background, Scenario, SizeClass, Trajectory};
@@ -58,7 +59,7 @@ impl SceneOutputs {
 }
 
 /// The challenge tags of the AE-UAV evaluation, as this scene has them.
-#[allow(clippy::struct_excessive_bools)] // four independent tags, named as the paper names them
+#[allow(clippy::struct_excessive_bools)] // independent tags, the first four named as the paper names them
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct ChallengeTags {
     /// The mean box side `sqrt(w·h)` is under 32 px.
@@ -69,6 +70,8 @@ pub struct ChallengeTags {
     pub direction_change: bool,
     /// A textured background fills the view (urban).
     pub complex_background: bool,
+    /// Other objects pass near the target (drones, birds, strobes; not one of the paper's tags).
+    pub distractors: bool,
 }
 
 /// What one scene holds: the sidecar's content.
@@ -100,6 +103,8 @@ pub struct SceneSummary {
     pub area_ratio: f64,
     /// Challenge tags.
     pub tags: ChallengeTags,
+    /// The distractors' passes near the target.
+    pub distractors: Vec<Pass>,
     /// File names, relative to the sidecar.
     pub files: Vec<String>,
 }
@@ -168,7 +173,12 @@ impl Tally {
         self.last = b;
     }
 
-    fn summary(&self, config: &SceneConfig, outputs: &SceneOutputs) -> SceneSummary {
+    fn summary(
+        &self,
+        config: &SceneConfig,
+        outputs: &SceneOutputs,
+        distractors: &[Distractor],
+    ) -> SceneSummary {
         let side = |b: &BoundingBox| (f64::from(b.w) * f64::from(b.h)).sqrt();
         let class = |b: &BoundingBox| SizeClass::of_box(f64::from(b.w), f64::from(b.h));
         let mean_side = if self.steps > 0 {
@@ -200,7 +210,9 @@ impl Tally {
                 scale_variation: area_lo > 0.0 && area_hi / area_lo >= 2.0,
                 direction_change: scenario.trajectory != Trajectory::Straight,
                 complex_background: scenario.background == Background::Urban,
+                distractors: !distractors.is_empty(),
             },
+            distractors: distractors.iter().map(|d| d.pass).collect(),
             files: [
                 Some(&outputs.events),
                 Some(&outputs.truth),
@@ -278,7 +290,7 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     if let Some(path) = &outputs.preview {
         preview::write_preview(path, sensor, &preview_events, &renderer.truth_at(mid).bbox)?;
     }
-    let summary = tally.summary(&config, outputs);
+    let summary = tally.summary(&config, outputs, renderer.distractors());
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
     let mut sidecar = create(&outputs.sidecar)?;
     sidecar

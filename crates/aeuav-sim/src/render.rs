@@ -6,12 +6,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::background::{LOG_EPS, Texture};
 use crate::camera::Camera;
+use crate::distractor::{Distractor, Drawn, TargetAt, plan_passes};
 use crate::dvs::{Dvs, DvsConfig};
 use crate::error::SimError;
 use crate::motion::MotionPlan;
 use crate::rng::{Distributions, stream};
 use crate::scenario::{Background, Illumination, Scenario};
-use crate::target::{Silhouette, side_at_1m_px};
+use crate::target::{Coverage, Silhouette, side_at_1m_px};
 
 /// How to render a scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,7 +30,14 @@ pub struct SceneConfig {
     pub camera: Camera,
     /// The sensor model; `None` takes [`default_dvs`] for the illumination.
     pub dvs: Option<DvsConfig>,
+    /// Passes of distractors near the target (another drone, a bird, a distant strobe; see
+    /// [`crate::distractor`]). Default 0, at most [`MAX_DISTRACTORS`].
+    #[serde(default)]
+    pub distractors: u32,
 }
+
+/// The most distractor passes a scene may have.
+pub const MAX_DISTRACTORS: u32 = 64;
 
 impl SceneConfig {
     /// A scene of `scenario` with the defaults.
@@ -42,6 +50,7 @@ impl SceneConfig {
             step_micros: 1000,
             camera: Camera::evk4_12mm(),
             dvs: None,
+            distractors: 0,
         }
     }
 
@@ -62,6 +71,13 @@ impl SceneConfig {
                 name: "step_micros",
                 value: self.step_micros.to_string(),
                 expected: "1 to 1000 µs",
+            });
+        }
+        if self.distractors > MAX_DISTRACTORS {
+            return Err(SimError::BadValue {
+                name: "distractors",
+                value: self.distractors.to_string(),
+                expected: "0 to 64 passes",
             });
         }
         Ok(())
@@ -155,11 +171,60 @@ pub struct SceneRenderer {
     frame: Vec<f32>,
     look: TargetLook,
     rotor_phase: [f64; 4],
+    distractors: Vec<Distractor>,
     step_events: Vec<Event>,
     step: i64,
     steps: i64,
     width: usize,
     height: usize,
+}
+
+/// The frame being drawn, in log intensity, and how the scene's objects look in it.
+struct Canvas<'a> {
+    frame: &'a mut [f32],
+    width: usize,
+    height: usize,
+    look: &'a TargetLook,
+}
+
+impl Canvas<'_> {
+    /// Composites an object over the pixels of `bounds` (`x0, y0, x1, y1`, sensor px, clipped to
+    /// the sensor): its body by its opacity (absolute, or relative to the background at night)
+    /// and its light times `light_gain`.
+    fn paint(
+        &mut self,
+        bounds: (f64, f64, f64, f64),
+        light_gain: f64,
+        coverage: impl Fn((f64, f64)) -> Coverage,
+    ) {
+        let clip = |v: f64, limit: usize| (v.max(0.0) as usize).min(limit);
+        let (x0, y0) = (
+            clip(bounds.0.floor(), self.width),
+            clip(bounds.1.floor(), self.height),
+        );
+        let (x1, y1) = (
+            clip(bounds.2.ceil(), self.width),
+            clip(bounds.3.ceil(), self.height),
+        );
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let c = coverage((x as f64 + 0.5, y as f64 + 0.5));
+                if c.opacity <= 0.0 && c.light <= 0.0 {
+                    continue;
+                }
+                let idx = y * self.width + x;
+                let background = f64::from(self.frame[idx].exp() - LOG_EPS).max(0.0);
+                let body = if self.look.relative_to_background {
+                    self.look.body * background
+                } else {
+                    self.look.body
+                };
+                let value =
+                    background * (1.0 - c.opacity) + body * c.opacity + light_gain * c.light;
+                self.frame[idx] = (value as f32 + LOG_EPS).ln();
+            }
+        }
+    }
 }
 
 impl SceneRenderer {
@@ -211,6 +276,7 @@ impl SceneRenderer {
             frame: vec![0.0; width * height],
             look,
             rotor_phase,
+            distractors: Vec::new(),
             step_events: Vec::new(),
             step: 0,
             steps,
@@ -220,6 +286,29 @@ impl SceneRenderer {
         };
         let (_, _, w, h) = renderer.silhouette_at(0).bounding_box();
         renderer.plan.calibrate((w * h).sqrt());
+        renderer.distractors = plan_passes(
+            renderer.config.distractors,
+            renderer.config.scenario.illumination,
+            renderer.config.duration_s,
+            &camera,
+            renderer.config.seed,
+            |t| {
+                let state = renderer.plan.state(t);
+                let (x, y, z) = state.target_m;
+                let silhouette = renderer.silhouette_at((t * 1e6).round() as i64);
+                let (cx, cy, w, h) = silhouette.bounding_box();
+                // The direction of the box's centre (the silhouette's centre is not quite it).
+                let f = camera.focal_px;
+                TargetAt {
+                    direction_rad: (
+                        x / z + (cx - silhouette.center_px.0) / f,
+                        y / z + (cy - silhouette.center_px.1) / f,
+                    ),
+                    range_m: z,
+                    side_px: (w * h).sqrt(),
+                }
+            },
+        );
         renderer.draw(0);
         renderer.dvs.adapt(&renderer.frame);
         Ok(renderer)
@@ -229,6 +318,12 @@ impl SceneRenderer {
     #[must_use]
     pub fn config(&self) -> &SceneConfig {
         &self.config
+    }
+
+    /// The distractors' passes, in time order.
+    #[must_use]
+    pub fn distractors(&self) -> &[Distractor] {
+        &self.distractors
     }
 
     /// The motion plan.
@@ -275,7 +370,8 @@ impl SceneRenderer {
         }
     }
 
-    /// Draws the frame of time `timestamp_micros` into `self.frame`.
+    /// Draws the frame of time `timestamp_micros` into `self.frame`: the background, then the
+    /// distractors farther than the target, the target, and the nearer distractors.
     fn draw(&mut self, timestamp_micros: i64) {
         let t = timestamp_micros as f64 * 1e-6;
         let state = self.plan.state(t);
@@ -285,30 +381,44 @@ impl SceneRenderer {
             &mut self.frame,
         );
         let silhouette = self.silhouette_at(timestamp_micros);
+        let look = &self.look;
+        let mut canvas = Canvas {
+            frame: &mut self.frame,
+            width: self.width,
+            height: self.height,
+            look,
+        };
+        let camera = &self.config.camera;
+        let target_range = state.target_m.2;
+        let distractor = |canvas: &mut Canvas<'_>, d: &Distractor| {
+            let drawn = d.at(t, camera, state.yaw_pitch_rad);
+            // A distant strobe's light is absolute; a drone's LEDs are the target's.
+            let gain = if matches!(drawn, Drawn::Light { .. }) {
+                1.0
+            } else {
+                look.led_peak
+            };
+            canvas.paint(drawn.bounds(), gain, |p| drawn.coverage(p, look.lights));
+        };
+        for d in self
+            .distractors
+            .iter()
+            .filter(|d| d.pass.range_m >= target_range)
+        {
+            distractor(&mut canvas, d);
+        }
         let (cx, cy, w, h) = silhouette.bounding_box();
-        let glow = if self.look.lights { 3.0 } else { 1.0 };
-        let x0 = (cx - w / 2.0 - glow).floor().max(0.0) as usize;
-        let y0 = (cy - h / 2.0 - glow).floor().max(0.0) as usize;
-        let x1 = ((cx + w / 2.0 + glow).ceil().max(0.0) as usize).min(self.width);
-        let y1 = ((cy + h / 2.0 + glow).ceil().max(0.0) as usize).min(self.height);
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let c = silhouette.coverage((x as f64 + 0.5, y as f64 + 0.5), self.look.lights);
-                if c.opacity <= 0.0 && c.light <= 0.0 {
-                    continue;
-                }
-                let idx = y * self.width + x;
-                let background = f64::from(self.frame[idx].exp() - LOG_EPS).max(0.0);
-                let body = if self.look.relative_to_background {
-                    self.look.body * background
-                } else {
-                    self.look.body
-                };
-                let value = background * (1.0 - c.opacity)
-                    + body * c.opacity
-                    + self.look.led_peak * c.light;
-                self.frame[idx] = (value as f32 + LOG_EPS).ln();
-            }
+        let glow = if look.lights { 3.0 } else { 1.0 };
+        let (hw, hh) = (w / 2.0 + glow, h / 2.0 + glow);
+        canvas.paint((cx - hw, cy - hh, cx + hw, cy + hh), look.led_peak, |p| {
+            silhouette.coverage(p, look.lights)
+        });
+        for d in self
+            .distractors
+            .iter()
+            .filter(|d| d.pass.range_m < target_range)
+        {
+            distractor(&mut canvas, d);
         }
     }
 

@@ -39,6 +39,8 @@ pub struct Manifest {
     pub seed: u64,
     /// Sequence length, seconds.
     pub duration_s: f64,
+    /// Distractor passes per sequence.
+    pub distractors: u32,
     /// The sequences.
     pub sequences: Vec<SuiteEntry>,
 }
@@ -82,17 +84,33 @@ pub fn name(index: usize, scenario: &Scenario) -> String {
     )
 }
 
-/// Writes the suite into `dir` (created), `extension` `raw` or `mcap`, and its manifest.
+/// How to write a suite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteOptions {
+    /// Sequence length, seconds.
+    pub duration_s: f64,
+    /// Suite seed (sequence `i` renders with seed `1000·seed + i`).
+    pub seed: u64,
+    /// Event file extension: `raw` or `mcap`.
+    pub extension: String,
+    /// Also write per-event labels.
+    pub labels: bool,
+    /// Distractor passes per sequence (see [`crate::distractor`]); 0 renders the standard suite.
+    pub distractors: u32,
+}
+
+/// Writes the suite into `dir` (created) and its manifest.
 ///
 /// # Errors
-/// A file that cannot be written.
-pub fn write_suite(
-    dir: &Path,
-    duration_s: f64,
-    seed: u64,
-    extension: &str,
-    labels: bool,
-) -> Result<Manifest, SimError> {
+/// A file that cannot be written, an invalid scene config (named by sequence).
+pub fn write_suite(dir: &Path, options: &SuiteOptions) -> Result<Manifest, SimError> {
+    let SuiteOptions {
+        duration_s,
+        seed,
+        ref extension,
+        labels,
+        distractors,
+    } = *options;
     std::fs::create_dir_all(dir).map_err(|source| SimError::File {
         path: dir.display().to_string(),
         source,
@@ -111,6 +129,7 @@ pub fn write_suite(
             let config = SceneConfig {
                 duration_s,
                 seed: seed.wrapping_mul(1000).wrapping_add(i as u64),
+                distractors,
                 ..SceneConfig::new(*scenario)
             };
             let summary = write_scene(config, &outputs)?;
@@ -131,6 +150,7 @@ pub fn write_suite(
     let manifest = Manifest {
         seed,
         duration_s,
+        distractors,
         sequences: sequences?,
     };
     let path = dir.join(MANIFEST);

@@ -44,18 +44,18 @@ pub const STROBE_PERIOD_S: f64 = 1.0;
 const STROBE_FLASH_S: f64 = 0.06;
 
 /// A 2-D point or vector.
-type V2 = (f64, f64);
+pub(crate) type V2 = (f64, f64);
 
-fn sub(a: V2, b: V2) -> V2 {
+pub(crate) fn sub(a: V2, b: V2) -> V2 {
     (a.0 - b.0, a.1 - b.1)
 }
 
-fn len(a: V2) -> f64 {
+pub(crate) fn len(a: V2) -> f64 {
     a.0.hypot(a.1)
 }
 
 /// Signed distance from `p` to the capsule `a`–`b` of radius `r`.
-fn capsule(p: V2, a: V2, b: V2, r: f64) -> f64 {
+pub(crate) fn capsule(p: V2, a: V2, b: V2, r: f64) -> f64 {
     let (pa, ba) = (sub(p, a), sub(b, a));
     let h = ((pa.0 * ba.0 + pa.1 * ba.1) / (ba.0 * ba.0 + ba.1 * ba.1).max(1e-12)).clamp(0.0, 1.0);
     len((pa.0 - ba.0 * h, pa.1 - ba.1 * h)) - r
@@ -69,7 +69,7 @@ fn rounded_box(p: V2, half: V2, r: f64) -> f64 {
 
 /// Approximate signed distance to an axis-aligned ellipse of semi-axes `(a, b)` centred at `c`
 /// (exact on the axes; enough for a one-pixel edge filter).
-fn ellipse(p: V2, c: V2, a: f64, b: f64) -> f64 {
+pub(crate) fn ellipse(p: V2, c: V2, a: f64, b: f64) -> f64 {
     let d = sub(p, c);
     let k = len((d.0 / a, d.1 / b));
     (k - 1.0) * a.min(b)

@@ -224,6 +224,79 @@ fn bad_configs_are_refused() {
     };
     let err = SceneRenderer::new(bad).err().unwrap();
     assert!(err.to_string().contains("step_micros"), "{err}");
+    let bad = SceneConfig {
+        distractors: 65,
+        ..SceneConfig::new(Scenario::default())
+    };
+    let err = SceneRenderer::new(bad).err().unwrap();
+    assert!(err.to_string().contains("distractors"), "{err}");
+}
+
+/// Events within `radius` px of `center` and `window` µs of `t`.
+fn events_near(
+    events: &EventBuffer,
+    center: (f64, f64),
+    radius: f64,
+    t: i64,
+    window: i64,
+) -> usize {
+    (0..events.len())
+        .filter(|&i| {
+            (events.timestamp_micros[i] - t).abs() <= window
+                && (f64::from(events.x[i]) + 0.5 - center.0)
+                    .hypot(f64::from(events.y[i]) + 0.5 - center.1)
+                    <= radius
+        })
+        .count()
+}
+
+#[test]
+fn a_distractor_passes_where_the_sidecar_says_and_leaves_the_truth_alone() {
+    use aeuav_sim::distractor::Drawn;
+    let scenario = Scenario {
+        illumination: Illumination::NightLightsOn,
+        ..Scenario::default()
+    };
+    let render = |distractors: u32| {
+        let mut renderer = SceneRenderer::new(SceneConfig {
+            distractors,
+            ..config(scenario, 1.5, 11)
+        })
+        .unwrap();
+        let (mut events, mut truths) = (EventBuffer::default(), Vec::new());
+        while let Some(truth) = renderer.next_step(&mut events) {
+            truths.push(truth);
+        }
+        (renderer, events, truths)
+    };
+    let (plain, plain_events, plain_truth) = render(0);
+    let (crowded, crowded_events, crowded_truth) = render(1);
+    assert!(plain.distractors().is_empty());
+    assert_eq!(plain_truth, crowded_truth, "distractors are not the target");
+
+    let [distractor] = crowded.distractors() else {
+        panic!("one pass")
+    };
+    let pass = distractor.pass;
+    let t_us = (pass.time_s * 1e6).round() as i64;
+    let state = crowded.plan().state(pass.time_s);
+    let camera = crowded.config().camera;
+    let center = match distractor.at(pass.time_s, &camera, state.yaw_pitch_rad) {
+        Drawn::Drone(s) => s.center_px,
+        Drawn::Bird { center_px, .. } | Drawn::Light { center_px, .. } => center_px,
+    };
+    // It is where the sidecar says: `miss_px` from the target's centre.
+    let target = crowded.truth_at(t_us).bbox;
+    let miss = (center.0 - f64::from(target.cx)).hypot(center.1 - f64::from(target.cy));
+    assert!((miss - pass.miss_px).abs() < 0.5, "{miss} vs {pass:?}");
+    // And its events are there in the crowded scene only.
+    let radius = 0.4 * pass.miss_px;
+    let with = events_near(&crowded_events, center, radius, t_us, 20_000);
+    let without = events_near(&plain_events, center, radius, t_us, 20_000);
+    assert!(
+        with >= 50 && without * 10 < with,
+        "{with} events vs {without} without"
+    );
 }
 
 #[test]

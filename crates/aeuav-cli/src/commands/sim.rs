@@ -33,6 +33,7 @@ fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
         duration_s: args.duration,
         seed: args.seed,
         step_micros: args.step_us,
+        distractors: args.distractors,
         ..SceneConfig::new(scenario(args)?)
     };
     let mut outputs = SceneOutputs::beside(output);
@@ -61,14 +62,15 @@ fn run_suite(args: &SuiteArgs) -> anyhow::Result<()> {
         bail!("--format must be raw or mcap, got {:?}", args.format);
     }
     let started = std::time::Instant::now();
-    let manifest = aeuav_sim::suite::write_suite(
-        &args.output,
-        args.duration,
-        args.seed,
-        &args.format,
-        args.labels,
-    )
-    .with_context(|| format!("writing the suite into {}", args.output.display()))?;
+    let options = aeuav_sim::suite::SuiteOptions {
+        duration_s: args.duration,
+        seed: args.seed,
+        extension: args.format.clone(),
+        labels: args.labels,
+        distractors: args.distractors,
+    };
+    let manifest = aeuav_sim::suite::write_suite(&args.output, &options)
+        .with_context(|| format!("writing the suite into {}", args.output.display()))?;
     let events: u64 = manifest.sequences.iter().map(|s| s.summary.events).sum();
     eprintln!(
         "{} sequences of {} s, {} events, written to {} in {:.1} s",
