@@ -369,6 +369,25 @@ fn sim_lists_its_distractors_in_the_sidecar_and_refuses_too_many() {
         assert!(matches!(kind, "drone" | "strobe"), "night kinds: {kind}");
         assert!(pass["miss_px"].as_f64().unwrap() > 0.0);
     }
+    // Their boxes, step by step, while on the sensor.
+    let boxes = std::fs::read_to_string(dir.path().join("crowded.distractors.csv")).unwrap();
+    let mut lines = boxes.lines();
+    assert_eq!(lines.next(), Some("t_us,id,kind,cx,cy,w,h"));
+    let ids: std::collections::BTreeSet<&str> =
+        lines.map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert!(
+        !ids.is_empty() && ids.iter().all(|id| ["0", "1"].contains(id)),
+        "{ids:?}"
+    );
+    assert!(
+        sidecar["files"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!("crowded.distractors.csv"))
+    );
+    // Rendered again without distractors, the scene has no box file (the old one goes).
+    assert!(run("0").status.success());
+    assert!(!dir.path().join("crowded.distractors.csv").exists());
     let refused = run("65");
     assert!(!refused.status.success());
     let stderr = String::from_utf8_lossy(&refused.stderr);

@@ -45,6 +45,9 @@ const BIRD_SPAN_SIDES: (f64, f64) = (0.8, 1.6);
 const BIRD_FLAP_HZ: (f64, f64) = (3.0, 8.0);
 /// Wing-beat amplitude: the wing's angle from horizontal swings by this much either way, radians.
 const BIRD_FLAP_AMPLITUDE_RAD: f64 = 0.7;
+/// A bird's body (ellipse semi-axes) and wing half-thickness, in wingspans.
+const BIRD_BODY_SPANS: (f64, f64) = (0.16, 0.045);
+const BIRD_WING_RADIUS_SPANS: f64 = 0.035;
 /// Strobe period (seconds, drawn uniformly) and flash length (seconds).
 const STROBE_PERIOD_S: (f64, f64) = (0.9, 1.6);
 const STROBE_FLASH_S: f64 = 0.05;
@@ -69,6 +72,16 @@ pub enum DistractorKind {
 }
 
 impl DistractorKind {
+    /// The kebab-case name the sidecar and the box file use.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Drone => "drone",
+            Self::Bird => "bird",
+            Self::Strobe => "strobe",
+        }
+    }
+
     /// The two kinds a scene of `illumination` alternates between: birds by day, lights at night.
     #[must_use]
     pub fn pair_for(illumination: Illumination) -> [Self; 2] {
@@ -322,6 +335,43 @@ impl Drawn {
         (c.0 - half.0, c.1 - half.1, c.0 + half.0, c.1 + half.1)
     }
 
+    /// The outline's box `(cx, cy, w, h)`, sensor px: exact for a drone (the target's rule), the
+    /// union of body and wing capsules for a bird, the spot's `±2σ` for a light.
+    #[must_use]
+    pub fn bounding_box(&self) -> (f64, f64, f64, f64) {
+        match *self {
+            Self::Drone(s) => s.bounding_box(),
+            Self::Bird {
+                center_px,
+                scale_px_per_m,
+                span_m,
+                wing_rad,
+            } => {
+                let px = scale_px_per_m;
+                let r = (BIRD_WING_RADIUS_SPANS * span_m).max(0.5 / px);
+                let tip = (
+                    0.5 * span_m * wing_rad.cos(),
+                    -0.5 * span_m * wing_rad.sin(),
+                );
+                let half_w = (tip.0.abs() + r).max(BIRD_BODY_SPANS.0 * span_m);
+                let top = (tip.1 - r).min(-r).min(-BIRD_BODY_SPANS.1 * span_m);
+                let bottom = (tip.1 + r).max(r).max(BIRD_BODY_SPANS.1 * span_m);
+                (
+                    center_px.0,
+                    center_px.1 + px * top.midpoint(bottom),
+                    2.0 * px * half_w,
+                    px * (bottom - top),
+                )
+            }
+            Self::Light { center_px, .. } => (
+                center_px.0,
+                center_px.1,
+                4.0 * STROBE_SIGMA_PX,
+                4.0 * STROBE_SIGMA_PX,
+            ),
+        }
+    }
+
     /// What the pixel whose centre is `p_px` sees of the distractor. `lights` lights a drone's
     /// LEDs; a bird is never lit; a light's `light` is in linear intensity (not in units of an
     /// LED's peak).
@@ -340,7 +390,12 @@ impl Drawn {
                 let q = (d.0 / px, d.1 / px);
                 let cover = |d_m: f64| (0.5 - d_m * px).clamp(0.0, 1.0);
                 let min_r = 0.5 / px;
-                let mut solid = cover(ellipse(q, (0.0, 0.0), 0.16 * span_m, 0.045 * span_m));
+                let mut solid = cover(ellipse(
+                    q,
+                    (0.0, 0.0),
+                    BIRD_BODY_SPANS.0 * span_m,
+                    BIRD_BODY_SPANS.1 * span_m,
+                ));
                 let half = 0.5 * span_m;
                 // Tips up is −y (image y points down).
                 let tip = (half * wing_rad.cos(), -half * wing_rad.sin());
@@ -351,7 +406,7 @@ impl Drawn {
                         q,
                         shoulder,
                         end,
-                        (0.035 * span_m).max(min_r),
+                        (BIRD_WING_RADIUS_SPANS * span_m).max(min_r),
                     )));
                 }
                 Coverage {
@@ -443,6 +498,24 @@ mod tests {
             unreachable!()
         };
         assert!(drawn.coverage(center_px, false).opacity > 0.9);
+        // Its box holds every pixel it covers by half or more, at every wing angle.
+        for k in 0..20 {
+            let drawn = bird.at(f64::from(k) * 0.013, &camera, (0.0, 0.0));
+            let (cx, cy, w, h) = drawn.bounding_box();
+            let (x0, y0, x1, y1) = drawn.bounds();
+            for y in y0.floor() as i32..y1.ceil() as i32 {
+                for x in x0.floor() as i32..x1.ceil() as i32 {
+                    let p = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                    if drawn.coverage(p, false).shape >= 0.5 {
+                        assert!(
+                            (p.0 - cx).abs() <= w / 2.0 + 0.5 && (p.1 - cy).abs() <= h / 2.0 + 0.5,
+                            "{p:?} outside {:?}",
+                            (cx, cy, w, h)
+                        );
+                    }
+                }
+            }
+        }
         let (x0, y0, _, _) = drawn.bounds();
         assert!(drawn.coverage((x0 - 1.0, y0 - 1.0), false).opacity <= 0.0);
 

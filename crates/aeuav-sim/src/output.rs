@@ -35,6 +35,10 @@ pub struct SceneOutputs {
     pub keyframes: PathBuf,
     /// The JSON sidecar.
     pub sidecar: PathBuf,
+    /// The distractors' boxes, CSV `t_us,id,kind,cx,cy,w,h`, one row per render step for each
+    /// distractor on the sensor; written only when the scene has distractors (and removed when
+    /// a scene without them is rendered to the same name).
+    pub distractors: PathBuf,
     /// Per-event labels (`.npy` of `u8`: 1 inside the truth box), when wanted.
     pub labels: Option<PathBuf>,
     /// An accumulated event frame with the truth box (PNG), when wanted.
@@ -42,7 +46,8 @@ pub struct SceneOutputs {
 }
 
 impl SceneOutputs {
-    /// The outputs beside an event file `x.raw`: `x.gt.csv`, `x.keyframes.csv`, `x.json`.
+    /// The outputs beside an event file `x.raw`: `x.gt.csv`, `x.keyframes.csv`, `x.json`,
+    /// `x.distractors.csv`.
     #[must_use]
     pub fn beside(events: &Path) -> Self {
         let stem = events.with_extension("");
@@ -52,6 +57,7 @@ impl SceneOutputs {
             truth: with(".gt.csv"),
             keyframes: with(".keyframes.csv"),
             sidecar: with(".json"),
+            distractors: with(".distractors.csv"),
             labels: None,
             preview: None,
         }
@@ -126,7 +132,12 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
 }
 
 fn write_box_row(out: &mut impl Write, t: i64, b: &BoundingBox) -> std::io::Result<()> {
-    writeln!(out, "{t},{:.3},{:.3},{:.3},{:.3}", b.cx, b.cy, b.w, b.h)
+    write!(out, "{t},").and_then(|()| write_box_tail(out, b))
+}
+
+/// `cx,cy,w,h` and the line's end.
+fn write_box_tail(out: &mut impl Write, b: &BoundingBox) -> std::io::Result<()> {
+    writeln!(out, "{:.3},{:.3},{:.3},{:.3}", b.cx, b.cy, b.w, b.h)
 }
 
 fn inside(b: &BoundingBox, x: u16, y: u16) -> bool {
@@ -217,6 +228,7 @@ impl Tally {
                 Some(&outputs.events),
                 Some(&outputs.truth),
                 Some(&outputs.keyframes),
+                (!distractors.is_empty()).then_some(&outputs.distractors),
                 outputs.labels.as_ref(),
                 outputs.preview.as_ref(),
             ]
@@ -243,6 +255,21 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         Some(path) => Some(aeuav_io::npy::NpyU8Writer::new(create(path)?)?),
         None => None,
     };
+    let mut distractors_csv = if renderer.distractors().is_empty() {
+        // A box file left by an earlier render of this scene with distractors would contradict
+        // the new sidecar.
+        match std::fs::remove_file(&outputs.distractors) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(io(&outputs.distractors)(e));
+            }
+            _ => None,
+        }
+    } else {
+        let mut out = create(&outputs.distractors)?;
+        writeln!(out, "t_us,id,kind,cx,cy,w,h").map_err(io(&outputs.distractors))?;
+        Some(out)
+    };
+    let mut boxes = Vec::new();
     let mid = (config.duration_s * 0.5e6) as i64;
     let (mut events, mut preview_events, mut step_labels) =
         (EventBuffer::default(), EventBuffer::default(), Vec::new());
@@ -254,6 +281,14 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         };
         write_box_row(&mut truth_csv, truth.timestamp_micros, &truth.bbox)
             .map_err(io(&outputs.truth))?;
+        if let Some(out) = &mut distractors_csv {
+            renderer.distractor_boxes(truth.timestamp_micros, &mut boxes);
+            for (id, kind, b) in &boxes {
+                write!(out, "{},{id},{},", truth.timestamp_micros, kind.name())
+                    .and_then(|()| write_box_tail(out, b))
+                    .map_err(io(&outputs.distractors))?;
+            }
+        }
         for i in step_start..events.len() {
             let label = u8::from(inside(&truth.bbox, events.x[i], events.y[i]));
             tally.on_target += u64::from(label);
@@ -277,6 +312,9 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     }
     sink.finish()?;
     truth_csv.flush().map_err(io(&outputs.truth))?;
+    if let Some(mut out) = distractors_csv {
+        out.flush().map_err(io(&outputs.distractors))?;
+    }
     if let Some(writer) = labels {
         writer.finish()?;
     }

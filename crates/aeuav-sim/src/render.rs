@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::background::{LOG_EPS, Texture};
 use crate::camera::Camera;
-use crate::distractor::{Distractor, Drawn, TargetAt, plan_passes};
+use crate::distractor::{Distractor, DistractorKind, Drawn, TargetAt, plan_passes};
 use crate::dvs::{Dvs, DvsConfig};
 use crate::error::SimError;
 use crate::motion::MotionPlan;
@@ -318,6 +318,37 @@ impl SceneRenderer {
     #[must_use]
     pub fn config(&self) -> &SceneConfig {
         &self.config
+    }
+
+    /// The boxes `(index, kind, box)` of the distractors whose box meets the sensor at
+    /// `timestamp_micros`, into `out` (cleared first).
+    pub fn distractor_boxes(
+        &self,
+        timestamp_micros: i64,
+        out: &mut Vec<(usize, DistractorKind, BoundingBox)>,
+    ) {
+        out.clear();
+        let t = timestamp_micros as f64 * 1e-6;
+        let state = self.plan.state(t);
+        let (w_px, h_px) = (self.width as f64, self.height as f64);
+        for (i, d) in self.distractors.iter().enumerate() {
+            let (cx, cy, w, h) = d
+                .at(t, &self.config.camera, state.yaw_pitch_rad)
+                .bounding_box();
+            if cx + w / 2.0 > 0.0
+                && cx - w / 2.0 < w_px
+                && cy + h / 2.0 > 0.0
+                && cy - h / 2.0 < h_px
+            {
+                let bbox = BoundingBox {
+                    cx: cx as f32,
+                    cy: cy as f32,
+                    w: w as f32,
+                    h: h as f32,
+                };
+                out.push((i, d.pass.kind, bbox));
+            }
+        }
     }
 
     /// The distractors' passes, in time order.
