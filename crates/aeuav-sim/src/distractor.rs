@@ -309,6 +309,15 @@ impl Distractor {
 }
 
 impl Drawn {
+    /// The centre, sensor px.
+    #[must_use]
+    pub fn center_px(&self) -> V2 {
+        match *self {
+            Self::Drone(s) => s.center_px,
+            Self::Bird { center_px, .. } | Self::Light { center_px, .. } => center_px,
+        }
+    }
+
     /// The pixels the distractor can touch: `(x0, y0, x1, y1)`, sensor px (unclipped).
     #[must_use]
     pub fn bounds(&self) -> (f64, f64, f64, f64) {
@@ -448,13 +457,7 @@ mod tests {
         for d in &passes {
             let p = d.pass;
             assert!((FIRST_PASS_S..7.5).contains(&p.time_s), "{p:?}");
-            let distance = |t: f64| {
-                let c = match d.at(t, &camera, (0.0, 0.0)) {
-                    Drawn::Drone(s) => s.center_px,
-                    Drawn::Bird { center_px, .. } | Drawn::Light { center_px, .. } => center_px,
-                };
-                len(sub(c, target_px))
-            };
+            let distance = |t: f64| len(sub(d.at(t, &camera, (0.0, 0.0)).center_px(), target_px));
             assert!((distance(p.time_s) - p.miss_px).abs() < 1e-6, "{p:?}");
             assert!(distance(p.time_s - 0.2) > p.miss_px && distance(p.time_s + 0.2) > p.miss_px);
             let moved = distance(p.time_s + 1.0);
@@ -472,32 +475,37 @@ mod tests {
         assert_eq!(drones, 3);
     }
 
+    fn first(passes: &[Distractor], kind: DistractorKind) -> &Distractor {
+        passes
+            .iter()
+            .find(|d| d.pass.kind == kind)
+            .unwrap_or_else(|| panic!("no {kind:?} among {passes:?}"))
+    }
+
+    /// `f` of the distractor drawn at `n` times `dt` seconds apart, from 0.
+    fn sample<T>(d: &Distractor, n: u32, dt: f64, f: impl Fn(Drawn) -> T) -> Vec<T> {
+        let camera = Camera::evk4_12mm();
+        (0..n)
+            .map(|k| f(d.at(f64::from(k) * dt, &camera, (0.0, 0.0))))
+            .collect()
+    }
+
     #[test]
     fn a_bird_beats_its_wings_and_a_strobe_flashes() {
         let camera = Camera::evk4_12mm();
         let passes = plan_passes(8, Illumination::Day, 8.0, &camera, 5, still_target);
-        let bird = passes
-            .iter()
-            .find(|d| d.pass.kind == DistractorKind::Bird)
-            .expect("a bird");
-        let angles: Vec<f64> = (0..50)
-            .map(
-                |k| match bird.at(f64::from(k) * 0.01, &camera, (0.0, 0.0)) {
-                    Drawn::Bird { wing_rad, .. } => wing_rad,
-                    other => panic!("{other:?}"),
-                },
-            )
-            .collect();
+        let bird = first(&passes, DistractorKind::Bird);
+        let angles = sample(bird, 50, 0.01, |drawn| match drawn {
+            Drawn::Bird { wing_rad, .. } => wing_rad,
+            other => panic!("{other:?}"),
+        });
         let (lo, hi) = angles
             .iter()
             .fold((f64::MAX, f64::MIN), |(lo, hi), &a| (lo.min(a), hi.max(a)));
         assert!(lo < -0.3 && hi > 0.3, "{lo}..{hi}");
         // The bird covers its own centre and nothing far outside its bounds.
         let drawn = bird.at(bird.pass.time_s, &camera, (0.0, 0.0));
-        let Drawn::Bird { center_px, .. } = drawn else {
-            unreachable!()
-        };
-        assert!(drawn.coverage(center_px, false).opacity > 0.9);
+        assert!(drawn.coverage(drawn.center_px(), false).opacity > 0.9);
         // Its box holds every pixel it covers by half or more, at every wing angle.
         for k in 0..20 {
             let drawn = bird.at(f64::from(k) * 0.013, &camera, (0.0, 0.0));
@@ -527,18 +535,11 @@ mod tests {
             5,
             still_target,
         );
-        let strobe = night
-            .iter()
-            .find(|d| d.pass.kind == DistractorKind::Strobe)
-            .expect("a strobe");
-        let peaks: Vec<f64> = (0..400)
-            .map(
-                |k| match strobe.at(f64::from(k) * 0.005, &camera, (0.0, 0.0)) {
-                    Drawn::Light { peak, .. } => peak,
-                    other => panic!("{other:?}"),
-                },
-            )
-            .collect();
+        let strobe = first(&night, DistractorKind::Strobe);
+        let peaks = sample(strobe, 400, 0.005, |drawn| match drawn {
+            Drawn::Light { peak, .. } => peak,
+            other => panic!("{other:?}"),
+        });
         let flashes = peaks.iter().filter(|&&p| p == STROBE_PEAK).count();
         assert!(
             flashes > 0 && flashes < 60,

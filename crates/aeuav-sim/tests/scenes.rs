@@ -252,7 +252,6 @@ fn events_near(
 
 #[test]
 fn a_distractor_passes_where_the_sidecar_says_and_leaves_the_truth_alone() {
-    use aeuav_sim::distractor::Drawn;
     let scenario = Scenario {
         illumination: Illumination::NightLightsOn,
         ..Scenario::default()
@@ -281,10 +280,9 @@ fn a_distractor_passes_where_the_sidecar_says_and_leaves_the_truth_alone() {
     let t_us = (pass.time_s * 1e6).round() as i64;
     let state = crowded.plan().state(pass.time_s);
     let camera = crowded.config().camera;
-    let center = match distractor.at(pass.time_s, &camera, state.yaw_pitch_rad) {
-        Drawn::Drone(s) => s.center_px,
-        Drawn::Bird { center_px, .. } | Drawn::Light { center_px, .. } => center_px,
-    };
+    let center = distractor
+        .at(pass.time_s, &camera, state.yaw_pitch_rad)
+        .center_px();
     // It is where the sidecar says: `miss_px` from the target's centre.
     let target = crowded.truth_at(t_us).bbox;
     let miss = (center.0 - f64::from(target.cx)).hypot(center.1 - f64::from(target.cy));
