@@ -308,6 +308,16 @@ impl Distractor {
     }
 }
 
+/// A bird's right wing tip relative to its centre (metres; tips up is −y, as image y points
+/// down) and the wing's half thickness (metres, at least half a pixel at `px_per_m`).
+fn bird_wing(span_m: f64, wing_rad: f64, px_per_m: f64) -> (V2, f64) {
+    let half = 0.5 * span_m;
+    (
+        (half * wing_rad.cos(), -half * wing_rad.sin()),
+        (BIRD_WING_RADIUS_SPANS * span_m).max(0.5 / px_per_m),
+    )
+}
+
 impl Drawn {
     /// The centre, sensor px.
     #[must_use]
@@ -357,11 +367,7 @@ impl Drawn {
                 wing_rad,
             } => {
                 let px = scale_px_per_m;
-                let r = (BIRD_WING_RADIUS_SPANS * span_m).max(0.5 / px);
-                let tip = (
-                    0.5 * span_m * wing_rad.cos(),
-                    -0.5 * span_m * wing_rad.sin(),
-                );
+                let (tip, r) = bird_wing(span_m, wing_rad, px);
                 let half_w = (tip.0.abs() + r).max(BIRD_BODY_SPANS.0 * span_m);
                 let top = (tip.1 - r).min(-r).min(-BIRD_BODY_SPANS.1 * span_m);
                 let bottom = (tip.1 + r).max(r).max(BIRD_BODY_SPANS.1 * span_m);
@@ -398,25 +404,16 @@ impl Drawn {
                 let d = sub(p_px, center_px);
                 let q = (d.0 / px, d.1 / px);
                 let cover = |d_m: f64| (0.5 - d_m * px).clamp(0.0, 1.0);
-                let min_r = 0.5 / px;
                 let mut solid = cover(ellipse(
                     q,
                     (0.0, 0.0),
                     BIRD_BODY_SPANS.0 * span_m,
                     BIRD_BODY_SPANS.1 * span_m,
                 ));
-                let half = 0.5 * span_m;
-                // Tips up is −y (image y points down).
-                let tip = (half * wing_rad.cos(), -half * wing_rad.sin());
+                let (tip, r) = bird_wing(span_m, wing_rad, px);
                 for s in [-1.0, 1.0] {
                     let shoulder = (s * 0.04 * span_m, 0.0);
-                    let end = (s * tip.0, tip.1);
-                    solid = solid.max(cover(capsule(
-                        q,
-                        shoulder,
-                        end,
-                        (BIRD_WING_RADIUS_SPANS * span_m).max(min_r),
-                    )));
+                    solid = solid.max(cover(capsule(q, shoulder, (s * tip.0, tip.1), r)));
                 }
                 Coverage {
                     opacity: solid,
