@@ -328,30 +328,20 @@ impl Drawn {
         }
     }
 
-    /// The pixels the distractor can touch: `(x0, y0, x1, y1)`, sensor px (unclipped).
+    /// The pixels the distractor can touch: `(x0, y0, x1, y1)`, sensor px (unclipped): its box
+    /// grown by what reaches past the outline (a drone's LED glow, 3 px; a bird's anti-aliased
+    /// body, whose approximate ellipse distance reaches up to `0.5·a/b` = 1.8 px past its ends;
+    /// a light's spot out to `±4σ`).
     #[must_use]
     pub fn bounds(&self) -> (f64, f64, f64, f64) {
-        let (c, half) = match *self {
-            Self::Drone(s) => {
-                let (cx, cy, w, h) = s.bounding_box();
-                // Its LEDs' glow reaches past the outline.
-                ((cx, cy), (w / 2.0 + 3.0, h / 2.0 + 3.0))
-            }
-            Self::Bird {
-                center_px,
-                scale_px_per_m,
-                span_m,
-                ..
-            } => {
-                let r = 0.5 * span_m * scale_px_per_m + 2.0;
-                (center_px, (r, r))
-            }
-            Self::Light { center_px, .. } => {
-                let r = 4.0 * STROBE_SIGMA_PX + 1.0;
-                (center_px, (r, r))
-            }
+        let (cx, cy, w, h) = self.bounding_box();
+        let margin = match self {
+            Self::Drone(_) => 3.0,
+            Self::Bird { .. } => 2.0,
+            Self::Light { .. } => 2.0 * STROBE_SIGMA_PX + 1.0,
         };
-        (c.0 - half.0, c.1 - half.1, c.0 + half.0, c.1 + half.1)
+        let (hw, hh) = (w / 2.0 + margin, h / 2.0 + margin);
+        (cx - hw, cy - hh, cx + hw, cy + hh)
     }
 
     /// The outline's box `(cx, cy, w, h)`, sensor px: exact for a drone (the target's rule), the

@@ -179,6 +179,16 @@ pub struct SceneRenderer {
     height: usize,
 }
 
+/// A box `(cx, cy, w, h)` of the simulator's `f64` geometry as the core's [`BoundingBox`].
+fn sensor_box((cx, cy, w, h): (f64, f64, f64, f64)) -> BoundingBox {
+    BoundingBox {
+        cx: cx as f32,
+        cy: cy as f32,
+        w: w as f32,
+        h: h as f32,
+    }
+}
+
 /// The frame being drawn, in log intensity, and how the scene's objects look in it.
 struct Canvas<'a> {
     frame: &'a mut [f32],
@@ -321,7 +331,7 @@ impl SceneRenderer {
     }
 
     /// The boxes `(index, kind, box)` of the distractors whose box meets the sensor at
-    /// `timestamp_micros`, into `out` (cleared first).
+    /// `timestamp_micros` ([`BoundingBox::validate_in`]), into `out` (cleared first).
     pub fn distractor_boxes(
         &self,
         timestamp_micros: i64,
@@ -330,22 +340,10 @@ impl SceneRenderer {
         out.clear();
         let t = timestamp_micros as f64 * 1e-6;
         let state = self.plan.state(t);
-        let (w_px, h_px) = (self.width as f64, self.height as f64);
+        let camera = &self.config.camera;
         for (i, d) in self.distractors.iter().enumerate() {
-            let (cx, cy, w, h) = d
-                .at(t, &self.config.camera, state.yaw_pitch_rad)
-                .bounding_box();
-            if cx + w / 2.0 > 0.0
-                && cx - w / 2.0 < w_px
-                && cy + h / 2.0 > 0.0
-                && cy - h / 2.0 < h_px
-            {
-                let bbox = BoundingBox {
-                    cx: cx as f32,
-                    cy: cy as f32,
-                    w: w as f32,
-                    h: h as f32,
-                };
+            let bbox = sensor_box(d.at(t, camera, state.yaw_pitch_rad).bounding_box());
+            if bbox.validate_in(camera.sensor).is_ok() {
                 out.push((i, d.pass.kind, bbox));
             }
         }
@@ -388,15 +386,9 @@ impl SceneRenderer {
     /// The true box at any time, µs.
     #[must_use]
     pub fn truth_at(&self, timestamp_micros: i64) -> StepTruth {
-        let (cx, cy, w, h) = self.silhouette_at(timestamp_micros).bounding_box();
         StepTruth {
             timestamp_micros,
-            bbox: BoundingBox {
-                cx: cx as f32,
-                cy: cy as f32,
-                w: w as f32,
-                h: h as f32,
-            },
+            bbox: sensor_box(self.silhouette_at(timestamp_micros).bounding_box()),
             range_m: self.plan.range_m(timestamp_micros as f64 * 1e-6),
         }
     }

@@ -101,6 +101,8 @@ def test_the_script_reads_a_rendered_scene_and_names_a_missing_file(tmp_path):
         capture_output=True,
     )
     [record] = captures.classify_passes(tmp_path, pred)
+    [planned] = summary["distractors"]
+    assert (record["kind"], record["time_s"]) == (planned["kind"], planned["time_s"])
     assert record["outcome"] in {"skipped", "captured", "lost", "kept"}
     out = subprocess.run(
         [sys.executable, str(SCRIPT), str(tmp_path), str(pred)],
