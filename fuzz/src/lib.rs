@@ -3,7 +3,7 @@
 
 /// Reads all of `data` as `format`, discarding events and errors.
 pub fn drain(format: aeuav_io::Format, data: &[u8]) {
-    let options = aeuav_io::OpenOptions { format: Some(format), geometry: None, topic: None };
+    let options = aeuav_io::OpenOptions { format: Some(format), ..Default::default() };
     let reader = std::io::Cursor::new(data.to_vec());
     let Ok(mut source) = aeuav_io::open_reader(reader, std::path::Path::new("fuzz"), &options) else {
         return;

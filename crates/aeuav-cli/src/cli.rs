@@ -373,7 +373,7 @@ pub struct SuiteArgs {
 #[derive(Debug, Args)]
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
-    /// (evt3, evt2, dat, mcap, aedat4, csv, npy).
+    /// (evt3, evt2, dat, mcap, aedat4, csv, npy, hdf5).
     #[arg(long, value_name = "FORMAT")]
     pub in_format: Option<String>,
     /// Sensor geometry WIDTHxHEIGHT, for files that do not state it.
@@ -382,6 +382,10 @@ pub struct InputArgs {
     /// MCAP topic to read when a file has several event topics.
     #[arg(long)]
     pub topic: Option<String>,
+    /// Where an HDF5 file's events are, when the layout is not guessed: `prophesee`, `dsec`,
+    /// `events=/PATH` (compound x, y, t, p), or `x=/P,y=/P,t=/P,p=/P[,t_offset=/P][,unit=us|ns|ms|s]`.
+    #[arg(long, value_name = "LAYOUT")]
+    pub hdf5_layout: Option<String>,
 }
 
 /// Arguments of `info`.
@@ -404,12 +408,15 @@ pub struct ConvertArgs {
     pub input: PathBuf,
     /// The file to write; its extension picks the format unless --format is given.
     pub output: PathBuf,
-    /// Output format (evt3, mcap, csv, npy).
+    /// Output format (evt3, mcap, csv, npy, hdf5).
     #[arg(long, value_name = "FORMAT")]
     pub format: Option<String>,
     /// Sensor time per MCAP message, microseconds.
     #[arg(long, default_value_t = 1000, value_name = "US")]
     pub message_span_us: i64,
+    /// HDF5 `/CD/events` compression: ecf (as Metavision writes), gzip or none.
+    #[arg(long, default_value = "ecf", value_name = "CODEC")]
+    pub hdf5_compression: String,
     /// How to read the input.
     #[command(flatten)]
     pub input_args: InputArgs,

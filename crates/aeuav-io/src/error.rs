@@ -15,6 +15,18 @@ pub enum Location {
     Byte(u64),
     /// 1-based line of a text file.
     Line(u64),
+    /// A chunk of an HDF5 dataset: the dataset, the chunk's 0-based index, its file offset, and
+    /// the byte inside the stored chunk when known.
+    Chunk {
+        /// The dataset path.
+        dataset: String,
+        /// 0-based chunk index.
+        index: u64,
+        /// File offset of the stored chunk.
+        file_byte: u64,
+        /// Byte inside the stored chunk.
+        chunk_byte: Option<u64>,
+    },
     /// A message of an MCAP file: its 0-based index among the messages read on the topic, the
     /// topic, and the byte offset inside its `events` payload.
     Message {
@@ -33,6 +45,21 @@ impl fmt::Display for Location {
             Self::Unknown => Ok(()),
             Self::Byte(b) => write!(f, " at byte {b}"),
             Self::Line(l) => write!(f, " at line {l}"),
+            Self::Chunk {
+                dataset,
+                index,
+                file_byte,
+                chunk_byte,
+            } => {
+                write!(
+                    f,
+                    " in chunk {index} of {dataset} (stored at file byte {file_byte}"
+                )?;
+                if let Some(b) = chunk_byte {
+                    write!(f, ", chunk byte {b}")?;
+                }
+                f.write_str(")")
+            }
             Self::Message {
                 index,
                 topic,
@@ -137,6 +164,27 @@ pub enum ErrorKind {
     #[error("bad value: {detail}")]
     BadValue {
         /// What is wrong.
+        detail: String,
+    },
+    /// An HDF5 container or dataset fault (bad metadata, unsupported filter, a chunk past the
+    /// file's end).
+    #[error("hdf5 {dataset}: {detail}")]
+    Hdf5 {
+        /// The dataset (empty for the container).
+        dataset: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// A compressed chunk whose content does not decode (an ECF buffer).
+    #[error("corrupt chunk: {detail}")]
+    CorruptChunk {
+        /// What is wrong.
+        detail: String,
+    },
+    /// A file (or dataset) that does not hold events in a layout this crate knows.
+    #[error("not an event file: {detail}")]
+    NotEvents {
+        /// What was found, and what to pass.
         detail: String,
     },
     /// Events that a writer cannot encode.

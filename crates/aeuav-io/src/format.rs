@@ -25,11 +25,13 @@ pub enum Format {
     Csv,
     /// NumPy `.npy` structured array with fields x, y, t, p.
     Npy,
+    /// HDF5 (`.h5`, `.hdf5`): the Prophesee/Metavision layout, DSEC's, or one named explicitly.
+    Hdf5,
 }
 
 impl Format {
     /// Every format, in the order `--help` lists them.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Evt3,
         Self::Evt2,
         Self::Dat,
@@ -37,6 +39,7 @@ impl Format {
         Self::Aedat4,
         Self::Csv,
         Self::Npy,
+        Self::Hdf5,
     ];
 
     /// The short name used on the command line and in reports.
@@ -50,13 +53,17 @@ impl Format {
             Self::Aedat4 => "aedat4",
             Self::Csv => "csv",
             Self::Npy => "npy",
+            Self::Hdf5 => "hdf5",
         }
     }
 
     /// Whether this crate can write the format.
     #[must_use]
     pub const fn is_writable(self) -> bool {
-        matches!(self, Self::Evt3 | Self::Mcap | Self::Csv | Self::Npy)
+        matches!(
+            self,
+            Self::Evt3 | Self::Mcap | Self::Csv | Self::Npy | Self::Hdf5
+        )
     }
 
     /// The format an extension usually means (`raw` means EVT 3.0, the EVK4's format).
@@ -71,6 +78,7 @@ impl Format {
             "aedat4" => Self::Aedat4,
             "csv" | "txt" => Self::Csv,
             "npy" => Self::Npy,
+            "h5" | "hdf5" | "hdf" => Self::Hdf5,
             _ => return None,
         })
     }
@@ -120,6 +128,9 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
     }
     if head.starts_with(NPY_MAGIC) {
         return Ok(Format::Npy);
+    }
+    if head.starts_with(crate::hdf5::MAGIC) {
+        return Ok(Format::Hdf5);
     }
     let extension = Format::from_extension(path);
     if head.starts_with(b"% ") {

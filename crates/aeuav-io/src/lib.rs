@@ -32,10 +32,12 @@
 pub mod aedat4;
 pub mod csv;
 pub mod dat;
+pub mod ecf;
 pub mod error;
 pub mod evt2;
 pub mod evt3;
 pub mod format;
+pub mod hdf5;
 pub mod header;
 pub mod libcaer_cmp;
 pub mod mcap;
@@ -71,6 +73,17 @@ pub struct OpenOptions {
     pub geometry: Option<SensorGeometry>,
     /// The MCAP topic to read, when a file has several event topics.
     pub topic: Option<String>,
+    /// Where the events of an HDF5 file are, when its layout cannot be guessed.
+    pub hdf5_layout: Option<hdf5::Hdf5Layout>,
+}
+
+impl OpenOptions {
+    fn hdf5(&self) -> hdf5::Hdf5Options {
+        hdf5::Hdf5Options {
+            layout: self.hdf5_layout.clone(),
+            geometry: self.geometry,
+        }
+    }
 }
 
 /// Opens an event file for streaming, recognising its format from its content (then extension).
@@ -89,7 +102,9 @@ pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn Eve
             format::detect(reader.fill_buf().map_err(|e| named(e.into()))?, path).map_err(named)?
         }
     };
-    let inner: Box<dyn EventSource> = if format == Format::Mcap {
+    let inner: Box<dyn EventSource> = if format == Format::Hdf5 {
+        Box::new(hdf5::Hdf5Reader::open(path, &options.hdf5())?)
+    } else if format == Format::Mcap {
         // The summary at the end of the file lists the topics before any message is read.
         let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
         let summary = mcap::read_summary(&mut seekable).map_err(named)?;
@@ -126,6 +141,12 @@ pub fn open_reader<R: BufRead + Send + 'static>(
         Format::Npy => Box::new(npy::NpyReader::new(reader, options.geometry)?),
         Format::Mcap => Box::new(mcap::McapReader::new(reader, options, None)?),
         Format::Aedat4 => Box::new(aedat4::Aedat4Reader::new(reader, options.geometry)?),
+        Format::Hdf5 => {
+            // HDF5 needs random access: a source without a path is read into memory.
+            let mut bytes = Vec::new();
+            reader.read_to_end(&mut bytes)?;
+            Box::new(hdf5::Hdf5Reader::from_bytes(bytes, &options.hdf5())?)
+        }
     })
 }
 

@@ -12,6 +12,7 @@ use crate::csv::CsvWriter;
 use crate::error::{Error, ErrorKind, Location, Result};
 use crate::evt3::{Evt3Encoder, TIME_OFFSET_KEY, time_offset_for};
 use crate::format::Format;
+use crate::hdf5::writer::Hdf5Writer;
 use crate::mcap::{DEFAULT_TOPIC, McapWriter};
 use crate::npy::NpyWriter;
 use crate::source::Trigger;
@@ -27,6 +28,11 @@ pub struct WriteOptions {
     pub topic: String,
     /// Sensor time covered by one MCAP message, µs. Default 1000 (1 ms, like the ROS drivers).
     pub message_span_micros: i64,
+    /// HDF5 `/CD/events` compression. Default ECF, as Metavision writes.
+    pub hdf5_compression: crate::hdf5::writer::Compression,
+    /// Attributes for the HDF5 root group (the source's header entries, as OpenEB copies a RAW
+    /// header). Default none.
+    pub hdf5_attributes: Vec<(String, String)>,
 }
 
 impl WriteOptions {
@@ -38,6 +44,8 @@ impl WriteOptions {
             geometry,
             topic: DEFAULT_TOPIC.to_owned(),
             message_span_micros: 1000,
+            hdf5_compression: crate::hdf5::writer::Compression::default(),
+            hdf5_attributes: Vec::new(),
         }
     }
 }
@@ -85,7 +93,7 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
             Error::bare(ErrorKind::UnknownFormat { detail })
         })?;
     if !format.is_writable() {
-        let detail = format!("{format} is read-only here; write evt3, mcap, csv or npy");
+        let detail = format!("{format} is read-only here; write evt3, mcap, csv, npy or hdf5");
         return Err(Error::bare(ErrorKind::UnknownFormat { detail }));
     }
     let file = File::create(path).map_err(|e| Error::from(e).in_file(path))?;
@@ -98,6 +106,15 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
                 options.geometry,
                 &options.topic,
                 options.message_span_micros,
+            )?,
+            summary: WriteSummary::default(),
+        }),
+        Format::Hdf5 => Box::new(Hdf5Sink {
+            writer: Hdf5Writer::new(
+                sink,
+                options.geometry,
+                options.hdf5_compression,
+                &options.hdf5_attributes,
             )?,
             summary: WriteSummary::default(),
         }),
@@ -226,6 +243,26 @@ struct McapSink<W: Write + std::io::Seek> {
 }
 
 impl<W: Write + std::io::Seek> EventSink for McapSink<W> {
+    fn write(&mut self, events: &EventPacket<'_>, triggers: &[Trigger]) -> Result<()> {
+        self.writer.write(events, triggers)?;
+        self.summary.events += events.len() as u64;
+        self.summary.triggers += triggers.len() as u64;
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>) -> Result<WriteSummary> {
+        let summary = self.summary;
+        self.writer.finish()?;
+        Ok(summary)
+    }
+}
+
+struct Hdf5Sink<W: Write + std::io::Seek> {
+    writer: Hdf5Writer<W>,
+    summary: WriteSummary,
+}
+
+impl<W: Write + std::io::Seek> EventSink for Hdf5Sink<W> {
     fn write(&mut self, events: &EventPacket<'_>, triggers: &[Trigger]) -> Result<()> {
         self.writer.write(events, triggers)?;
         self.summary.events += events.len() as u64;

@@ -509,6 +509,7 @@ fn open_options(
         format,
         geometry,
         topic,
+        ..OpenOptions::default()
     })
 }
 

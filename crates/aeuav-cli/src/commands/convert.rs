@@ -30,6 +30,23 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let mut write_options = aeuav_io::WriteOptions::new(geometry);
     write_options.format = format;
     write_options.message_span_micros = args.message_span_us;
+    write_options.hdf5_compression = args
+        .hdf5_compression
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!(e))
+        .context("--hdf5-compression")?;
+    write_options.hdf5_attributes = source
+        .info()
+        .header
+        .iter()
+        .filter(|(k, _)| {
+            !matches!(
+                k.as_str(),
+                "" | "layout" | "events" | "t_offset" | "indexes_offset"
+            )
+        })
+        .cloned()
+        .collect();
     if args.message_span_us <= 0 {
         bail!(
             "--message-span-us must be positive, got {}",

@@ -43,10 +43,18 @@ fn open_options(input: &InputArgs) -> anyhow::Result<aeuav_io::OpenOptions> {
         .map(str::parse)
         .transpose()
         .context("--geometry")?;
+    let hdf5_layout = input
+        .hdf5_layout
+        .as_deref()
+        .map(str::parse)
+        .transpose()
+        .map_err(|e: String| anyhow::anyhow!(e))
+        .context("--hdf5-layout")?;
     Ok(aeuav_io::OpenOptions {
         format,
         geometry,
         topic: input.topic.clone(),
+        hdf5_layout,
     })
 }
 

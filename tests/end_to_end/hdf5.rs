@@ -1,0 +1,188 @@
+//! Every HDF5 fixture of `../shared/data/derived/hdf5` decodes to the counts, sums, attributes,
+//! seek tables and ECF modes its README (`expected.json`) gives, and re-encoding each ECF file's
+//! events gives its stored chunks byte for byte.
+
+use std::path::PathBuf;
+
+use aeuav_io::ecf::{self, EcfEncoder};
+use aeuav_io::hdf5::{Hdf5Options, Hdf5Reader, PROPHESEE_EVENTS, StoredChunks};
+use aeuav_io::{EventSource, OpenOptions};
+use aeuav_tests::{read_all, real_data_dir};
+use serde_json::Value;
+
+fn hdf5_dir() -> PathBuf {
+    real_data_dir().join("../derived/hdf5")
+}
+
+fn expected() -> Vec<Value> {
+    let text = std::fs::read_to_string(hdf5_dir().join("expected.json")).unwrap();
+    serde_json::from_str::<Value>(&text)
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .clone()
+}
+
+fn int(v: &Value, key: &str) -> i128 {
+    v[key]
+        .as_i64()
+        .map(i128::from)
+        .or_else(|| v[key].as_u64().map(i128::from))
+        .unwrap()
+}
+
+#[test]
+fn every_fixture_decodes_to_its_readme_values() {
+    for e in expected() {
+        let name = e["file"].as_str().unwrap();
+        let path = hdf5_dir().join(name);
+        let (events, triggers) = read_all(&path, &OpenOptions::default()).unwrap();
+        assert_eq!(events.len() as i128, int(&e, "events"), "{name}");
+        let sum = |c: &[u16]| c.iter().map(|&v| i128::from(v)).sum::<i128>();
+        let sum_t: i128 = events.timestamp_micros.iter().map(|&t| i128::from(t)).sum();
+        assert_eq!(sum_t, int(&e, "sum_t"), "{name} sum t");
+        assert_eq!(sum(&events.x), int(&e, "sum_x"), "{name} sum x");
+        assert_eq!(sum(&events.y), int(&e, "sum_y"), "{name} sum y");
+        let on = events.polarity.iter().filter(|&&p| p == 1).count() as i128;
+        assert_eq!(
+            (on, events.len() as i128 - on),
+            (int(&e, "on"), int(&e, "off")),
+            "{name}"
+        );
+        assert_eq!(
+            i128::from(events.timestamp_micros[0]),
+            int(&e, "t_first"),
+            "{name}"
+        );
+        assert_eq!(
+            i128::from(*events.timestamp_micros.last().unwrap()),
+            int(&e, "t_last"),
+            "{name}"
+        );
+        assert!(triggers.is_empty(), "{name}");
+        let source = aeuav_io::open(&path, &OpenOptions::default()).unwrap();
+        let header = &source.info().header;
+        if let Some(attributes) = e["root_attributes"].as_object() {
+            for (k, v) in attributes {
+                let found = header.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
+                assert_eq!(found, v.as_str(), "{name} attribute {k}");
+            }
+            let g = source.info().geometry.unwrap();
+            let geometry = attributes["geometry"].as_str().unwrap();
+            assert_eq!(format!("{}x{}", g.width, g.height), geometry, "{name}");
+        }
+    }
+}
+
+#[test]
+fn seek_tables_match_and_seeking_reaches_the_first_later_event() {
+    for e in expected()
+        .into_iter()
+        .filter(|e| e["layout"] == "prophesee" && e["mode"] == "ecf")
+    {
+        let name = e["file"].as_str().unwrap();
+        let path = hdf5_dir().join(name);
+        let (all, _) = read_all(&path, &OpenOptions::default()).unwrap();
+        let mut reader = Hdf5Reader::open(&path, &Hdf5Options::default()).unwrap();
+        let entries = int(&e["indexes"], "entries") as usize;
+        // Entry 0 (ts -1) is not a seek point.
+        assert_eq!(reader.seek_table().len(), entries - 1, "{name}");
+        let t_first = all.timestamp_micros[0];
+        let first = &e["indexes"]["first"][1];
+        assert_eq!(
+            reader.seek_table()[0],
+            (
+                first[0].as_u64().unwrap(),
+                first[1].as_i64().unwrap() + t_first
+            )
+        );
+        let last_t = *all.timestamp_micros.last().unwrap();
+        for target in [
+            t_first - 10,
+            t_first,
+            t_first + 1999,
+            t_first + 2000,
+            (t_first + last_t) / 2,
+            last_t,
+            last_t + 1,
+        ] {
+            reader.seek_micros(target).unwrap();
+            let mut events = fsft_core::EventBuffer::default();
+            let mut triggers = Vec::new();
+            let got = reader.read_chunk(&mut events, &mut triggers).unwrap();
+            let want = all.timestamp_micros.partition_point(|&t| t < target);
+            if want == all.len() {
+                assert!(!got || events.is_empty(), "{name} past the end");
+                continue;
+            }
+            assert_eq!(
+                events.timestamp_micros[0], all.timestamp_micros[want],
+                "{name} seek {target}"
+            );
+            assert_eq!(events.x[0], all.x[want], "{name} seek {target}");
+            let n = events.len().min(all.len() - want);
+            assert_eq!(
+                &events.x[..n],
+                &all.x[want..want + n],
+                "{name} seek {target}"
+            );
+        }
+    }
+}
+
+#[test]
+fn ecf_chunks_have_their_modes_and_re_encode_byte_for_byte() {
+    for e in expected().into_iter().filter(|e| e["mode"] == "ecf") {
+        let name = e["file"].as_str().unwrap();
+        let path = hdf5_dir().join(name);
+        let mut chunks = StoredChunks::open(&path, PROPHESEE_EVENTS).unwrap();
+        let modes: Vec<&str> = e["ecf"]["chunk_modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m.as_str().unwrap())
+            .collect();
+        assert_eq!(chunks.len() as usize, modes.len(), "{name}");
+        assert_eq!(chunks.filter_ids(), vec![ecf::FILTER_ID]);
+        let mut encoder = EcfEncoder::new();
+        let (mut stored, mut again) = (Vec::new(), Vec::new());
+        let mut total_bytes = 0;
+        let mut last_events = 0;
+        for (k, mode) in modes.iter().enumerate() {
+            assert_eq!(chunks.read(k as u64, &mut stored).unwrap(), 0);
+            total_bytes += stored.len();
+            let mut events = fsft_core::EventBuffer::default();
+            let summary = ecf::decode(&stored, 16_384, &mut events).unwrap();
+            assert_eq!(summary.mode.name(), *mode, "{name} chunk {k}");
+            last_events = summary.events;
+            again.clear();
+            encoder
+                .encode(
+                    &events.x,
+                    &events.y,
+                    &events.polarity,
+                    &events.timestamp_micros,
+                    &mut again,
+                )
+                .unwrap();
+            assert_eq!(again.len(), stored.len(), "{name} chunk {k} length");
+            if let Some(i) = (0..stored.len()).find(|&i| again[i] != stored[i]) {
+                panic!(
+                    "{name} chunk {k} ({mode}, {} events) differs first at byte {i} of {}",
+                    summary.events,
+                    stored.len()
+                );
+            }
+        }
+        assert_eq!(
+            total_bytes as i128,
+            int(&e["ecf"], "stored_bytes"),
+            "{name}"
+        );
+        assert_eq!(
+            last_events as i128,
+            int(&e["ecf"], "last_chunk_events"),
+            "{name}"
+        );
+    }
+}
