@@ -5,8 +5,9 @@
 use std::path::PathBuf;
 
 use aeuav_io::ecf::{self, EcfEncoder};
+use aeuav_io::hdf5::writer::Compression;
 use aeuav_io::hdf5::{Hdf5Options, Hdf5Reader, PROPHESEE_EVENTS, StoredChunks};
-use aeuav_io::{EventSource, OpenOptions};
+use aeuav_io::{EventSource, OpenOptions, WriteOptions};
 use aeuav_tests::{read_all, real_data_dir};
 use serde_json::Value;
 
@@ -185,4 +186,106 @@ fn ecf_chunks_have_their_modes_and_re_encode_byte_for_byte() {
             "{name}"
         );
     }
+}
+
+fn write_hdf5(events: &fsft_core::EventBuffer, triggers: &[aeuav_io::Trigger], geometry: fsft_core::SensorGeometry, compression: Compression, path: &std::path::Path) {
+    let mut options = WriteOptions::new(geometry);
+    options.hdf5_compression = compression;
+    let mut sink = aeuav_io::create(path, &options).unwrap();
+    // Several writes of uneven size: chunking must not depend on them.
+    let mut start = 0;
+    for (i, n) in [1usize, 7, 16_383, 40_000].into_iter().cycle().enumerate() {
+        if start >= events.len() {
+            break;
+        }
+        let end = (start + n).min(events.len());
+        let packet = events.packet(start..end, events.timestamp_micros[start], events.timestamp_micros[end - 1]);
+        let edges = if i == 0 { triggers } else { &[] };
+        sink.write(&packet, edges).unwrap();
+        start = end;
+    }
+    sink.finish().unwrap();
+}
+
+#[test]
+fn every_fixture_round_trips_through_our_writer_evt3_and_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    for e in expected() {
+        let name = e["file"].as_str().unwrap();
+        let path = hdf5_dir().join(name);
+        let (events, _) = read_all(&path, &OpenOptions::default()).unwrap();
+        let geometry = aeuav_io::open(&path, &OpenOptions::default())
+            .unwrap()
+            .info()
+            .geometry
+            .unwrap_or(fsft_core::SensorGeometry { width: 1280, height: 720 });
+        for (compression, ext) in [(Compression::Ecf, "ecf.hdf5"), (Compression::Gzip, "gzip.h5"), (Compression::None, "plain.h5")] {
+            let out = dir.path().join(format!("{name}.{ext}"));
+            write_hdf5(&events, &[], geometry, compression, &out);
+            let (back, _) = read_all(&out, &OpenOptions::default()).unwrap();
+            assert_eq!(back, events, "{name} through {ext}");
+        }
+        for ext in ["raw", "mcap"] {
+            let out = dir.path().join(format!("{name}.{ext}"));
+            let mut sink = aeuav_io::create(&out, &WriteOptions::new(geometry)).unwrap();
+            sink.write(&events.as_packet(), &[]).unwrap();
+            sink.finish().unwrap();
+            let (back, _) = read_all(&out, &OpenOptions::default()).unwrap();
+            assert_eq!(back, events, "{name} through {ext}");
+        }
+    }
+}
+
+#[test]
+fn our_ecf_files_have_the_reference_chunks_and_indexes() {
+    let dir = tempfile::tempdir().unwrap();
+    for e in expected().into_iter().filter(|e| e["layout"] == "prophesee") {
+        let name = e["file"].as_str().unwrap();
+        let path = hdf5_dir().join(name);
+        let (events, _) = read_all(&path, &OpenOptions::default()).unwrap();
+        let geometry = aeuav_io::open(&path, &OpenOptions::default()).unwrap().info().geometry.unwrap();
+        let out = dir.path().join(format!("{name}.ours.hdf5"));
+        let compression = if e["mode"] == "ecf" { Compression::Ecf } else { Compression::Gzip };
+        write_hdf5(&events, &[], geometry, compression, &out);
+        let mut theirs_index = StoredChunks::open(&path, "/CD/indexes").unwrap();
+        let mut ours_index = StoredChunks::open(&out, "/CD/indexes").unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        theirs_index.read(0, &mut a).unwrap();
+        ours_index.read(0, &mut b).unwrap();
+        let entries = int(&e["indexes"], "entries") as usize * 16;
+        assert_eq!(&b[..entries], &a[..entries], "{name} /CD/indexes");
+        let ours = Hdf5Reader::open(&out, &Hdf5Options::default()).unwrap();
+        let header = &ours.info().header;
+        let offset = header.iter().find(|(k, _)| k == "indexes_offset").map(|(_, v)| v.clone());
+        assert_eq!(offset.as_deref(), e["indexes"]["offset_attr"].as_str(), "{name}");
+        if e["mode"] != "ecf" {
+            continue;
+        }
+        let mut theirs = StoredChunks::open(&path, PROPHESEE_EVENTS).unwrap();
+        let mut mine = StoredChunks::open(&out, PROPHESEE_EVENTS).unwrap();
+        assert_eq!(mine.len(), theirs.len());
+        for k in 0..theirs.len() {
+            theirs.read(k, &mut a).unwrap();
+            mine.read(k, &mut b).unwrap();
+            assert!(a == b, "{name} chunk {k}");
+        }
+    }
+}
+
+#[test]
+fn triggers_round_trip_through_ext_trigger() {
+    let dir = tempfile::tempdir().unwrap();
+    let geometry = fsft_core::SensorGeometry { width: 640, height: 480 };
+    let mut events = fsft_core::EventBuffer::default();
+    for i in 0..50_000u32 {
+        events.push_raw((i % 640) as u16, (i / 640 % 480) as u16, i64::from(i) * 3 + 100, (i % 2) as u8);
+    }
+    let triggers: Vec<aeuav_io::Trigger> = (0..20_000)
+        .map(|i| aeuav_io::Trigger { timestamp_micros: 100 + i * 7, channel: (i % 3) as u8, value: (i % 2) as u8 })
+        .collect();
+    let out = dir.path().join("triggers.hdf5");
+    write_hdf5(&events, &triggers, geometry, Compression::Ecf, &out);
+    let (back, back_triggers) = read_all(&out, &OpenOptions::default()).unwrap();
+    assert_eq!(back, events);
+    assert_eq!(back_triggers, triggers);
 }
