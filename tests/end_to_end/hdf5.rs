@@ -289,3 +289,61 @@ fn triggers_round_trip_through_ext_trigger() {
     assert_eq!(back, events);
     assert_eq!(back_triggers, triggers);
 }
+
+/// The error each kind of bad HDF5 input gives (the README's bad-input table).
+#[test]
+fn bad_hdf5_inputs_name_the_file_dataset_and_chunk() {
+    let dir = tempfile::tempdir().unwrap();
+    let ecf_bytes = std::fs::read(hdf5_dir().join("evk4_ecf.hdf5")).unwrap();
+    let message = |path: &std::path::Path, options: &OpenOptions| match read_all(path, options) {
+        Ok(_) => panic!("{} read without error", path.display()),
+        Err(e) => e.to_string(),
+    };
+    let truncated = dir.path().join("truncated.hdf5");
+    std::fs::write(&truncated, &ecf_bytes[..700_000]).unwrap();
+    let text = message(&truncated, &OpenOptions::default());
+    assert!(text.contains("run past the end of the 700000-byte file in chunk 11 of /CD/events (stored at file byte 695901)"), "{text}");
+
+    let mut corrupt = ecf_bytes.clone();
+    corrupt[20_000] ^= 0xFF;
+    corrupt[20_001] ^= 0x5A;
+    let corrupt_path = dir.path().join("corrupt.hdf5");
+    std::fs::write(&corrupt_path, &corrupt).unwrap();
+    let text = message(&corrupt_path, &OpenOptions::default());
+    assert!(text.starts_with("corrupt chunk: time run of 2 events where only 1 remain in chunk 0 of /CD/events (stored at file byte 11656, chunk byte 11434)"), "{text}");
+    assert!(text.ends_with("corrupt.hdf5"), "{text}");
+
+    let mut unknown = std::fs::read(hdf5_dir().join("evk4_gzip.hdf5")).unwrap();
+    let name = unknown.windows(8).position(|w| w == b"deflate\0").unwrap();
+    unknown[name - 8..name - 6].copy_from_slice(&0x1234u16.to_le_bytes());
+    let unknown_path = dir.path().join("unknown_filter.hdf5");
+    std::fs::write(&unknown_path, &unknown).unwrap();
+    let text = message(&unknown_path, &OpenOptions::default());
+    assert!(text.contains("filter 4660 (\"deflate\") is not supported"), "{text}");
+    assert!(text.contains("in chunk 0 of /CD/events"), "{text}");
+
+    let dsec = hdf5_dir().join("evk4_dsec.h5");
+    let layout = |text: &str| OpenOptions { hdf5_layout: Some(text.parse().unwrap()), ..OpenOptions::default() };
+    let text = message(&dsec, &layout("prophesee"));
+    assert!(text.starts_with("hdf5 /CD/events: cannot open the dataset"), "{text}");
+    let text = message(&dsec, &layout("x=/events/x,y=/events/y,t=/ms_to_idx,p=/events/p"));
+    assert!(text.starts_with("not an event file: /ms_to_idx: 883 elements where /events/x has 300000"), "{text}");
+    assert!(text.contains("--hdf5-layout x=/events/x,y=/events/y,t=/events/t,p=/events/p"), "{text}");
+    let text = message(&dsec, &layout("x=/events/x,y=/events/y,t=/events/t,p=/t_offset"));
+    assert!(text.starts_with("not an event file: /t_offset: 1 elements where /events/x has 300000"), "{text}");
+}
+
+#[test]
+fn explicit_column_layout_reads_what_the_guess_reads() {
+    let dsec = hdf5_dir().join("evk4_dsec.h5");
+    let (guessed, _) = read_all(&dsec, &OpenOptions::default()).unwrap();
+    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=us".parse().unwrap();
+    let options = OpenOptions { hdf5_layout: Some(layout), ..OpenOptions::default() };
+    let (named, _) = read_all(&dsec, &options).unwrap();
+    assert_eq!(named, guessed);
+    // In milliseconds every time (and the offset) is a thousand times larger.
+    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=ms".parse().unwrap();
+    let options = OpenOptions { hdf5_layout: Some(layout), ..OpenOptions::default() };
+    let (ms, _) = read_all(&dsec, &options).unwrap();
+    assert!(ms.timestamp_micros.iter().zip(&guessed.timestamp_micros).all(|(&a, &b)| a == b * 1000));
+}

@@ -1236,3 +1236,37 @@ impl StoredChunks {
             .map_err(|e| stored_error(e, 0))
     }
 }
+
+/// Whether the file at `path` starts with the HDF5 signature.
+#[must_use]
+pub fn is_hdf5_file(path: &Path) -> bool {
+    let mut head = [0u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok()
+        && head == MAGIC
+}
+
+/// The listing `info` prints: one line per object (`path`, type, shape, chunk, filters) and its
+/// attributes indented below.
+#[must_use]
+pub fn listing_text(objects: &[ObjectInfo]) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    for o in objects {
+        match &o.dataset {
+            None => {
+                let _ = writeln!(text, "  {} (group)", o.path);
+            }
+            Some(d) => {
+                let chunk = d.chunk.map_or_else(|| "contiguous".to_owned(), |c| format!("chunk {c}"));
+                let filters = if d.filters.is_empty() { "no filter".to_owned() } else { d.filters.join(" + ") };
+                let _ = writeln!(text, "  {} {} {:?} {chunk} {filters}", o.path, d.dtype, d.shape);
+            }
+        }
+        for (k, v) in &o.attributes {
+            let _ = writeln!(text, "      @{k} = {v:?}");
+        }
+    }
+    text
+}
