@@ -102,3 +102,100 @@ fn packetize_evt3_120hz(bencher: Bencher<'_, '_>) {
         total
     });
 }
+
+/// The stored ECF chunks of an HDF5 fixture (`../shared/data/derived/hdf5`), read outside the
+/// timed part.
+fn ecf_chunks(name: &str) -> Vec<Vec<u8>> {
+    let path = aeuav_benches::derived_path(&format!("hdf5/{name}"));
+    let mut chunks = aeuav_io::hdf5::StoredChunks::open(&path, aeuav_io::hdf5::PROPHESEE_EVENTS)
+        .expect("fixture");
+    (0..chunks.len())
+        .map(|k| {
+            let mut bytes = Vec::new();
+            chunks.read(k, &mut bytes).expect("chunk");
+            bytes
+        })
+        .collect()
+}
+
+fn bench_ecf(bencher: Bencher<'_, '_>, name: &str) {
+    let chunks = ecf_chunks(name);
+    let mut events = EventBuffer::with_capacity(aeuav_io::ecf::MAX_EVENTS);
+    let n: usize = chunks
+        .iter()
+        .map(|c| {
+            events.clear();
+            aeuav_io::ecf::decode(c, aeuav_io::ecf::MAX_EVENTS, &mut events)
+                .expect("decodes")
+                .events
+        })
+        .sum();
+    bencher.counter(ItemsCount::new(n)).bench_local(|| {
+        let mut total = 0;
+        for c in &chunks {
+            events.clear();
+            total += aeuav_io::ecf::decode(black_box(c), aeuav_io::ecf::MAX_EVENTS, &mut events)
+                .expect("decodes")
+                .events;
+            black_box(&events);
+        }
+        total
+    });
+}
+
+/// ECF chunk decoding on the EVK4 recording's first 300,000 events (every chunk P24): compare per
+/// event with `evt3_faery_evk4`, the same scene (target: within 2×).
+#[divan::bench]
+fn hdf5_ecf_chunks_evk4(bencher: Bencher<'_, '_>) {
+    bench_ecf(bencher, "evk4_ecf.hdf5");
+}
+
+/// ECF chunk decoding, masked-x and P24 chunks (dense Gen3 sparklers).
+#[divan::bench]
+fn hdf5_ecf_chunks_gen3_masked(bencher: Bencher<'_, '_>) {
+    bench_ecf(bencher, "gen3_sparklers_ecf.hdf5");
+}
+
+/// ECF chunk decoding, P12 chunks (Gen4.1 street).
+#[divan::bench]
+fn hdf5_ecf_chunks_gen41_p12(bencher: Bencher<'_, '_>) {
+    bench_ecf(bencher, "gen41_street_ecf.hdf5");
+}
+
+/// The whole HDF5 reader from a file: container metadata, chunk reads, ECF decoding.
+#[divan::bench]
+fn hdf5_ecf_file_evk4(bencher: Bencher<'_, '_>) {
+    let path = aeuav_benches::derived_path("hdf5/evk4_ecf.hdf5");
+    bencher.counter(ItemsCount::new(300_000usize)).bench(|| {
+        let mut source = aeuav_io::open(&path, &OpenOptions::default()).expect("opens");
+        let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
+        let mut total = 0;
+        while source
+            .read_chunk(&mut events, &mut triggers)
+            .expect("decodes")
+        {
+            total += events.len();
+            events.clear();
+        }
+        total
+    });
+}
+
+/// The gzip Prophesee file through the reader (deflate dominates).
+#[divan::bench]
+fn hdf5_gzip_file_evk4(bencher: Bencher<'_, '_>) {
+    let path = aeuav_benches::derived_path("hdf5/evk4_gzip.hdf5");
+    bencher.counter(ItemsCount::new(300_000usize)).bench(|| {
+        let mut source = aeuav_io::open(&path, &OpenOptions::default()).expect("opens");
+        let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
+        let mut total = 0;
+        while source
+            .read_chunk(&mut events, &mut triggers)
+            .expect("decodes")
+        {
+            total += events.len();
+            events.clear();
+        }
+        total
+    });
+}

@@ -19,3 +19,14 @@ pub fn real_file(relative: &str) -> &'static [u8] {
     let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     Box::leak(bytes.into_boxed_slice())
 }
+
+/// A file of `../shared/data/derived` (or `AEUAV_DERIVED_DATA`), by path: readers that need random
+/// access (HDF5) open it themselves.
+#[must_use]
+pub fn derived_path(relative: &str) -> PathBuf {
+    let dir = std::env::var_os("AEUAV_DERIVED_DATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/derived"),
+        PathBuf::from,
+    );
+    dir.join(relative)
+}

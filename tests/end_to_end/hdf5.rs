@@ -188,7 +188,13 @@ fn ecf_chunks_have_their_modes_and_re_encode_byte_for_byte() {
     }
 }
 
-fn write_hdf5(events: &fsft_core::EventBuffer, triggers: &[aeuav_io::Trigger], geometry: fsft_core::SensorGeometry, compression: Compression, path: &std::path::Path) {
+fn write_hdf5(
+    events: &fsft_core::EventBuffer,
+    triggers: &[aeuav_io::Trigger],
+    geometry: fsft_core::SensorGeometry,
+    compression: Compression,
+    path: &std::path::Path,
+) {
     let mut options = WriteOptions::new(geometry);
     options.hdf5_compression = compression;
     let mut sink = aeuav_io::create(path, &options).unwrap();
@@ -199,7 +205,11 @@ fn write_hdf5(events: &fsft_core::EventBuffer, triggers: &[aeuav_io::Trigger], g
             break;
         }
         let end = (start + n).min(events.len());
-        let packet = events.packet(start..end, events.timestamp_micros[start], events.timestamp_micros[end - 1]);
+        let packet = events.packet(
+            start..end,
+            events.timestamp_micros[start],
+            events.timestamp_micros[end - 1],
+        );
         let edges = if i == 0 { triggers } else { &[] };
         sink.write(&packet, edges).unwrap();
         start = end;
@@ -218,8 +228,15 @@ fn every_fixture_round_trips_through_our_writer_evt3_and_mcap() {
             .unwrap()
             .info()
             .geometry
-            .unwrap_or(fsft_core::SensorGeometry { width: 1280, height: 720 });
-        for (compression, ext) in [(Compression::Ecf, "ecf.hdf5"), (Compression::Gzip, "gzip.h5"), (Compression::None, "plain.h5")] {
+            .unwrap_or(fsft_core::SensorGeometry {
+                width: 1280,
+                height: 720,
+            });
+        for (compression, ext) in [
+            (Compression::Ecf, "ecf.hdf5"),
+            (Compression::Gzip, "gzip.h5"),
+            (Compression::None, "plain.h5"),
+        ] {
             let out = dir.path().join(format!("{name}.{ext}"));
             write_hdf5(&events, &[], geometry, compression, &out);
             let (back, _) = read_all(&out, &OpenOptions::default()).unwrap();
@@ -239,13 +256,24 @@ fn every_fixture_round_trips_through_our_writer_evt3_and_mcap() {
 #[test]
 fn our_ecf_files_have_the_reference_chunks_and_indexes() {
     let dir = tempfile::tempdir().unwrap();
-    for e in expected().into_iter().filter(|e| e["layout"] == "prophesee") {
+    for e in expected()
+        .into_iter()
+        .filter(|e| e["layout"] == "prophesee")
+    {
         let name = e["file"].as_str().unwrap();
         let path = hdf5_dir().join(name);
         let (events, _) = read_all(&path, &OpenOptions::default()).unwrap();
-        let geometry = aeuav_io::open(&path, &OpenOptions::default()).unwrap().info().geometry.unwrap();
+        let geometry = aeuav_io::open(&path, &OpenOptions::default())
+            .unwrap()
+            .info()
+            .geometry
+            .unwrap();
         let out = dir.path().join(format!("{name}.ours.hdf5"));
-        let compression = if e["mode"] == "ecf" { Compression::Ecf } else { Compression::Gzip };
+        let compression = if e["mode"] == "ecf" {
+            Compression::Ecf
+        } else {
+            Compression::Gzip
+        };
         write_hdf5(&events, &[], geometry, compression, &out);
         let mut theirs_index = StoredChunks::open(&path, "/CD/indexes").unwrap();
         let mut ours_index = StoredChunks::open(&out, "/CD/indexes").unwrap();
@@ -256,8 +284,15 @@ fn our_ecf_files_have_the_reference_chunks_and_indexes() {
         assert_eq!(&b[..entries], &a[..entries], "{name} /CD/indexes");
         let ours = Hdf5Reader::open(&out, &Hdf5Options::default()).unwrap();
         let header = &ours.info().header;
-        let offset = header.iter().find(|(k, _)| k == "indexes_offset").map(|(_, v)| v.clone());
-        assert_eq!(offset.as_deref(), e["indexes"]["offset_attr"].as_str(), "{name}");
+        let offset = header
+            .iter()
+            .find(|(k, _)| k == "indexes_offset")
+            .map(|(_, v)| v.clone());
+        assert_eq!(
+            offset.as_deref(),
+            e["indexes"]["offset_attr"].as_str(),
+            "{name}"
+        );
         if e["mode"] != "ecf" {
             continue;
         }
@@ -275,13 +310,25 @@ fn our_ecf_files_have_the_reference_chunks_and_indexes() {
 #[test]
 fn triggers_round_trip_through_ext_trigger() {
     let dir = tempfile::tempdir().unwrap();
-    let geometry = fsft_core::SensorGeometry { width: 640, height: 480 };
+    let geometry = fsft_core::SensorGeometry {
+        width: 640,
+        height: 480,
+    };
     let mut events = fsft_core::EventBuffer::default();
     for i in 0..50_000u32 {
-        events.push_raw((i % 640) as u16, (i / 640 % 480) as u16, i64::from(i) * 3 + 100, (i % 2) as u8);
+        events.push_raw(
+            (i % 640) as u16,
+            (i / 640 % 480) as u16,
+            i64::from(i) * 3 + 100,
+            (i % 2) as u8,
+        );
     }
     let triggers: Vec<aeuav_io::Trigger> = (0..20_000)
-        .map(|i| aeuav_io::Trigger { timestamp_micros: 100 + i * 7, channel: (i % 3) as u8, value: (i % 2) as u8 })
+        .map(|i| aeuav_io::Trigger {
+            timestamp_micros: 100 + i * 7,
+            channel: (i % 3) as u8,
+            value: (i % 2) as u8,
+        })
         .collect();
     let out = dir.path().join("triggers.hdf5");
     write_hdf5(&events, &triggers, geometry, Compression::Ecf, &out);
@@ -319,31 +366,122 @@ fn bad_hdf5_inputs_name_the_file_dataset_and_chunk() {
     let unknown_path = dir.path().join("unknown_filter.hdf5");
     std::fs::write(&unknown_path, &unknown).unwrap();
     let text = message(&unknown_path, &OpenOptions::default());
-    assert!(text.contains("filter 4660 (\"deflate\") is not supported"), "{text}");
+    assert!(
+        text.contains("filter 4660 (\"deflate\") is not supported"),
+        "{text}"
+    );
     assert!(text.contains("in chunk 0 of /CD/events"), "{text}");
 
     let dsec = hdf5_dir().join("evk4_dsec.h5");
-    let layout = |text: &str| OpenOptions { hdf5_layout: Some(text.parse().unwrap()), ..OpenOptions::default() };
+    let layout = |text: &str| OpenOptions {
+        hdf5_layout: Some(text.parse().unwrap()),
+        ..OpenOptions::default()
+    };
     let text = message(&dsec, &layout("prophesee"));
-    assert!(text.starts_with("hdf5 /CD/events: cannot open the dataset"), "{text}");
-    let text = message(&dsec, &layout("x=/events/x,y=/events/y,t=/ms_to_idx,p=/events/p"));
-    assert!(text.starts_with("not an event file: /ms_to_idx: 883 elements where /events/x has 300000"), "{text}");
-    assert!(text.contains("--hdf5-layout x=/events/x,y=/events/y,t=/events/t,p=/events/p"), "{text}");
-    let text = message(&dsec, &layout("x=/events/x,y=/events/y,t=/events/t,p=/t_offset"));
-    assert!(text.starts_with("not an event file: /t_offset: 1 elements where /events/x has 300000"), "{text}");
+    assert!(
+        text.starts_with("hdf5 /CD/events: cannot open the dataset"),
+        "{text}"
+    );
+    let text = message(
+        &dsec,
+        &layout("x=/events/x,y=/events/y,t=/ms_to_idx,p=/events/p"),
+    );
+    assert!(
+        text.starts_with("not an event file: /ms_to_idx: 883 elements where /events/x has 300000"),
+        "{text}"
+    );
+    assert!(
+        text.contains("--hdf5-layout x=/events/x,y=/events/y,t=/events/t,p=/events/p"),
+        "{text}"
+    );
+    let text = message(
+        &dsec,
+        &layout("x=/events/x,y=/events/y,t=/events/t,p=/t_offset"),
+    );
+    assert!(
+        text.starts_with("not an event file: /t_offset: 1 elements where /events/x has 300000"),
+        "{text}"
+    );
 }
 
 #[test]
 fn explicit_column_layout_reads_what_the_guess_reads() {
     let dsec = hdf5_dir().join("evk4_dsec.h5");
     let (guessed, _) = read_all(&dsec, &OpenOptions::default()).unwrap();
-    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=us".parse().unwrap();
-    let options = OpenOptions { hdf5_layout: Some(layout), ..OpenOptions::default() };
+    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=us"
+        .parse()
+        .unwrap();
+    let options = OpenOptions {
+        hdf5_layout: Some(layout),
+        ..OpenOptions::default()
+    };
     let (named, _) = read_all(&dsec, &options).unwrap();
     assert_eq!(named, guessed);
     // In milliseconds every time (and the offset) is a thousand times larger.
-    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=ms".parse().unwrap();
-    let options = OpenOptions { hdf5_layout: Some(layout), ..OpenOptions::default() };
+    let layout = "x=events/x,y=events/y,t=events/t,p=events/p,t_offset=t_offset,unit=ms"
+        .parse()
+        .unwrap();
+    let options = OpenOptions {
+        hdf5_layout: Some(layout),
+        ..OpenOptions::default()
+    };
     let (ms, _) = read_all(&dsec, &options).unwrap();
-    assert!(ms.timestamp_micros.iter().zip(&guessed.timestamp_micros).all(|(&a, &b)| a == b * 1000));
+    assert!(
+        ms.timestamp_micros
+            .iter()
+            .zip(&guessed.timestamp_micros)
+            .all(|(&a, &b)| a == b * 1000)
+    );
+}
+
+#[test]
+fn a_ros2_bag_folder_reads_as_its_mcap() {
+    let folder = real_data_dir().join("event_camera_py/test_events_2");
+    let (from_folder, _) = read_all(&folder, &OpenOptions::default()).unwrap();
+    let (from_file, _) = read_all(
+        &folder.join("test_events_2_0.mcap"),
+        &OpenOptions::default(),
+    )
+    .unwrap();
+    assert!(!from_folder.is_empty());
+    assert_eq!(from_folder, from_file);
+    let source = aeuav_io::open(&folder, &OpenOptions::default()).unwrap();
+    assert_eq!(source.info().path.as_deref(), Some(folder.as_path()));
+}
+
+/// Corrupted metadata and chunks (bytes flipped, files cut), as a fuzzer would make them, give
+/// events or an error: never a panic. (The cargo-fuzz targets `hdf5` and `ecf` do the same
+/// open-endedly.)
+#[test]
+fn mutated_hdf5_files_never_panic() {
+    let original = std::fs::read(hdf5_dir().join("gen3_dot_ecf.hdf5")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mutated.hdf5");
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let first_chunk = 11_000; // metadata sits before the first chunk in OpenEB's files
+    for round in 0..400 {
+        let mut bytes = original.clone();
+        for _ in 0..1 + next() % 4 {
+            let at = if round % 2 == 0 {
+                (next() % first_chunk) as usize
+            } else {
+                (next() % bytes.len() as u64) as usize
+            };
+            bytes[at] ^= (next() % 255 + 1) as u8;
+        }
+        if round % 7 == 0 {
+            bytes.truncate((next() % bytes.len() as u64) as usize);
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        let outcome = std::panic::catch_unwind(|| {
+            read_all(&path, &OpenOptions::default()).map(|(e, _)| e.len())
+        });
+        assert!(outcome.is_ok(), "round {round} panicked");
+    }
 }

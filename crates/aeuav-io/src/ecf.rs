@@ -720,6 +720,35 @@ mod tests {
     }
 
     #[test]
+    fn flipped_bytes_decode_or_fail_inside_the_buffer() {
+        let n = 2000;
+        let x: Vec<u16> = (0..n).map(|i| (i * 7 % 640) as u16).collect();
+        let y: Vec<u16> = (0..n).map(|i| (i / 50) as u16).collect();
+        let p: Vec<u8> = (0..n).map(|i| (i / 3 % 2) as u8).collect();
+        let t: Vec<i64> = (0..n).map(|i| i as i64 / 4).collect();
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for (x, y) in [(&x, &y), (&x, &x), (&y, &y)] {
+            let mut bytes = Vec::new();
+            EcfEncoder::new().encode(x, y, &p, &t, &mut bytes).unwrap();
+            for _ in 0..300 {
+                let mut corrupt = bytes.clone();
+                for _ in 0..3 {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    let at = (state % corrupt.len() as u64) as usize;
+                    corrupt[at] ^= (state >> 32) as u8 | 1;
+                }
+                let mut out = EventBuffer::default();
+                match decode(&corrupt, MAX_EVENTS, &mut out) {
+                    Ok(s) => assert_eq!(out.len(), s.events),
+                    Err(e) => assert!(e.byte <= corrupt.len() && out.is_empty()),
+                }
+            }
+        }
+    }
+
+    #[test]
     fn count_above_the_chunk_is_refused() {
         let header = (100u32 << 2 | FLAG_P24).to_le_bytes();
         let err = decode(&header, 50, &mut EventBuffer::default()).unwrap_err();

@@ -43,6 +43,7 @@ pub mod libcaer_cmp;
 pub mod mcap;
 pub mod npy;
 pub mod packetizer;
+pub mod rosbag;
 pub mod source;
 pub mod writer;
 
@@ -93,6 +94,9 @@ impl OpenOptions {
 pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn EventSource>> {
     let path = path.as_ref();
     let named = |e: Error| e.in_file(path);
+    if rosbag::is_ros2_bag(path) {
+        return Ok(Box::new(rosbag::Ros2BagSource::open(path, options)?));
+    }
     let file = File::open(path).map_err(|e| named(e.into()))?;
     let total = file.metadata().ok().map(|m| m.len());
     let mut reader = BufReader::with_capacity(READ_BUFFER_BYTES, file);

@@ -287,8 +287,9 @@ mod tests {
     #[test]
     fn unshuffle_inverts_the_byte_planes() {
         let plain: Vec<u8> = (0..24).collect();
+        let plain_ref = &plain;
         let shuffled: Vec<u8> = (0..4)
-            .flat_map(|b| (0..6).map(move |i| plain[i * 4 + b]))
+            .flat_map(|b| (0..6).map(move |i| plain_ref[i * 4 + b]))
             .collect();
         let mut out = Vec::new();
         unshuffle(&shuffled, 4, &mut out);

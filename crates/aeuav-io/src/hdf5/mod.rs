@@ -1259,9 +1259,19 @@ pub fn listing_text(objects: &[ObjectInfo]) -> String {
                 let _ = writeln!(text, "  {} (group)", o.path);
             }
             Some(d) => {
-                let chunk = d.chunk.map_or_else(|| "contiguous".to_owned(), |c| format!("chunk {c}"));
-                let filters = if d.filters.is_empty() { "no filter".to_owned() } else { d.filters.join(" + ") };
-                let _ = writeln!(text, "  {} {} {:?} {chunk} {filters}", o.path, d.dtype, d.shape);
+                let chunk = d
+                    .chunk
+                    .map_or_else(|| "contiguous".to_owned(), |c| format!("chunk {c}"));
+                let filters = if d.filters.is_empty() {
+                    "no filter".to_owned()
+                } else {
+                    d.filters.join(" + ")
+                };
+                let _ = writeln!(
+                    text,
+                    "  {} {} {:?} {chunk} {filters}",
+                    o.path, d.dtype, d.shape
+                );
             }
         }
         for (k, v) in &o.attributes {
