@@ -44,7 +44,7 @@ fn every_fixture_decodes_to_its_readme_values() {
         assert_eq!(sum_t, int(&e, "sum_t"), "{name} sum t");
         assert_eq!(sum(&events.x), int(&e, "sum_x"), "{name} sum x");
         assert_eq!(sum(&events.y), int(&e, "sum_y"), "{name} sum y");
-        let on = events.polarity.iter().filter(|&&p| p == 1).count() as i128;
+        let on: i128 = events.polarity.iter().map(|&p| i128::from(p == 1)).sum();
         assert_eq!(
             (on, events.len() as i128 - on),
             (int(&e, "on"), int(&e, "off")),
@@ -103,7 +103,7 @@ fn seek_tables_match_and_seeking_reaches_the_first_later_event() {
             t_first,
             t_first + 1999,
             t_first + 2000,
-            (t_first + last_t) / 2,
+            i64::midpoint(t_first, last_t),
             last_t,
             last_t + 1,
         ] {
@@ -349,7 +349,12 @@ fn bad_hdf5_inputs_name_the_file_dataset_and_chunk() {
     let truncated = dir.path().join("truncated.hdf5");
     std::fs::write(&truncated, &ecf_bytes[..700_000]).unwrap();
     let text = message(&truncated, &OpenOptions::default());
-    assert!(text.contains("run past the end of the 700000-byte file in chunk 11 of /CD/events (stored at file byte 695901)"), "{text}");
+    assert!(
+        text.contains(
+            "run past the end of the 700000-byte file in chunk 11 of /CD/events at file byte 695901"
+        ),
+        "{text}"
+    );
 
     let mut corrupt = ecf_bytes.clone();
     corrupt[20_000] ^= 0xFF;
@@ -357,7 +362,7 @@ fn bad_hdf5_inputs_name_the_file_dataset_and_chunk() {
     let corrupt_path = dir.path().join("corrupt.hdf5");
     std::fs::write(&corrupt_path, &corrupt).unwrap();
     let text = message(&corrupt_path, &OpenOptions::default());
-    assert!(text.starts_with("corrupt chunk: time run of 2 events where only 1 remain in chunk 0 of /CD/events (stored at file byte 11656, chunk byte 11434)"), "{text}");
+    assert!(text.starts_with("corrupt chunk: time run of 2 events where only 1 remain in chunk 0 of /CD/events at file byte 23090"), "{text}");
     assert!(text.ends_with("corrupt.hdf5"), "{text}");
 
     let mut unknown = std::fs::read(hdf5_dir().join("evk4_gzip.hdf5")).unwrap();
@@ -467,7 +472,7 @@ fn mutated_hdf5_files_never_panic() {
     let first_chunk = 11_000; // metadata sits before the first chunk in OpenEB's files
     for round in 0..400 {
         let mut bytes = original.clone();
-        for _ in 0..1 + next() % 4 {
+        for _ in 0..=next() % 4 {
             let at = if round % 2 == 0 {
                 (next() % first_chunk) as usize
             } else {

@@ -668,7 +668,7 @@ mod tests {
     fn sparse_rows_pack_24_bits() {
         let x: Vec<u16> = (0..103).map(|i| (i * 37 % 1280) as u16).collect();
         let y: Vec<u16> = (0..103).map(|i| (i * 13 % 720) as u16).collect();
-        let p: Vec<u8> = (0..103).map(|i| (i % 3 == 0) as u8).collect();
+        let p: Vec<u8> = (0..103).map(|i| u8::from(i % 3 == 0)).collect();
         let t: Vec<i64> = (0..103).map(|i| 5_000 + i * i).collect();
         assert_eq!(round_trip(&x, &y, &p, &t).0, Mode::P24);
     }
@@ -679,7 +679,7 @@ mod tests {
         let x: Vec<u16> = (0..n).map(|i| (i * 97 % 640) as u16).collect();
         let y: Vec<u16> = (0..n).map(|i| (i / 40) as u16).collect();
         let p: Vec<u8> = (0..n).map(|i| (i % 2) as u8).collect();
-        let t: Vec<i64> = (0..n).map(|i| (i / 20) as i64).collect();
+        let t: Vec<i64> = (0..n).map(|i| i64::from(i / 20)).collect();
         assert_eq!(round_trip(&x, &y, &p, &t).0, Mode::P12);
     }
 
@@ -689,7 +689,7 @@ mod tests {
         let x: Vec<u16> = (0..n).map(|i| (i % 600) as u16).collect();
         let y: Vec<u16> = (0..n).map(|i| (i / 600) as u16).collect();
         let p: Vec<u8> = (0..n).map(|i| u8::from(i < 200)).collect();
-        let t: Vec<i64> = (0..n).map(|i| -40 + (i / 100) as i64 * 1000).collect();
+        let t: Vec<i64> = (0..n).map(|i| -40 + i64::from(i / 100) * 1000).collect();
         assert_eq!(round_trip(&x, &y, &p, &t).0, Mode::MaskedX);
     }
 
@@ -705,7 +705,7 @@ mod tests {
         let x: Vec<u16> = (0..n).map(|i| (i % 300) as u16).collect();
         let y: Vec<u16> = (0..n).map(|i| (i / 30) as u16).collect();
         let p = vec![1; n];
-        let t: Vec<i64> = (0..n).map(|i| i as i64 * 7).collect();
+        let t: Vec<i64> = (0..n as i64).map(|i| i * 7).collect();
         let (_, bytes) = round_trip(&x, &y, &p, &t);
         for cut in 0..bytes.len() {
             let mut out = EventBuffer::default();
@@ -725,7 +725,7 @@ mod tests {
         let x: Vec<u16> = (0..n).map(|i| (i * 7 % 640) as u16).collect();
         let y: Vec<u16> = (0..n).map(|i| (i / 50) as u16).collect();
         let p: Vec<u8> = (0..n).map(|i| (i / 3 % 2) as u8).collect();
-        let t: Vec<i64> = (0..n).map(|i| i as i64 / 4).collect();
+        let t: Vec<i64> = (0..n).map(|i| i64::from(i) / 4).collect();
         let mut state = 0x2545_F491_4F6C_DD1Du64;
         for (x, y) in [(&x, &y), (&x, &x), (&y, &y)] {
             let mut bytes = Vec::new();

@@ -15,17 +15,15 @@ pub enum Location {
     Byte(u64),
     /// 1-based line of a text file.
     Line(u64),
-    /// A chunk of an HDF5 dataset: the dataset, the chunk's 0-based index, its file offset, and
-    /// the byte inside the stored chunk when known.
+    /// A chunk of an HDF5 dataset: the dataset, the chunk's 0-based index, and the file offset
+    /// of the fault (the chunk's start, or the faulty byte inside it).
     Chunk {
         /// The dataset path.
-        dataset: String,
+        dataset: Box<str>,
         /// 0-based chunk index.
         index: u64,
-        /// File offset of the stored chunk.
+        /// File offset of the fault.
         file_byte: u64,
-        /// Byte inside the stored chunk.
-        chunk_byte: Option<u64>,
     },
     /// A message of an MCAP file: its 0-based index among the messages read on the topic, the
     /// topic, and the byte offset inside its `events` payload.
@@ -49,17 +47,7 @@ impl fmt::Display for Location {
                 dataset,
                 index,
                 file_byte,
-                chunk_byte,
-            } => {
-                write!(
-                    f,
-                    " in chunk {index} of {dataset} (stored at file byte {file_byte}"
-                )?;
-                if let Some(b) = chunk_byte {
-                    write!(f, ", chunk byte {b}")?;
-                }
-                f.write_str(")")
-            }
+            } => write!(f, " in chunk {index} of {dataset} at file byte {file_byte}"),
             Self::Message {
                 index,
                 topic,
@@ -171,7 +159,7 @@ pub enum ErrorKind {
     #[error("hdf5 {dataset}: {detail}")]
     Hdf5 {
         /// The dataset (empty for the container).
-        dataset: String,
+        dataset: Box<str>,
         /// What is wrong.
         detail: String,
     },

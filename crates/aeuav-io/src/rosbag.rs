@@ -64,7 +64,11 @@ pub fn bag_files(folder: &Path) -> Result<Vec<PathBuf>> {
     if files.is_empty() {
         return Err(bad("no relative_file_paths listed".into()));
     }
-    if let Some(f) = files.iter().find(|f| !f.ends_with(".mcap")) {
+    if let Some(f) = files.iter().find(|f| {
+        !Path::new(f)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    }) {
         let detail = format!(
             "bag file {f:?} (storage {:?}): only MCAP storage is read; convert with `ros2 bag convert`",
             storage.unwrap_or_default()

@@ -161,6 +161,7 @@ fn lz4_hdf5(input: &[u8], limit: usize, output: &mut Vec<u8>) -> Result<(), Stri
 /// Blosc 1 frames (what hdf5plugin's Blosc filter stores): a 16-byte header (version, codec
 /// version, flags, type size, decoded bytes, block size, stored bytes), the block offsets, then
 /// each block, itself split into type-size streams when it was shuffled.
+#[allow(clippy::too_many_lines)] // the frame's checks in the order of its bytes
 fn blosc(input: &[u8], limit: usize, output: &mut Vec<u8>) -> Result<(), String> {
     const HEADER: usize = 16;
     const MEMCPYED: u8 = 0x02;

@@ -17,6 +17,7 @@ pub mod filters;
 pub mod stored;
 pub mod writer;
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use fsft_core::{EventBuffer, SensorGeometry};
@@ -264,12 +265,12 @@ pub fn inventory(path: &Path) -> Result<Vec<ObjectInfo>> {
 }
 
 fn open_container(path: &Path) -> Result<hdf5_pure::File> {
-    hdf5_pure::File::open_streaming(path).map_err(|e| container_error(e).in_file(path))
+    hdf5_pure::File::open_streaming(path).map_err(|e| container_error(&e).in_file(path))
 }
 
-fn container_error(e: hdf5_pure::Error) -> Error {
+fn container_error(e: &hdf5_pure::Error) -> Error {
     Error::bare(ErrorKind::Hdf5 {
-        dataset: String::new(),
+        dataset: "".into(),
         detail: format!("cannot read the HDF5 container: {e}"),
     })
 }
@@ -418,7 +419,7 @@ pub fn layout_help(objects: &[ObjectInfo]) -> String {
     let mut text = String::from("datasets found:");
     for o in &datasets {
         if let Some(d) = &o.dataset {
-            text.push_str(&format!(" {} {} {:?};", o.path, d.dtype, d.shape));
+            let _ = write!(text, " {} {} {:?};", o.path, d.dtype, d.shape);
         }
     }
     if datasets.is_empty() {
@@ -433,29 +434,29 @@ pub fn layout_help(objects: &[ObjectInfo]) -> String {
             })
             .map_or_else(|| "/PATH".to_owned(), |o| o.path.clone())
     };
-    text.push_str(&format!(
+    let _ = write!(
+        text,
         " name the datasets with --hdf5-layout x={},y={},t={},p={}[,unit=us|ns|ms|s][,t_offset=/PATH] (or events=/PATH for a compound dataset with fields x, y, t, p)",
         pick(&["x", "xs", "col"]),
         pick(&["y", "ys", "row"]),
         pick(&["t", "ts", "time", "timestamp", "timestamps"]),
         pick(&["p", "polarity", "pol"]),
-    ));
+    );
     text
 }
 
 fn stored_error(e: StoredError, events_before: u64) -> Error {
     let location = match e.chunk {
         Some(ChunkAt { index, file_byte }) => Location::Chunk {
-            dataset: e.dataset.clone(),
+            dataset: e.dataset.as_str().into(),
             index,
             file_byte,
-            chunk_byte: None,
         },
         None => Location::Unknown,
     };
     Error::new(
         ErrorKind::Hdf5 {
-            dataset: e.dataset,
+            dataset: e.dataset.into_boxed_str(),
             detail: e.detail,
         },
         location,
@@ -605,7 +606,8 @@ impl Hdf5Reader {
     /// # Errors
     /// As [`Self::open`].
     pub fn from_bytes(bytes: Vec<u8>, options: &Hdf5Options) -> Result<Self> {
-        let container = hdf5_pure::File::from_bytes(bytes.clone()).map_err(container_error)?;
+        let container =
+            hdf5_pure::File::from_bytes(bytes.clone()).map_err(|e| container_error(&e))?;
         let len = bytes.len() as u64;
         Self::from_parts(
             &container,
@@ -615,6 +617,7 @@ impl Hdf5Reader {
         )
     }
 
+    #[allow(clippy::too_many_lines)] // one pass: layout, columns, offset, triggers, seek table
     fn from_parts(
         container: &hdf5_pure::File,
         mut file: Box<dyn ReadSeek>,
@@ -863,10 +866,7 @@ impl Hdf5Reader {
         // Scan forward: read and drop events before the time.
         let mut events = EventBuffer::default();
         let mut triggers = Vec::new();
-        loop {
-            let Body::Ecf { next_chunk, .. } = &self.body else {
-                break;
-            };
+        while let Body::Ecf { next_chunk, .. } = &self.body {
             let chunk_before = *next_chunk;
             let skip_before = self.skip;
             events.clear();
@@ -1004,10 +1004,10 @@ fn geometry_of(attributes: &[(String, String)]) -> Option<SensorGeometry> {
             .find(|(n, _)| n == k)
             .map(|(_, v)| v.as_str())
     };
-    if let Some((w, h)) = value("geometry").and_then(|g| g.trim().split_once('x')) {
-        if let (Ok(width), Ok(height)) = (w.parse(), h.parse()) {
-            return Some(SensorGeometry { width, height });
-        }
+    if let Some((w, h)) = value("geometry").and_then(|g| g.trim().split_once('x'))
+        && let (Ok(width), Ok(height)) = (w.parse(), h.parse())
+    {
+        return Some(SensorGeometry { width, height });
     }
     let format = value("format")?;
     let key = |k: &str| {
@@ -1038,6 +1038,7 @@ impl EventSource for Hdf5Reader {
         &self.info
     }
 
+    #[allow(clippy::too_many_lines)] // the three bodies side by side read clearer than split
     fn read_chunk(
         &mut self,
         events: &mut EventBuffer,
@@ -1060,22 +1061,21 @@ impl EventSource for Hdf5Reader {
                     .read_stored(self.file.as_mut(), k, raw)
                     .map_err(|e| stored_error(e, total))?;
                 let expected = stored.elements_in(k);
-                let location = |chunk_byte| Location::Chunk {
-                    dataset: stored.path.clone(),
+                let location = |chunk_byte: u64| Location::Chunk {
+                    dataset: stored.path.as_str().into(),
                     index: k,
-                    file_byte: at.file_byte,
-                    chunk_byte,
+                    file_byte: at.file_byte + chunk_byte,
                 };
                 if mask & 1 != 0 {
                     let kind = ErrorKind::Hdf5 {
-                        dataset: stored.path.clone(),
+                        dataset: stored.path.as_str().into(),
                         detail: "chunk stored without the ECF filter (filter mask 1)".into(),
                     };
-                    return Err(Error::new(kind, location(None), total));
+                    return Err(Error::new(kind, location(0), total));
                 }
                 let summary = ecf::decode(raw, stored.chunk_len as usize, events).map_err(|e| {
                     let kind = ErrorKind::CorruptChunk { detail: e.detail };
-                    Error::new(kind, location(Some(e.byte as u64)), total)
+                    Error::new(kind, location(e.byte as u64), total)
                 })?;
                 if summary.events != expected {
                     events.truncate(before);
@@ -1085,7 +1085,7 @@ impl EventSource for Hdf5Reader {
                             summary.events
                         ),
                     };
-                    return Err(Error::new(kind, location(Some(0)), total));
+                    return Err(Error::new(kind, location(0), total));
                 }
                 *next_chunk += 1;
                 self.bytes_read += raw.len() as u64;
@@ -1251,7 +1251,6 @@ pub fn is_hdf5_file(path: &Path) -> bool {
 /// attributes indented below.
 #[must_use]
 pub fn listing_text(objects: &[ObjectInfo]) -> String {
-    use std::fmt::Write as _;
     let mut text = String::new();
     for o in objects {
         match &o.dataset {

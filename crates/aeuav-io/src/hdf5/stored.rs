@@ -247,6 +247,7 @@ pub struct Stored {
 
 impl Stored {
     /// Reads the metadata of dataset `path`. `file_len` bounds every stored extent.
+    #[allow(clippy::too_many_lines)] // one check per layout kind, in the order they are read
     pub fn open(file: &hdf5_pure::File, path: &str, file_len: u64) -> Result<Self, StoredError> {
         let fail = |detail: String| StoredError {
             dataset: path.to_owned(),
