@@ -818,3 +818,65 @@ fn track_to_mcap_holds_every_channel_foxglove_needs() {
     let scene: serde_json::Value = serde_json::from_slice(&scene.stdout).unwrap();
     assert_eq!(report["events"], scene["events"]);
 }
+
+fn derived(relative: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/derived")
+        .join(relative);
+    assert!(path.exists(), "missing fixture {}", path.display());
+    path.display().to_string()
+}
+
+#[test]
+fn hdf5_info_convert_and_track_end_to_end() {
+    let ecf = derived("hdf5/evk4_ecf.hdf5");
+    let out = cli_ok(&["info", "--json", &ecf]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["events"], 300_000);
+    assert_eq!(report["geometry"], "1280x720");
+    let objects = report["hdf5_objects"].as_array().unwrap();
+    let events = objects.iter().find(|o| o["path"] == "/CD/events").unwrap();
+    assert_eq!(events["dataset"]["filters"][0], "ecf (36559)");
+
+    let dir = tempfile::tempdir().unwrap();
+    for codec in ["ecf", "gzip"] {
+        let path = dir
+            .path()
+            .join(format!("copy_{codec}.hdf5"))
+            .display()
+            .to_string();
+        cli_ok(&["convert", &ecf, &path, "--hdf5-compression", codec]);
+        let out = cli_ok(&["info", "--json", &path]);
+        let copy: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for key in ["events", "on_events", "first_micros", "last_micros"] {
+            assert_eq!(copy[key], report[key], "{codec} {key}");
+        }
+    }
+    let track = dir.path().join("track.csv").display().to_string();
+    cli_ok(&[
+        "track",
+        &ecf,
+        "--init",
+        "640,360,40,40",
+        "--hz",
+        "120",
+        "-o",
+        &track,
+    ]);
+    let rows = std::fs::read_to_string(&track).unwrap().lines().count();
+    assert!(rows > 50, "{rows} rows");
+
+    // No layout fits: the listing and a suggestion.
+    let out = cli(&[
+        "info",
+        &derived("hdf5/evk4_dsec.h5"),
+        "--hdf5-layout",
+        "prophesee",
+    ]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("/events/x u16 [300000] chunk 16384 deflate (1)"),
+        "{stdout}"
+    );
+}
