@@ -162,10 +162,10 @@ fn hdf5_ecf_chunks_gen41_p12(bencher: Bencher<'_, '_>) {
     bench_ecf(bencher, "gen41_street_ecf.hdf5");
 }
 
-/// The whole HDF5 reader from a file: container metadata, chunk reads, ECF decoding.
-#[divan::bench]
-fn hdf5_ecf_file_evk4(bencher: Bencher<'_, '_>) {
-    let path = aeuav_benches::derived_path("hdf5/evk4_ecf.hdf5");
+/// Every event of an HDF5 fixture through the reader from its file (metadata, chunk reads,
+/// decoding).
+fn bench_hdf5_file(bencher: Bencher<'_, '_>, name: &str) {
+    let path = aeuav_benches::derived_path(&format!("hdf5/{name}"));
     bencher.counter(ItemsCount::new(300_000usize)).bench(|| {
         let mut source = aeuav_io::open(&path, &OpenOptions::default()).expect("opens");
         let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
@@ -181,21 +181,14 @@ fn hdf5_ecf_file_evk4(bencher: Bencher<'_, '_>) {
     });
 }
 
+/// The whole HDF5 reader from a file: container metadata, chunk reads, ECF decoding.
+#[divan::bench]
+fn hdf5_ecf_file_evk4(bencher: Bencher<'_, '_>) {
+    bench_hdf5_file(bencher, "evk4_ecf.hdf5");
+}
+
 /// The gzip Prophesee file through the reader (deflate dominates).
 #[divan::bench]
 fn hdf5_gzip_file_evk4(bencher: Bencher<'_, '_>) {
-    let path = aeuav_benches::derived_path("hdf5/evk4_gzip.hdf5");
-    bencher.counter(ItemsCount::new(300_000usize)).bench(|| {
-        let mut source = aeuav_io::open(&path, &OpenOptions::default()).expect("opens");
-        let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
-        let mut total = 0;
-        while source
-            .read_chunk(&mut events, &mut triggers)
-            .expect("decodes")
-        {
-            total += events.len();
-            events.clear();
-        }
-        total
-    });
+    bench_hdf5_file(bencher, "evk4_gzip.hdf5");
 }
