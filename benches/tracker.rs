@@ -30,7 +30,7 @@ use std::time::Instant;
 
 use aeuav_sim::{Background, Illumination, Scenario, SceneConfig, SceneRenderer};
 use divan::{AllocProfiler, Bencher, black_box};
-use fsft_core::fast_path::event_filter::PixelRegion;
+use fsft_core::PixelRegion;
 use fsft_core::slow_path::{Detector, EventHistory, Expectation};
 use fsft_core::{
     BoundingBox, DetectionMode, EventBuffer, SensorGeometry, Tracker, TrackerConfig, Variant,

@@ -1,60 +1,7 @@
-//! Errors raised at the boundary of the core: building packets and describing geometry.
+//! Errors raised at the boundary of the core: building packets and configuring the tracker.
+//! [`GeometryError`] (a sensor or a box) lives with the geometry it checks.
 
-use crate::geometry::SensorGeometry;
-
-/// A sensor geometry or a box that cannot be used.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum GeometryError {
-    /// A sensor side is zero.
-    #[error("sensor geometry {width}x{height} has no pixels")]
-    Empty {
-        /// Width given.
-        width: u16,
-        /// Height given.
-        height: u16,
-    },
-    /// Not of the form `WIDTHxHEIGHT`.
-    #[error("cannot read {text:?} as a sensor geometry WIDTHxHEIGHT (e.g. 1280x720)")]
-    Unparsable {
-        /// The text given.
-        text: String,
-    },
-    /// A box coordinate is NaN or infinite.
-    #[error("box (cx {cx}, cy {cy}, w {w}, h {h}) has a non-finite coordinate")]
-    BoxNotFinite {
-        /// Centre x.
-        cx: f32,
-        /// Centre y.
-        cy: f32,
-        /// Width.
-        w: f32,
-        /// Height.
-        h: f32,
-    },
-    /// A box side is zero or negative.
-    #[error("box size {w}x{h} is not positive")]
-    BoxEmpty {
-        /// Width.
-        w: f32,
-        /// Height.
-        h: f32,
-    },
-    /// A box does not overlap the sensor at all.
-    #[error("box (cx {cx}, cy {cy}, w {w}, h {h}) lies outside the {sensor} sensor")]
-    BoxOutsideSensor {
-        /// Centre x.
-        cx: f32,
-        /// Centre y.
-        cy: f32,
-        /// Width.
-        w: f32,
-        /// Height.
-        h: f32,
-        /// The sensor.
-        sensor: SensorGeometry,
-    },
-}
+pub use crate::geometry::GeometryError;
 
 /// Slices that cannot form an [`crate::EventPacket`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

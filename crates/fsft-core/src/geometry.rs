@@ -4,8 +4,6 @@
 //! at the top-left corner of the top-left pixel. Boxes are given by their centre and size in
 //! pixels (`cx, cy, w, h`), the convention of the AE-UAV annotations.
 
-use crate::error::GeometryError;
-
 /// The pixel array of an event camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -142,6 +140,60 @@ impl BoundingBox {
         }
         Ok(())
     }
+}
+
+/// A sensor geometry or a box that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GeometryError {
+    /// A sensor side is zero.
+    #[error("sensor geometry {width}x{height} has no pixels")]
+    Empty {
+        /// Width given.
+        width: u16,
+        /// Height given.
+        height: u16,
+    },
+    /// Not of the form `WIDTHxHEIGHT`.
+    #[error("cannot read {text:?} as a sensor geometry WIDTHxHEIGHT (e.g. 1280x720)")]
+    Unparsable {
+        /// The text given.
+        text: String,
+    },
+    /// A box coordinate is NaN or infinite.
+    #[error("box (cx {cx}, cy {cy}, w {w}, h {h}) has a non-finite coordinate")]
+    BoxNotFinite {
+        /// Centre x.
+        cx: f32,
+        /// Centre y.
+        cy: f32,
+        /// Width.
+        w: f32,
+        /// Height.
+        h: f32,
+    },
+    /// A box side is zero or negative.
+    #[error("box size {w}x{h} is not positive")]
+    BoxEmpty {
+        /// Width.
+        w: f32,
+        /// Height.
+        h: f32,
+    },
+    /// A box does not overlap the sensor at all.
+    #[error("box (cx {cx}, cy {cy}, w {w}, h {h}) lies outside the {sensor} sensor")]
+    BoxOutsideSensor {
+        /// Centre x.
+        cx: f32,
+        /// Centre y.
+        cy: f32,
+        /// Width.
+        w: f32,
+        /// Height.
+        h: f32,
+        /// The sensor.
+        sensor: SensorGeometry,
+    },
 }
 
 #[cfg(test)]

@@ -48,6 +48,7 @@ pub mod image;
 pub mod imgproc;
 pub mod kalman;
 pub mod packet;
+pub mod region;
 pub mod slow_path;
 pub mod stream;
 pub mod synthetic;
@@ -61,6 +62,7 @@ pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
+pub use region::PixelRegion;
 pub use stream::{
     CameraIntrinsics, ControlEstimate, Overflow, StreamConfig, StreamStats, StreamingTracker,
 };

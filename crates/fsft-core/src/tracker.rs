@@ -33,14 +33,13 @@ use crate::config::{DetectionMode, DirectionMethod, Refinement, SpectralWindow, 
 use crate::error::ConfigError;
 use crate::fast_path::candidates;
 use crate::fast_path::direction::{GradientFit, PlaneFit};
-use crate::fast_path::event_filter::{
-    EventWindow, FilterStats, PixelRegion, RegionScan, SCAN_BLOCK, select,
-};
+use crate::fast_path::event_filter::{EventWindow, FilterStats};
 use crate::fast_path::fast_fft_size;
 use crate::fast_path::spectrum::{Fft2d, NormalizedSpectrum};
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
+use crate::region::{PixelRegion, RegionScan, SCAN_BLOCK, select};
 use crate::slow_path::{
     ActivationStats, Detector, EventHistory, Expectation, PositionHistory, roi_side, square_roi,
 };

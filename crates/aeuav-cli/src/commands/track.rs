@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::{Context, bail};
-use fsft_core::fast_path::event_filter::PixelRegion;
+use fsft_core::PixelRegion;
 use fsft_core::slow_path::Acquirer;
 use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
 

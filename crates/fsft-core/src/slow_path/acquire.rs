@@ -12,9 +12,9 @@
 //! 60 MB of planes); [`Acquirer::acquire`] allocates nothing.
 
 use crate::config::{DetectionMode, SlowPathConfig};
-use crate::fast_path::event_filter::PixelRegion;
 use crate::geometry::SensorGeometry;
 use crate::packet::EventPacket;
+use crate::region::PixelRegion;
 use crate::slow_path::detector::{Detection, Detector, Expectation};
 use crate::slow_path::history::EventHistory;
 

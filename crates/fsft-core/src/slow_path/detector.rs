@@ -25,7 +25,6 @@
 //! [`Detector::detect`] allocates nothing.
 
 use crate::config::{DetectionMode, SlowPathConfig};
-use crate::fast_path::event_filter::{PixelRegion, RegionScan, SCAN_BLOCK};
 use crate::geometry::BoundingBox;
 use crate::image::Image;
 use crate::imgproc::{
@@ -33,6 +32,7 @@ use crate::imgproc::{
     canny_from_gradients, close, connected_components, gaussian_blur, gradient_magnitude,
     max_filter, min_max_normalize, open, percentile, scharr, skeletonize, threshold,
 };
+use crate::region::{PixelRegion, RegionScan, SCAN_BLOCK};
 use crate::slow_path::history::EventHistory;
 
 /// Scharr magnitude of a unit step (the scale of the Canny thresholds).

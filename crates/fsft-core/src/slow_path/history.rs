@@ -6,8 +6,8 @@
 //! inside the gathering region are kept (the tracker passes the ROI it expects to search), so a
 //! dense background far from the target costs one comparison per event and no storage.
 
-use crate::fast_path::event_filter::PixelRegion;
 use crate::packet::EventPacket;
+use crate::region::PixelRegion;
 
 /// The ring.
 #[derive(Clone, Debug)]

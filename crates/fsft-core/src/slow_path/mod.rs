@@ -18,4 +18,4 @@ pub mod roi;
 pub use acquire::Acquirer;
 pub use detector::{ActivationStats, Detection, Detector, Expectation};
 pub use history::EventHistory;
-pub use roi::{MAX_EXTRAPOLATION_POSITIONS, PositionHistory, roi_side, square_roi};
+pub use roi::{PositionHistory, roi_side, square_roi};

@@ -4,11 +4,9 @@
 //! side times `roi_scale`, grown by the distance the target moves over the accumulation, and
 //! clamped to the configured range and to the sensor.
 
-use crate::fast_path::event_filter::PixelRegion;
+use crate::config::MAX_EXTRAPOLATION_POSITIONS;
 use crate::geometry::SensorGeometry;
-
-/// Most positions the extrapolation can keep.
-pub const MAX_EXTRAPOLATION_POSITIONS: usize = 64;
+use crate::region::PixelRegion;
 
 /// A ring of the last `(t, x, y)` estimates.
 #[derive(Clone, Debug)]

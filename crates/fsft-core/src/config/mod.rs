@@ -1,0 +1,173 @@
+//! Every parameter of the tracker, with its unit and default, and the ablation switches of the
+//! paper's Table "Ablation" (without Kalman, without direction estimation, without correction,
+//! and "Origin": plain FFT matching with none of the three).
+//!
+//! The paper gives `λ` for the annotator but no number for most tracker thresholds; the defaults
+//! here are this project's choices, measured on the synthetic suite (see the closing notes).
+
+mod check;
+mod fast_path;
+mod kalman;
+mod slow_path;
+
+pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
+pub use kalman::{KalmanConfig, MotionModel};
+pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
+
+use crate::error::ConfigError;
+
+/// Which components run (the paper's ablation).
+#[allow(clippy::struct_excessive_bools)] // independent switches, one per component the paper ablates
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct Ablation {
+    /// Kalman prediction and the adaptive radius. Default on.
+    pub kalman: bool,
+    /// Normal-flow direction and the forward cone. Default on.
+    pub direction: bool,
+    /// Periodic detection-based correction (the slow pathway). Default on.
+    pub correction: bool,
+    /// Event filtering (repeated and reactivated events). Default on.
+    pub event_filter: bool,
+}
+
+impl Default for Ablation {
+    fn default() -> Self {
+        Self {
+            kalman: true,
+            direction: true,
+            correction: true,
+            event_filter: true,
+        }
+    }
+}
+
+/// The whole configuration.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct TrackerConfig {
+    /// The Kalman filter.
+    pub kalman: KalmanConfig,
+    /// The fast pathway.
+    pub fast_path: FastPathConfig,
+    /// The slow pathway.
+    pub slow_path: SlowPathConfig,
+    /// Component switches.
+    pub ablation: Ablation,
+}
+
+/// The paper's ablation variants, by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum Variant {
+    /// Everything on.
+    Full,
+    /// No Kalman filter.
+    WithoutKalman,
+    /// No direction estimation.
+    WithoutDirection,
+    /// No correction.
+    WithoutCorrection,
+    /// Plain FFT matching: none of the three.
+    Origin,
+}
+
+impl Variant {
+    /// Every variant, in the paper's table order.
+    pub const ALL: [Self; 5] = [
+        Self::Full,
+        Self::WithoutDirection,
+        Self::WithoutKalman,
+        Self::WithoutCorrection,
+        Self::Origin,
+    ];
+
+    /// Kebab-case name.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::WithoutKalman => "without-kalman",
+            Self::WithoutDirection => "without-direction",
+            Self::WithoutCorrection => "without-correction",
+            Self::Origin => "origin",
+        }
+    }
+}
+
+impl TrackerConfig {
+    /// The defaults with the components of `variant` switched off.
+    #[must_use]
+    pub fn variant(variant: Variant) -> Self {
+        let mut config = Self::default();
+        let a = &mut config.ablation;
+        match variant {
+            Variant::Full => {}
+            Variant::WithoutKalman => a.kalman = false,
+            Variant::WithoutDirection => a.direction = false,
+            Variant::WithoutCorrection => a.correction = false,
+            Variant::Origin => (a.kalman, a.direction, a.correction) = (false, false, false),
+        }
+        config
+    }
+
+    /// This configuration with `variant`'s ablation switches (`Full` keeps this one's own).
+    #[must_use]
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        if variant != Variant::Full {
+            self.ablation = Self::variant(variant).ablation;
+        }
+        self
+    }
+
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// The first parameter that is not finite or out of its range, named.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.kalman.validate()?;
+        self.fast_path.validate()?;
+        self.slow_path.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_nan_is_refused() {
+        assert!(TrackerConfig::default().validate().is_ok());
+        let mut c = TrackerConfig::default();
+        c.fast_path.match_threshold = f32::NAN;
+        let err = c.validate().unwrap_err();
+        assert!(
+            err.to_string().contains("fast_path.match_threshold"),
+            "{err}"
+        );
+        let mut c = TrackerConfig::default();
+        c.fast_path.max_search_radius_px = 1.0;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Inconsistent { .. })
+        ));
+    }
+
+    #[test]
+    fn origin_switches_off_the_three_components() {
+        let a = TrackerConfig::variant(Variant::Origin).ablation;
+        assert!(!a.kalman && !a.direction && !a.correction && a.event_filter);
+    }
+}
