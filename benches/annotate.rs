@@ -6,7 +6,7 @@
 use aeuav_annotate::{FitOptions, Keyframe, Labeller, Trajectory, fit};
 use divan::counter::ItemsCount;
 use divan::{Bencher, black_box};
-use fsft_core::synthetic::XorShift64;
+use fsft_core::rng::XorShift64;
 
 const EVENTS: usize = 8_000_000;
 const RATE_EV_PER_S: f64 = 3.8e6;

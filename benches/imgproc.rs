@@ -10,7 +10,7 @@ use fsft_core::imgproc::{
     connected_components, gaussian_blur, gradient_magnitude, max_filter, open, percentile, scharr,
     skeletonize,
 };
-use fsft_core::synthetic::XorShift64;
+use fsft_core::rng::XorShift64;
 
 /// ROI sides, px: the smallest, a typical, the largest (`slow_path.roi_px_range`).
 const SIDES: [usize; 3] = [48, 112, 256];

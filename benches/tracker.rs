@@ -31,7 +31,7 @@ use std::time::Instant;
 use aeuav_sim::{Background, Illumination, Scenario, SceneConfig, SceneRenderer};
 use divan::{AllocProfiler, Bencher, black_box};
 use fsft_core::PixelRegion;
-use fsft_core::slow_path::{Detector, EventHistory, Expectation};
+use fsft_core::internals::{Detector, EventHistory, Expectation, roi_side, square_roi};
 use fsft_core::{
     BoundingBox, DetectionMode, EventBuffer, SensorGeometry, Tracker, TrackerConfig, Variant,
 };
@@ -343,7 +343,7 @@ fn slow_path_activation(bencher: Bencher<'_, '_>, mode: DetectionMode) {
     let scene = urban();
     let config = TrackerConfig::default().slow_path;
     let target = scene.at_activation;
-    let side = fsft_core::slow_path::roi_side(
+    let side = roi_side(
         target.w.max(target.h),
         0.0,
         config.accumulation_micros as f32 * 1e-6,
@@ -356,8 +356,7 @@ fn slow_path_activation(bencher: Bencher<'_, '_>, mode: DetectionMode) {
     for packet in packets {
         history.push_region(&packet, gather);
     }
-    let roi =
-        fsft_core::slow_path::square_roi((target.cx, target.cy), side, SensorGeometry::EVK4_HD);
+    let roi = square_roi((target.cx, target.cy), side, SensorGeometry::EVK4_HD);
     let mut detector = Detector::new(config.roi_px_range.1, config.roi_px_range.1)
         .with_max_samples(config.max_roi_samples);
     bencher.bench_local(|| {

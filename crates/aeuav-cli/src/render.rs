@@ -399,7 +399,7 @@ impl FoxgloveMcap {
                 end,
                 &serde_json::json!({
                     "t_us": e.timestamp_micros, "cx": b.cx, "cy": b.cy, "w": b.w, "h": b.h,
-                    "vx": e.velocity_px_per_sec.0, "vy": e.velocity_px_per_sec.1,
+                    "vx": e.velocity_px_per_sec.x, "vy": e.velocity_px_per_sec.y,
                     "confidence": e.confidence, "status": e.status.name(),
                 }),
             )?;

@@ -13,7 +13,7 @@
 //!
 //! A gap is resolved when the interval excludes zero.
 
-use fsft_core::synthetic::XorShift64;
+use fsft_core::rng::XorShift64;
 use serde::Serialize;
 
 use crate::report::TrackerResult;

@@ -38,16 +38,6 @@ pub use sequence::{
     Matching, Overall, Prediction, Predictions, SequenceScores, Truth, frame_grid, score_sequence,
 };
 
-/// Intersection over union of two boxes, in `[0, 1]`; 0 when either is invalid.
-#[must_use]
-pub fn iou(a: &BoundingBox, b: &BoundingBox) -> f64 {
-    let (a, b) = (Rect::from(*a), Rect::from(*b));
-    if !a.is_valid() || !b.is_valid() {
-        return 0.0;
-    }
-    a.iou(&b)
-}
-
 /// Distance between box centres, pixels; infinite when either box is invalid.
 #[must_use]
 pub fn center_error(a: &BoundingBox, b: &BoundingBox) -> f64 {
@@ -92,16 +82,11 @@ mod tests {
 
     #[test]
     fn iou_of_known_overlaps() {
-        assert!((iou(&b(5.0, 5.0, 10.0, 10.0), &b(5.0, 5.0, 10.0, 10.0)) - 1.0).abs() < 1e-12);
-        assert!(
-            (iou(&b(5.0, 5.0, 10.0, 10.0), &b(10.0, 5.0, 10.0, 10.0)) - 1.0 / 3.0).abs() < 1e-9
-        );
-        assert_eq!(iou(&b(0.0, 0.0, 2.0, 2.0), &b(10.0, 10.0, 2.0, 2.0)), 0.0);
-        assert_eq!(
-            iou(&b(f32::NAN, 0.0, 2.0, 2.0), &b(0.0, 0.0, 2.0, 2.0)),
-            0.0
-        );
-        assert_eq!(iou(&b(0.0, 0.0, 0.0, 2.0), &b(0.0, 0.0, 2.0, 2.0)), 0.0);
+        assert!((b(5.0, 5.0, 10.0, 10.0).iou(&b(5.0, 5.0, 10.0, 10.0)) - 1.0).abs() < 1e-12);
+        assert!((b(5.0, 5.0, 10.0, 10.0).iou(&b(10.0, 5.0, 10.0, 10.0)) - 1.0 / 3.0).abs() < 1e-9);
+        assert_eq!(b(0.0, 0.0, 2.0, 2.0).iou(&b(10.0, 10.0, 2.0, 2.0)), 0.0);
+        assert_eq!(b(f32::NAN, 0.0, 2.0, 2.0).iou(&b(0.0, 0.0, 2.0, 2.0)), 0.0);
+        assert_eq!(b(0.0, 0.0, 0.0, 2.0).iou(&b(0.0, 0.0, 2.0, 2.0)), 0.0);
     }
 
     #[test]

@@ -69,24 +69,13 @@ impl Rect {
             .all(|v| v.is_finite())
     }
 
-    /// Intersection over union with continuous coordinates (got10k's `rect_iou`, pysot's
-    /// `overlap_ratio`), clipped to `[0, 1]`; NaN when a value is NaN, 0 when the union is empty.
+    /// Intersection over union by the workspace's one rule ([`fsft_core::iou_cxcywh`]:
+    /// continuous coordinates as got10k's `rect_iou` and pysot's `overlap_ratio`, clipped to
+    /// `[0, 1]`, 0 when either box is not [valid](Self::is_valid)).
     #[must_use]
     pub fn iou(&self, other: &Self) -> f64 {
-        // f64::min and max drop a NaN operand, so a NaN box must be caught before them.
-        if self.has_non_finite() || other.has_non_finite() {
-            return f64::NAN;
-        }
-        let [ax, ay, aw, ah] = self.corner();
-        let [bx, by, bw, bh] = other.corner();
-        let iw = ((ax + aw).min(bx + bw) - ax.max(bx)).max(0.0);
-        let ih = ((ay + ah).min(by + bh) - ay.max(by)).max(0.0);
-        let inter = iw * ih;
-        let union = aw * ah + bw * bh - inter;
-        if union <= 0.0 {
-            return 0.0;
-        }
-        (inter / union).clamp(0.0, 1.0)
+        let wide = |r: &Self| [r.cx, r.cy, r.w, r.h];
+        fsft_core::iou_cxcywh(wide(self), wide(other))
     }
 
     /// Distance between centres, px.

@@ -20,10 +20,10 @@ use std::f64::consts::TAU;
 
 use serde::Serialize;
 
-use crate::camera::Camera;
 use crate::rng::{Distributions, stream};
 use crate::scenario::Illumination;
 use crate::target::{Coverage, Silhouette, V2, capsule, ellipse, len, sub};
+use fsft_core::CameraIntrinsics;
 
 /// Closest approach of a pass, in target box sides `sqrt(w·h)`, centre to centre: drawn
 /// uniformly in this range.
@@ -183,7 +183,7 @@ pub fn plan_passes(
     count: u32,
     illumination: Illumination,
     duration_s: f64,
-    camera: &Camera,
+    camera: &CameraIntrinsics,
     seed: u64,
     target: impl Fn(f64) -> TargetAt,
 ) -> Vec<Distractor> {
@@ -265,7 +265,7 @@ pub fn plan_passes(
 impl Distractor {
     /// The distractor at `t` seconds, through `camera` turned by `yaw_pitch_rad`.
     #[must_use]
-    pub fn at(&self, t: f64, camera: &Camera, yaw_pitch_rad: V2) -> Drawn {
+    pub fn at(&self, t: f64, camera: &CameraIntrinsics, yaw_pitch_rad: V2) -> Drawn {
         let dt = t - self.pass.time_s;
         let z = self.pass.range_m;
         let a = (
@@ -437,7 +437,7 @@ mod tests {
 
     #[test]
     fn each_pass_comes_as_close_as_it_says_at_the_time_it_says() {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         let passes = plan_passes(6, Illumination::Day, 8.0, &camera, 3, still_target);
         assert_eq!(passes.len(), 6);
         let target_px = camera.project((0.0, 0.0, 1.0), (0.0, 0.0));
@@ -471,7 +471,7 @@ mod tests {
 
     /// `f` of the distractor drawn at `n` times `dt` seconds apart, from 0.
     fn sample<T>(d: &Distractor, n: u32, dt: f64, f: impl Fn(Drawn) -> T) -> Vec<T> {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         (0..n)
             .map(|k| f(d.at(f64::from(k) * dt, &camera, (0.0, 0.0))))
             .collect()
@@ -479,7 +479,7 @@ mod tests {
 
     #[test]
     fn a_bird_beats_its_wings_and_a_strobe_flashes() {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         let passes = plan_passes(8, Illumination::Day, 8.0, &camera, 5, still_target);
         let bird = first(&passes, DistractorKind::Bird);
         let angles = sample(bird, 50, 0.01, |drawn| match drawn {
@@ -537,7 +537,7 @@ mod tests {
 
     #[test]
     fn no_pass_is_planned_for_zero_and_the_stream_is_its_own() {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         assert!(plan_passes(0, Illumination::Day, 8.0, &camera, 1, still_target).is_empty());
         let a = plan_passes(3, Illumination::Day, 8.0, &camera, 1, still_target);
         let b = plan_passes(3, Illumination::Day, 8.0, &camera, 1, still_target);

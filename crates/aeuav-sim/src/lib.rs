@@ -11,7 +11,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`scenario`] | the factors: geometry, illumination, background, trajectory, size |
-//! | [`camera`] | pinhole projection |
+//! | `fsft_core::CameraIntrinsics` | pinhole projection (the workspace's one camera) |
 //! | [`motion`] | target range and direction, camera rotation |
 //! | [`target`] | the silhouette, its coverage of a pixel, its exact box |
 //! | [`distractor`] | other drones, birds and strobes passing near the target |
@@ -24,7 +24,6 @@
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
 pub mod background;
-pub mod camera;
 pub mod distractor;
 pub mod dvs;
 pub mod error;

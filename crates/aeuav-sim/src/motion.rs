@@ -11,9 +11,9 @@ use std::f64::consts::{PI, TAU};
 
 use serde::{Deserialize, Serialize};
 
-use crate::camera::Camera;
 use crate::rng::{Distributions, stream};
 use crate::scenario::{MotionGeometry, Scenario, Trajectory};
+use fsft_core::CameraIntrinsics;
 
 /// How far behind the target the camera operator points, seconds.
 pub const TRACKING_LAG_S: f64 = 0.35;
@@ -66,7 +66,7 @@ impl MotionPlan {
     #[must_use]
     pub fn new(
         scenario: &Scenario,
-        camera: &Camera,
+        camera: &CameraIntrinsics,
         duration_s: f64,
         side_at_1m_px: f64,
         seed: u64,
@@ -217,7 +217,7 @@ mod tests {
 
     #[test]
     fn evasion_draws_away_and_head_on_closes() {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         let away = MotionPlan::new(
             &scenario(MotionGeometry::Evasion, Trajectory::Straight),
             &camera,
@@ -238,7 +238,7 @@ mod tests {
 
     #[test]
     fn the_target_stays_in_view_while_the_camera_turns() {
-        let camera = Camera::evk4_12mm();
+        let camera = CameraIntrinsics::EVK4_HD_12MM;
         for geometry in MotionGeometry::ALL {
             for trajectory in Trajectory::ALL {
                 for seed in 0..8 {

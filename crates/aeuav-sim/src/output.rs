@@ -9,11 +9,11 @@ use std::path::{Path, PathBuf};
 use fsft_core::{BoundingBox, EventBuffer};
 use serde::Serialize;
 
-use crate::camera::Camera;
 use crate::distractor::{Distractor, Pass};
 use crate::error::SimError;
 use crate::render::{SceneConfig, SceneRenderer, StepTruth, noisy_keyframes};
 use crate::scenario::{Background, Scenario, SizeClass, Trajectory};
+use fsft_core::CameraIntrinsics;
 
 /// Keyframe rate of the annotations, Hz (AE-UAV annotates at 15 fps).
 pub const KEYFRAME_HZ: f64 = 15.0;
@@ -92,7 +92,7 @@ pub struct SceneSummary {
     /// Render step, µs.
     pub step_micros: i64,
     /// The camera.
-    pub camera: Camera,
+    pub camera: CameraIntrinsics,
     /// Events written.
     pub events: u64,
     /// Events inside the truth box.

@@ -5,7 +5,6 @@ use fsft_core::{BoundingBox, Event, EventBuffer};
 use serde::{Deserialize, Serialize};
 
 use crate::background::{LOG_EPS, Texture};
-use crate::camera::Camera;
 use crate::distractor::{Distractor, DistractorKind, Drawn, TargetAt, plan_passes};
 use crate::dvs::{Dvs, DvsConfig};
 use crate::error::SimError;
@@ -13,6 +12,7 @@ use crate::motion::MotionPlan;
 use crate::rng::{Distributions, stream};
 use crate::scenario::{Background, Illumination, Scenario};
 use crate::target::{Coverage, Silhouette, side_at_1m_px};
+use fsft_core::CameraIntrinsics;
 
 /// How to render a scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -27,7 +27,7 @@ pub struct SceneConfig {
     /// Default 1000.
     pub step_micros: i64,
     /// The camera.
-    pub camera: Camera,
+    pub camera: CameraIntrinsics,
     /// The sensor model; `None` takes [`default_dvs`] for the illumination.
     pub dvs: Option<DvsConfig>,
     /// Passes of distractors near the target (another drone, a bird, a distant strobe; see
@@ -48,7 +48,7 @@ impl SceneConfig {
             duration_s: 8.0,
             seed: 7,
             step_micros: 1000,
-            camera: Camera::evk4_12mm(),
+            camera: CameraIntrinsics::EVK4_HD_12MM,
             dvs: None,
             distractors: 0,
         }

@@ -2,7 +2,7 @@
 //! distributions a sensor model needs. One generator per purpose (texture, noise, annotator),
 //! each seeded from the scene seed and a purpose tag, so changing one stream leaves the others.
 
-pub use fsft_core::synthetic::XorShift64;
+pub use fsft_core::rng::XorShift64;
 
 /// Distributions over a [`XorShift64`].
 pub trait Distributions {

@@ -92,26 +92,31 @@ impl BoundingBox {
             && self.h > 0.0
     }
 
-    /// Intersection over union with `other`, in `[0, 1]` (continuous coordinates, no "+1"
-    /// pixel convention); 0 when either box is not [valid](Self::is_valid).
+    /// Intersection over union with `other` by the workspace's one rule, [`iou_cxcywh`] (in
+    /// f64, from the f32 fields): in `[0, 1]`, 0 when either box is not
+    /// [valid](Self::is_valid).
+    ///
+    /// # Examples
+    /// ```
+    /// use fsft_core::BoundingBox;
+    ///
+    /// let a = BoundingBox { cx: 5.0, cy: 5.0, w: 10.0, h: 10.0 };
+    /// let b = BoundingBox { cx: 10.0, ..a }; // half of `a`, shifted right
+    /// assert!((a.iou(&b) - 1.0 / 3.0).abs() < 1e-12);
+    /// assert_eq!(a.iou(&a), 1.0);
+    /// assert_eq!(a.iou(&BoundingBox { w: 0.0, ..a }), 0.0); // degenerate: 0, never NaN
+    /// ```
     #[must_use]
     pub fn iou(&self, other: &Self) -> f64 {
-        if !self.is_valid() || !other.is_valid() {
-            return 0.0;
-        }
-        let span = |c: f32, s: f32| (f64::from(c - s / 2.0), f64::from(c + s / 2.0));
-        let ((ax0, ax1), (ay0, ay1)) = (span(self.cx, self.w), span(self.cy, self.h));
-        let ((bx0, bx1), (by0, by1)) = (span(other.cx, other.w), span(other.cy, other.h));
-        let iw = (ax1.min(bx1) - ax0.max(bx0)).max(0.0);
-        let ih = (ay1.min(by1) - ay0.max(by0)).max(0.0);
-        let inter = iw * ih;
-        let union =
-            f64::from(self.w) * f64::from(self.h) + f64::from(other.w) * f64::from(other.h) - inter;
-        if union > 0.0 {
-            (inter / union).clamp(0.0, 1.0)
-        } else {
-            0.0
-        }
+        let wide = |b: &Self| {
+            [
+                f64::from(b.cx),
+                f64::from(b.cy),
+                f64::from(b.w),
+                f64::from(b.h),
+            ]
+        };
+        iou_cxcywh(wide(self), wide(other))
     }
 
     /// Checks that the box is finite, has a positive size and overlaps the sensor.
@@ -139,6 +144,74 @@ impl BoundingBox {
             });
         }
         Ok(())
+    }
+}
+
+/// Intersection over union of two boxes given as centre and size `[cx, cy, w, h]`, px: the one
+/// IoU rule of the workspace (the tracker's mode choice, the annotator's checks and every score
+/// of the evaluator use it).
+///
+/// Continuous coordinates, no "+1" pixel convention (got10k's `rect_iou`, pysot's
+/// `overlap_ratio`): a box spans `[cx − w/2, cx − w/2 + w)` (computed so, from its corner) and
+/// the same in y. The result is clipped to `[0, 1]`, and is 0 when either box has a non-finite
+/// value or a side that is not positive: a degenerate box overlaps nothing, and the result is
+/// never NaN.
+#[must_use]
+pub fn iou_cxcywh(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let valid = |[cx, cy, w, h]: [f64; 4]| {
+        cx.is_finite() && cy.is_finite() && w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0
+    };
+    if !valid(a) || !valid(b) {
+        return 0.0;
+    }
+    let corner = |[cx, cy, w, h]: [f64; 4]| [cx - 0.5 * w, cy - 0.5 * h, w, h];
+    let [ax, ay, aw, ah] = corner(a);
+    let [bx, by, bw, bh] = corner(b);
+    let iw = ((ax + aw).min(bx + bw) - ax.max(bx)).max(0.0);
+    let ih = ((ay + ah).min(by + bh) - ay.max(by)).max(0.0);
+    let inter = iw * ih;
+    let union = aw * ah + bw * bh - inter;
+    if union > 0.0 {
+        (inter / union).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// A point in sensor pixels: x to the right, y down, origin at the top-left corner of the
+/// top-left pixel (so pixel `(x, y)`'s centre is `(x + ½, y + ½)`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Point2 {
+    /// Column coordinate, px.
+    pub x: f32,
+    /// Row coordinate, px.
+    pub y: f32,
+}
+
+impl Point2 {
+    /// The point `(x, y)`, px.
+    #[must_use]
+    pub const fn new(x: f32, y: f32) -> Self {
+        Self { x, y }
+    }
+}
+
+/// A velocity in the sensor plane, px/s (x to the right, y down).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Velocity {
+    /// Rate along x, px/s.
+    pub x: f32,
+    /// Rate along y, px/s.
+    pub y: f32,
+}
+
+impl Velocity {
+    /// The velocity `(x, y)`, px/s.
+    #[must_use]
+    pub const fn new(x: f32, y: f32) -> Self {
+        Self { x, y }
     }
 }
 

@@ -35,6 +35,7 @@ pub type ConstantAccelerationKalman = Kalman<6>;
 impl ConstantVelocityKalman {
     /// A filter at `position_px` with zero velocity; the initial standard deviations are
     /// `position_std_px` and `velocity_std_px_per_s`; `acceleration_std_px_per_s2` drives it.
+    #[cfg(test)]
     #[must_use]
     pub fn new(
         position_px: (f32, f32),
@@ -219,6 +220,7 @@ impl<const N: usize> Kalman<N> {
     }
 
     /// The covariance.
+    #[cfg(test)]
     #[must_use]
     pub fn covariance(&self) -> &SMatrix<f32, N, N> {
         &self.covariance

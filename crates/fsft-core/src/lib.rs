@@ -39,31 +39,39 @@
 
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
-pub mod config;
-pub mod error;
-pub mod event;
-pub mod fast_path;
-pub mod geometry;
+pub(crate) mod camera;
+pub(crate) mod config;
+pub(crate) mod error;
+pub(crate) mod estimate;
+pub(crate) mod event;
+pub(crate) mod fast_path;
+pub(crate) mod geometry;
 pub mod image;
 pub mod imgproc;
-pub mod kalman;
+#[cfg(feature = "internals")]
+pub mod internals;
+pub(crate) mod kalman;
 pub mod packet;
-pub mod region;
-pub mod slow_path;
-pub mod stream;
+pub(crate) mod region;
+pub mod rng;
+pub(crate) mod slow_path;
+pub(crate) mod stream;
 pub mod synthetic;
-pub mod tracker;
+pub(crate) mod tracker;
 
+pub use camera::{CameraIntrinsics, IMX636_PIXEL_PITCH_M};
 pub use config::{
-    Ablation, DetectionMode, DirectionMethod, FastPathConfig, KalmanConfig, MotionModel,
-    Refinement, SlowPathConfig, SpectralWindow, TrackerConfig, Variant,
+    Ablation, DetectionMode, DirectionMethod, FastPathConfig, KalmanConfig,
+    MAX_EXTRAPOLATION_POSITIONS, MotionModel, Refinement, SlowPathConfig, SpectralWindow,
+    TrackerConfig, Variant,
 };
 pub use error::{ConfigError, GeometryError, PacketError};
+pub use estimate::{Estimate, PacketDiagnostics, TrackStatus};
 pub use event::{Event, Polarity};
-pub use geometry::{BoundingBox, SensorGeometry};
+pub use fast_path::event_filter::FilterStats;
+pub use geometry::{BoundingBox, Point2, SensorGeometry, Velocity, iou_cxcywh};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use region::PixelRegion;
-pub use stream::{
-    CameraIntrinsics, ControlEstimate, Overflow, StreamConfig, StreamStats, StreamingTracker,
-};
-pub use tracker::{CorrectionDiagnostics, Estimate, PacketDiagnostics, TrackStatus, Tracker};
+pub use slow_path::{Acquirer, ActivationStats, CorrectionDiagnostics, Detection};
+pub use stream::{ControlEstimate, Overflow, StreamConfig, StreamStats, StreamingTracker};
+pub use tracker::Tracker;

@@ -112,6 +112,7 @@ impl Default for RegionScan {
 impl RegionScan {
     /// Calls `f(i)` for every index `i` with `(xs[i], ys[i])` inside `region`, in increasing
     /// order. `xs` and `ys` have the same length (a packet's columns).
+    #[cfg(test)]
     pub fn for_each_inside(
         &mut self,
         xs: &[u16],

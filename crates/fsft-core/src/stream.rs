@@ -28,11 +28,13 @@
 //!   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
 //!   depend on how the events were chunked.
 
+use crate::camera::CameraIntrinsics;
 use crate::config::TrackerConfig;
 use crate::error::ConfigError;
+use crate::estimate::Estimate;
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::{EventPacket, rate_window};
-use crate::tracker::{Estimate, Tracker};
+use crate::tracker::Tracker;
 
 /// What to drop when a packet is full.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -45,54 +47,6 @@ pub enum Overflow {
     /// Keep every second event so far, then every second of the rest (and so on): the whole
     /// packet's time span stays represented, thinned.
     Subsample,
-}
-
-/// A pinhole camera: focal length and principal point, px.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct CameraIntrinsics {
-    /// Focal length, px (focal length / pixel pitch).
-    pub focal_px: f64,
-    /// Principal point `(u0, v0)`, px.
-    pub principal_px: (f64, f64),
-}
-
-impl CameraIntrinsics {
-    /// Prophesee EVK4 HD (IMX636, 4.86 µm pixels, 1280 × 720) behind a 12 mm lens:
-    /// `f = 12 mm / 4.86 µm ≈ 2469 px`, principal point at the sensor centre.
-    pub const EVK4_HD_12MM: Self = Self {
-        focal_px: 12.0e-3 / 4.86e-6,
-        principal_px: (640.0, 360.0),
-    };
-
-    /// Bearing of pixel `(u, v)` in the camera frame (x right, y down, z forward), rad:
-    /// azimuth positive to the right, elevation positive up.
-    #[must_use]
-    pub fn bearing(&self, u: f64, v: f64) -> (f64, f64) {
-        (
-            ((u - self.principal_px.0) / self.focal_px).atan(),
-            ((self.principal_px.1 - v) / self.focal_px).atan(),
-        )
-    }
-
-    /// Rates of the bearing of a point at `(u, v)` moving at `(du, dv)` px/s, rad/s.
-    #[must_use]
-    pub fn bearing_rate(&self, (u, v): (f64, f64), (du, dv): (f64, f64)) -> (f64, f64) {
-        let (a, b) = (
-            (u - self.principal_px.0) / self.focal_px,
-            (self.principal_px.1 - v) / self.focal_px,
-        );
-        (
-            du / self.focal_px / (1.0 + a * a),
-            -dv / self.focal_px / (1.0 + b * b),
-        )
-    }
-}
-
-impl Default for CameraIntrinsics {
-    fn default() -> Self {
-        Self::EVK4_HD_12MM
-    }
 }
 
 /// How the stream is cut and bounded.
@@ -452,7 +406,7 @@ impl StreamingTracker {
             }
         } else {
             self.tracker
-                .estimate(end, 0.0, crate::tracker::TrackStatus::Lost)
+                .estimate(end, 0.0, crate::estimate::TrackStatus::Lost)
         };
         self.stats.packets += 1;
         self.stats.empty_packets += u64::from(n == 0);
@@ -474,7 +428,7 @@ impl StreamingTracker {
         let centre = (f64::from(b.cx), f64::from(b.cy));
         let (az, el) = camera.bearing(centre.0, centre.1);
         let v = estimate.velocity_px_per_sec;
-        let (daz, del) = camera.bearing_rate(centre, (f64::from(v.0), f64::from(v.1)));
+        let (daz, del) = camera.bearing_rate(centre, (f64::from(v.x), f64::from(v.y)));
         ControlEstimate {
             estimate,
             position_std_px: self.tracker.position_std_px(),
@@ -527,6 +481,7 @@ mod tests {
             camera: CameraIntrinsics {
                 focal_px: 500.0,
                 principal_px: (320.0, 240.0),
+                ..CameraIntrinsics::EVK4_HD_12MM
             },
             ..StreamConfig::default()
         };
@@ -674,22 +629,5 @@ mod tests {
             let s = stream.stats();
             proptest::prop_assert_eq!(s.accepted + s.overflow_dropped + s.out_of_order + s.too_old + s.outside_sensor, events.len() as u64);
         }
-    }
-
-    #[test]
-    fn bearings_follow_the_pinhole_model() {
-        let c = CameraIntrinsics::EVK4_HD_12MM;
-        assert!((c.focal_px - 2469.1).abs() < 0.1);
-        assert_eq!(c.bearing(640.0, 360.0), (0.0, 0.0));
-        let (az, el) = c.bearing(640.0 + c.focal_px, 360.0 - c.focal_px);
-        assert!(
-            (az - std::f64::consts::FRAC_PI_4).abs() < 1e-12
-                && (el - std::f64::consts::FRAC_PI_4).abs() < 1e-12
-        );
-        let (daz, del) = c.bearing_rate((640.0, 360.0), (c.focal_px, c.focal_px));
-        assert!(
-            (daz - 1.0).abs() < 1e-12 && (del + 1.0).abs() < 1e-12,
-            "moving down is a falling elevation"
-        );
     }
 }

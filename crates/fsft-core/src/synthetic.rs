@@ -3,54 +3,16 @@
 //!
 //! This is not the air-to-air simulator (that is `aeuav-sim`); it exists so that the core can show
 //! itself working with no files and no other crate. Every random number comes from a 64-bit
-//! xorshift seeded by the caller, so the same parameters give the same events on every machine.
+//! xorshift ([`crate::rng::XorShift64`]) seeded by the caller, so the same parameters give the same events on every machine.
 //!
 //! Event model: at each time step of `step_micros`, every pixel the square's leading edge enters
 //! fires an OFF event (the pixel darkens) and every pixel its trailing edge leaves fires an ON
 //! event; background-activity noise adds uniformly spread events at `noise_events_per_sec`.
 
 use crate::event::{Event, Polarity};
-use crate::geometry::{BoundingBox, SensorGeometry};
+use crate::geometry::{BoundingBox, Point2, SensorGeometry, Velocity};
 use crate::packet::EventBuffer;
-
-/// A tiny xorshift64* generator (Vigna 2016), enough for reproducible scenes.
-#[derive(Clone, Debug)]
-pub struct XorShift64 {
-    state: u64,
-}
-
-impl XorShift64 {
-    /// A generator seeded with `seed` (zero is replaced by a fixed non-zero constant).
-    #[must_use]
-    pub fn new(seed: u64) -> Self {
-        Self {
-            state: if seed == 0 {
-                0x9E37_79B9_7F4A_7C15
-            } else {
-                seed
-            },
-        }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state ^= self.state >> 12;
-        self.state ^= self.state << 25;
-        self.state ^= self.state >> 27;
-        self.state.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-
-    /// A uniform number in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A uniform integer in `0..bound` (`bound > 0`).
-    pub fn below(&mut self, bound: u64) -> u64 {
-        debug_assert!(bound > 0);
-        ((u128::from(self.next_u64()) * u128::from(bound)) >> 64) as u64
-    }
-}
+use crate::rng::XorShift64;
 
 /// A square of side `side_px` moving from `start` at `velocity_px_per_sec`.
 #[derive(Clone, Debug)]
@@ -60,9 +22,9 @@ pub struct MovingSquare {
     /// Side of the square, pixels.
     pub side_px: f32,
     /// Centre at time 0, sensor pixels.
-    pub start_center_in_sensor: (f32, f32),
+    pub start_center_in_sensor: Point2,
     /// Velocity, px/s.
-    pub velocity_px_per_sec: (f32, f32),
+    pub velocity_px_per_sec: Velocity,
     /// Render step, µs.
     pub step_micros: i64,
     /// Background-activity noise rate over the whole sensor, events/s.
@@ -77,8 +39,8 @@ impl Default for MovingSquare {
         Self {
             sensor: SensorGeometry::EVK4_HD,
             side_px: 24.0,
-            start_center_in_sensor: (400.0, 420.0),
-            velocity_px_per_sec: (300.0, -120.0),
+            start_center_in_sensor: Point2::new(400.0, 420.0),
+            velocity_px_per_sec: Velocity::new(300.0, -120.0),
             step_micros: 1000,
             noise_events_per_sec: 20_000.0,
             seed: 1,
@@ -92,8 +54,8 @@ impl MovingSquare {
     pub fn truth_at(&self, timestamp_micros: i64) -> BoundingBox {
         let t = timestamp_micros as f32 * 1e-6;
         BoundingBox {
-            cx: self.start_center_in_sensor.0 + self.velocity_px_per_sec.0 * t,
-            cy: self.start_center_in_sensor.1 + self.velocity_px_per_sec.1 * t,
+            cx: self.start_center_in_sensor.x + self.velocity_px_per_sec.x * t,
+            cy: self.start_center_in_sensor.y + self.velocity_px_per_sec.y * t,
             w: self.side_px,
             h: self.side_px,
         }

@@ -1,7 +1,7 @@
 //! The moving-square scene stays locked, and the tracker is `Send`.
 
 use fsft_core::synthetic::MovingSquare;
-use fsft_core::{EventBuffer, TrackStatus, Tracker, TrackerConfig, Variant};
+use fsft_core::{EventBuffer, Point2, TrackStatus, Tracker, TrackerConfig, Variant};
 
 fn track(
     config: TrackerConfig,
@@ -190,7 +190,7 @@ fn a_lost_target_is_reacquired_by_the_slow_pathway() {
     let gap_end = 1_100_000;
     let end_of_first = first.truth_at(gap_start);
     let second = MovingSquare {
-        start_center_in_sensor: (end_of_first.cx + 90.0, end_of_first.cy),
+        start_center_in_sensor: Point2::new(end_of_first.cx + 90.0, end_of_first.cy),
         seed: 99,
         ..first
     };

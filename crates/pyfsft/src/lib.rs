@@ -194,7 +194,7 @@ impl From<fsft_core::Estimate> for PyEstimate {
         Self {
             t_us: e.timestamp_micros,
             r#box: (b.cx, b.cy, b.w, b.h),
-            velocity: e.velocity_px_per_sec,
+            velocity: (e.velocity_px_per_sec.x, e.velocity_px_per_sec.y),
             confidence: e.confidence,
             status: e.status.name(),
         }

@@ -247,7 +247,7 @@ fn track_and_score(
         busy += clock.elapsed();
         let t1 = packet.end_micros();
         let truth = renderer.truth_at(t1).bbox;
-        ious.push(aeuav_eval::iou(&estimate.bbox, &truth));
+        ious.push(estimate.bbox.iou(&truth));
         errors.push(aeuav_eval::center_error(&estimate.bbox, &truth));
     }
     writeln!(

@@ -180,7 +180,7 @@ impl Row {
         Estimate {
             timestamp_micros: self.t_micros,
             bbox: self.bbox,
-            velocity_px_per_sec: (f32::NAN, f32::NAN),
+            velocity_px_per_sec: fsft_core::Velocity::new(f32::NAN, f32::NAN),
             confidence: self.confidence,
             status: status_of(&self.status),
         }

@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::{Context, bail};
+use fsft_core::Acquirer;
 use fsft_core::PixelRegion;
-use fsft_core::slow_path::Acquirer;
 use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
 
 use crate::cli::TrackArgs;

@@ -78,7 +78,7 @@ impl KalmanConfig {
 
     /// A filter at `position_px` for this configuration.
     #[must_use]
-    pub fn filter(&self, position_px: (f32, f32)) -> crate::kalman::MotionFilter {
+    pub(crate) fn filter(&self, position_px: (f32, f32)) -> crate::kalman::MotionFilter {
         use crate::kalman::{ConstantAccelerationKalman, ConstantVelocityKalman, MotionFilter};
         let stds = self.initial_stds();
         match self.motion_model {

@@ -164,6 +164,7 @@ impl GradientFit {
     }
 
     /// Pairs added.
+    #[cfg(test)]
     #[must_use]
     pub fn count(&self) -> usize {
         (self.x.n + self.y.n) as usize

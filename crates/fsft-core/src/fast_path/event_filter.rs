@@ -81,12 +81,6 @@ impl EventWindow {
         self.packet = 0;
     }
 
-    /// Window length, µs.
-    #[must_use]
-    pub fn window_micros(&self) -> i64 {
-        self.window_micros
-    }
-
     /// The plane index of `(x, y)` when it lies on the sensor.
     #[inline]
     fn pixel(&self, x: u16, y: u16) -> Option<usize> {
@@ -95,6 +89,7 @@ impl EventWindow {
     }
 
     /// Ingests the events of `packet` that fall in `region`.
+    #[cfg(test)]
     pub fn ingest(&mut self, packet: &EventPacket<'_>, region: PixelRegion) -> FilterStats {
         let leaving = self.begin_packet(packet);
         let mut stats = FilterStats::default();
@@ -102,25 +97,6 @@ impl EventWindow {
         for i in 0..xs.len() {
             if region.contains(xs[i], ys[i]) {
                 self.offer(xs[i], ys[i], ts[i], leaving, &mut stats);
-            } else {
-                stats.outside += 1;
-            }
-        }
-        stats
-    }
-
-    /// Ingests the events of `packet` in `region` without filtering (the ablation without event
-    /// filtering): each pixel keeps its latest time.
-    pub fn ingest_unfiltered(
-        &mut self,
-        packet: &EventPacket<'_>,
-        region: PixelRegion,
-    ) -> FilterStats {
-        let mut stats = FilterStats::default();
-        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
-        for i in 0..xs.len() {
-            if region.contains(xs[i], ys[i]) {
-                self.offer_unfiltered(xs[i], ys[i], ts[i], &mut stats);
             } else {
                 stats.outside += 1;
             }
@@ -174,6 +150,7 @@ impl EventWindow {
 
     /// Whether pixel `(x, y)` is on at time `now_micros` (its latest event is younger than the
     /// window). Pixels off the sensor are off.
+    #[cfg(test)]
     #[inline]
     #[must_use]
     pub fn is_on(&self, x: i32, y: i32, now_micros: i64) -> bool {
@@ -249,6 +226,7 @@ impl EventWindow {
     }
 
     /// The latest event time of pixel `(x, y)`, if it is on at `now_micros`.
+    #[cfg(test)]
     #[inline]
     #[must_use]
     pub fn last_if_on(&self, x: i32, y: i32, now_micros: i64) -> Option<i64> {

@@ -1,19 +1,396 @@
 //! The fast pathway of FSFT (the paper's section "Per-Packet Frequency-Domain Localization"):
-//! components that run on every packet. [`crate::Tracker`] wires them together.
+//! the stage that runs on every packet. [`FastPath`] owns its state (the sliding event window,
+//! the region image, the patch sampler, the planned FFT, the template and the candidate list)
+//! and the tracker drives it in three calls: [`FastPath::begin_scan`] (its share of the one
+//! packet scan), [`FastPath::fill_region`] and [`FastPath::locate`] (direction, candidates,
+//! matching, refinement), then [`FastPath::learn`] once the tracker accepted the measurement.
 //!
 //! - [`event_filter`]: repeated- and reactivated-event removal, the sliding occupancy window.
-//! - [`direction`]: the normal-flow plane fit.
+//! - [`direction`]: the normal-flow plane fit and the window's local gradient.
 //! - [`candidates`]: candidate positions in the forward cone of the Kalman disc.
 //! - [`spectrum`]: planned 2-D FFT magnitude spectra and their normalized correlation.
+//! - `region_image`, `patch`, `template`, `refine`: the occupancy around the prediction, the
+//!   apodised patches cut from it, the template and the mean-shift refinement.
 
-pub mod candidates;
-pub mod direction;
-pub mod event_filter;
-pub mod spectrum;
+pub(crate) mod candidates;
+pub(crate) mod direction;
+pub(crate) mod event_filter;
+mod patch;
+mod refine;
+mod region_image;
+pub(crate) mod spectrum;
+mod template;
+
+use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
+use crate::geometry::{BoundingBox, SensorGeometry};
+use crate::packet::EventPacket;
+use crate::region::{PixelRegion, SCAN_BLOCK, select};
+use direction::{GradientFit, PlaneFit};
+use event_filter::{EventWindow, FilterStats, Leaving};
+use patch::PatchSampler;
+use region_image::RegionImage;
+use spectrum::Fft2d;
+use template::Template;
+
+/// What the fast pathway needs of the shared state for one packet (after the prediction).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Prior {
+    /// The predicted position, sensor px.
+    pub predicted: (f32, f32),
+    /// The search radius, px.
+    pub radius: f32,
+    /// The last estimate's position, sensor px (where the refinement starts from).
+    pub position: (f32, f32),
+    /// The box size, px.
+    pub box_size: (f32, f32),
+    /// The Kalman velocity, px/s (`None` without the filter).
+    pub velocity: Option<(f32, f32)>,
+    /// The packet's length since the last, s.
+    pub dt_secs: f32,
+    /// The packet's end, µs.
+    pub now_micros: i64,
+}
+
+impl Prior {
+    /// Half side of the square around the prediction the direction is estimated over: the
+    /// box's half side plus the search radius, px.
+    fn direction_reach(&self) -> f32 {
+        0.5 * self.box_size.0.max(self.box_size.1) + self.radius
+    }
+}
+
+/// The packet's measurement: the best candidate passed `τ_match`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Measurement {
+    /// The measured position, sensor px.
+    pub position: (f32, f32),
+    /// The best spectral correlation.
+    pub rho: f32,
+}
+
+/// What [`FastPath::locate`] reports for the packet's diagnostics.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LocateStats {
+    /// Candidates correlated.
+    pub candidates: usize,
+    /// Whether the direction estimate, rather than the Kalman velocity, gave the cone.
+    pub direction_measured: bool,
+}
+
+/// The fast pathway: every buffer it works in, allocated by [`FastPath::new`].
+#[derive(Debug)]
+pub(crate) struct FastPath {
+    config: FastPathConfig,
+    ablation: Ablation,
+    sensor: SensorGeometry,
+    window: EventWindow,
+    region: RegionImage,
+    sampler: PatchSampler,
+    fft: Fft2d,
+    patch: Vec<f32>,
+    spectrum: Vec<f32>,
+    best_patch: Vec<f32>,
+    template: Template,
+    candidates: Vec<(f32, f32)>,
+    /// Whether the template was built (the first packet with enough events at the box).
+    initialized: bool,
+}
+
+impl FastPath {
+    /// Sizes the patches for `init_box` (`patch_scale` times its larger side, clamped to
+    /// `patch_px_range`, sampled every `bin` px past `max_fft_size`), plans the FFT and
+    /// allocates every buffer. `config` is valid.
+    pub(crate) fn new(
+        config: FastPathConfig,
+        ablation: Ablation,
+        sensor: SensorGeometry,
+        init_box: BoundingBox,
+    ) -> Self {
+        let f = &config;
+        let side = (init_box.w.max(init_box.h) * f.patch_scale).ceil() as usize;
+        let side = side.clamp(f.patch_px_range.0, f.patch_px_range.1);
+        // A patch wider than the largest FFT is sampled every `bin` px.
+        let bin = side.div_ceil(f.max_fft_size).max(1);
+        let n = fast_fft_size(side.div_ceil(bin));
+        let max_radius = f.max_search_radius_px.max(f.fixed_search_radius_px).ceil() as usize;
+        let region_side = n * bin + 2 * max_radius + 4;
+        Self {
+            window: EventWindow::new(sensor, f.window_micros),
+            region: RegionImage::new(region_side, bin),
+            sampler: PatchSampler::new(n, f.spectral_window),
+            fft: Fft2d::new(n),
+            patch: vec![0.0; n * n],
+            spectrum: vec![0.0; n * n],
+            best_patch: vec![0.0; n * n],
+            template: Template::with_len(n * n),
+            candidates: Vec::with_capacity(f.max_candidates),
+            initialized: false,
+            config,
+            ablation,
+            sensor,
+        }
+    }
+
+    /// Forgets the window and the template (reuses every buffer).
+    pub(crate) fn reset(&mut self) {
+        self.window.clear();
+        self.template.clear();
+        self.initialized = false;
+    }
+
+    /// Side of the FFT patches, samples.
+    pub(crate) fn patch_samples(&self) -> usize {
+        self.sampler.samples()
+    }
+
+    /// Pixels per patch sample along each axis.
+    pub(crate) fn patch_bin(&self) -> usize {
+        self.region.bin()
+    }
+
+    /// Whether the template was built.
+    pub(crate) fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// Starts this packet's share of the scan: the window's region around the prediction and,
+    /// with the plane direction method, the plane fit's region.
+    pub(crate) fn begin_scan(&mut self, packet: &EventPacket<'_>, prior: &Prior) -> FastIngest<'_> {
+        let predicted = prior.predicted;
+        let half = (self.region.side() / 2) as f32;
+        let region = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
+        let reach = prior.direction_reach();
+        let fit = (self.initialized
+            && self.ablation.direction
+            && self.config.direction_method == DirectionMethod::Plane)
+            .then(|| PlaneFit::new(predicted, packet.start_micros()));
+        // Pixel centres within `reach` of the prediction, with a pixel to spare for rounding.
+        let fit_region = fit.map_or(PixelRegion::EMPTY, |_| {
+            PixelRegion::around(predicted.0, predicted.1, reach + 1.0, self.sensor)
+        });
+        let leaving = self.window.begin_packet(packet);
+        FastIngest {
+            window: &mut self.window,
+            region,
+            leaving,
+            filtered: self.ablation.event_filter,
+            stats: FilterStats::default(),
+            fit,
+            fit_region,
+            predicted,
+            reach,
+        }
+    }
+
+    /// Fills the region image with the window's occupancy around `center` at `now`.
+    pub(crate) fn fill_region(&mut self, center: (f32, f32), now: i64) {
+        self.region.fill(&self.window, center, now);
+    }
+
+    /// Builds the template at `center` when the patch there holds at least
+    /// `min_template_events` on pixels; returns whether the tracker is now initialized.
+    pub(crate) fn try_initialize(&mut self, center: (f32, f32)) -> bool {
+        if self.rebuild_template(center, (0.0, 0.0)) {
+            self.initialized = self.template.is_valid();
+        }
+        self.initialized
+    }
+
+    /// Rebuilds the template from the patch at `center + delta` of the current region image
+    /// (centred at `center`) when it holds at least `min_template_events` on pixels; returns
+    /// whether it did.
+    pub(crate) fn rebuild_template(&mut self, center: (f32, f32), delta: (f32, f32)) -> bool {
+        let count = self
+            .sampler
+            .extract(&self.region, center, delta, &mut self.patch);
+        let rebuilt = count >= self.config.min_template_events;
+        if rebuilt {
+            self.template
+                .set(&self.patch, &mut self.fft, &mut self.spectrum);
+        }
+        rebuilt
+    }
+
+    /// Steps 3 to 5 and the refinement: the direction (`fit` from the scan, or the window's
+    /// local gradient), the candidates, their correlation with the template; the measurement
+    /// when the best passes `τ_match`.
+    pub(crate) fn locate(
+        &mut self,
+        prior: &Prior,
+        fit: Option<PlaneFit>,
+        stats: &mut LocateStats,
+    ) -> Option<Measurement> {
+        let fast = self.config;
+        let direction = self.direction(prior, fit, stats);
+        let cos_half_angle = fast.cone_half_angle_deg.to_radians().cos();
+        candidates::generate(
+            prior.radius,
+            fast.candidate_step_px,
+            direction,
+            cos_half_angle,
+            &mut self.candidates,
+        );
+        stats.candidates = self.candidates.len();
+        let (rho, delta) = self.best_candidate(prior.predicted);
+        if rho < fast.match_threshold {
+            return None;
+        }
+        let (p, q) = (prior.predicted, prior.position);
+        let mut measured = (p.0 + delta.0, p.1 + delta.1);
+        if fast.refinement == Refinement::EventCentroid {
+            // The window is the box grown by the patch scale: a target whose events lie on its
+            // outline (a day silhouette) needs the whole outline inside, or each step drifts
+            // towards the nearer edges.
+            let grow = fast.patch_scale;
+            let half = (grow * prior.box_size.0 / 2.0, grow * prior.box_size.1 / 2.0);
+            if let Some(refined) =
+                refine::mean_shift(&self.region, p, (q.0 + delta.0, q.1 + delta.1), half)
+            {
+                measured = refined;
+            }
+        }
+        Some(Measurement {
+            position: measured,
+            rho,
+        })
+    }
+
+    /// Step 6's template update after an accepted measurement: above `τ_conf` the template
+    /// moves towards the best patch (EMA with rate `η`).
+    pub(crate) fn learn(&mut self, rho: f32) {
+        if rho > self.config.confidence_threshold {
+            self.template.blend(
+                &self.best_patch,
+                self.config.learning_rate,
+                &mut self.fft,
+                &mut self.spectrum,
+            );
+        }
+    }
+
+    /// The normal-flow direction near the prediction (within the box's half side plus the
+    /// search radius): the estimate when confident (the window's local gradient, or the plane
+    /// fitted in the scan), else the Kalman velocity's direction when it moves at least half a
+    /// pixel per packet, else none.
+    fn direction(
+        &mut self,
+        prior: &Prior,
+        fit: Option<PlaneFit>,
+        stats: &mut LocateStats,
+    ) -> Option<(f32, f32)> {
+        if !self.ablation.direction {
+            return None;
+        }
+        let estimate = match self.config.direction_method {
+            DirectionMethod::Plane => fit.and_then(|f| f.solve()),
+            DirectionMethod::LocalGradient => {
+                let (p, reach) = (prior.predicted, prior.direction_reach());
+                let region = PixelRegion::around(p.0, p.1, reach, self.sensor);
+                let mut gradient = GradientFit::default();
+                self.window
+                    .gradient(region, prior.now_micros, &mut gradient);
+                gradient.solve()
+            }
+        };
+        match (estimate, prior.velocity) {
+            (Some(d), _) if d.confidence >= self.config.min_direction_confidence => {
+                stats.direction_measured = true;
+                Some(d.unit)
+            }
+            (_, Some((vx, vy))) => {
+                let speed = vx.hypot(vy);
+                (speed * prior.dt_secs.max(1e-4) > 0.5).then(|| (vx / speed, vy / speed))
+            }
+            _ => None,
+        }
+    }
+
+    /// Correlates every candidate around `predicted` with the template; returns the best `ρ` and
+    /// its offset, and leaves its patch in `best_patch`.
+    fn best_candidate(&mut self, predicted: (f32, f32)) -> (f32, (f32, f32)) {
+        let mut best = (f32::NEG_INFINITY, (0.0f32, 0.0f32));
+        for k in 0..self.candidates.len() {
+            let delta = self.candidates[k];
+            self.sampler
+                .extract(&self.region, predicted, delta, &mut self.patch);
+            self.fft.magnitude(&self.patch, &mut self.spectrum);
+            let rho = self.template.correlate(&self.spectrum);
+            if rho > best.0 {
+                best = (rho, delta);
+                self.best_patch.copy_from_slice(&self.patch);
+            }
+        }
+        best
+    }
+}
+
+/// The fast pathway's share of the packet scan: the window ingests the events of its region
+/// (filtered or not), and the plane fit takes those within its reach of the prediction.
+#[derive(Debug)]
+pub(crate) struct FastIngest<'a> {
+    window: &'a mut EventWindow,
+    region: PixelRegion,
+    leaving: Leaving,
+    filtered: bool,
+    stats: FilterStats,
+    fit: Option<PlaneFit>,
+    fit_region: PixelRegion,
+    predicted: (f32, f32),
+    reach: f32,
+}
+
+impl FastIngest<'_> {
+    /// The pixels this share needs scanned.
+    pub(crate) fn region(&self) -> PixelRegion {
+        self.region.union(self.fit_region)
+    }
+
+    /// Takes the events at offsets `inside` of one scan block (`xs`, `ys`, `ts`), narrowing
+    /// them to each consumer's region with [`select`] (`spare` is its scratch).
+    #[inline]
+    pub(crate) fn take(
+        &mut self,
+        (xs, ys, ts): (&[u16], &[u16], &[i64]),
+        inside: &[u16],
+        spare: &mut [u16; SCAN_BLOCK],
+    ) {
+        let region = self.region;
+        for &k in select(inside, |k| region.contains(xs[k], ys[k]), spare) {
+            let (x, y, t) = (xs[usize::from(k)], ys[usize::from(k)], ts[usize::from(k)]);
+            if self.filtered {
+                self.window.offer(x, y, t, self.leaving, &mut self.stats);
+            } else {
+                self.window.offer_unfiltered(x, y, t, &mut self.stats);
+            }
+        }
+        if let Some(fit) = &mut self.fit {
+            let (predicted, reach) = (self.predicted, self.reach);
+            let near = |k: usize| {
+                let dx = f32::from(xs[k]) + 0.5 - predicted.0;
+                let dy = f32::from(ys[k]) + 0.5 - predicted.1;
+                (dx.abs() <= reach) & (dy.abs() <= reach)
+            };
+            for &k in select(inside, near, spare) {
+                let k = usize::from(k);
+                fit.add(xs[k], ys[k], ts[k]);
+            }
+        }
+    }
+
+    /// The filter's counts over a packet of `total` events of which `skipped` near the target
+    /// were left out by the budget, and the plane fit.
+    pub(crate) fn finish(self, total: usize, skipped: usize) -> (FilterStats, Option<PlaneFit>) {
+        let mut stats = self.stats;
+        stats.skipped = skipped as u32;
+        stats.outside =
+            (total as u32) - stats.accepted - stats.repeated - stats.reactivated - stats.skipped;
+        (stats, self.fit)
+    }
+}
 
 /// Rounds `n` up to the next size of the form `2^a·3^b` (the sizes RustFFT is fastest at).
 #[must_use]
-pub fn fast_fft_size(n: usize) -> usize {
+pub(crate) fn fast_fft_size(n: usize) -> usize {
     let n = n.max(1);
     let mut best = usize::MAX;
     let mut p2 = 1usize;

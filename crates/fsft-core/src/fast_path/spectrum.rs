@@ -56,12 +56,6 @@ impl Fft2d {
         }
     }
 
-    /// Side of the transform.
-    #[must_use]
-    pub fn size(&self) -> usize {
-        self.n
-    }
-
     /// Writes `|FFT2(image)|` (transposed layout, see the module docs) into `magnitude`.
     ///
     /// # Panics

@@ -200,21 +200,10 @@ impl Detector {
 
     /// Pixels per sample along each axis in the last activation (1 unless its ROI was wider than
     /// the limit of [`Self::with_max_samples`]).
+    #[cfg(test)]
     #[must_use]
     pub fn bin(&self) -> usize {
         self.bin
-    }
-
-    /// Largest region, pixels.
-    #[must_use]
-    pub fn max_pixels(&self) -> usize {
-        self.max_pixels
-    }
-
-    /// The fused score map of the last activation (ROI pixels, row-major).
-    #[must_use]
-    pub fn score(&self) -> &Image<f32> {
-        &self.score
     }
 
     /// Fills `counts` and `latest` over `region` (in samples of `bin × bin` pixels) from the
@@ -741,8 +730,10 @@ impl Reciprocal {
 mod tests {
     use super::*;
     use crate::geometry::SensorGeometry;
+    use crate::geometry::{Point2, Velocity};
     use crate::packet::EventBuffer;
-    use crate::synthetic::{MovingSquare, XorShift64};
+    use crate::rng::XorShift64;
+    use crate::synthetic::MovingSquare;
     use crate::{Event, Polarity};
 
     const SENSOR: SensorGeometry = SensorGeometry::EVK4_HD;
@@ -765,8 +756,8 @@ mod tests {
     ) -> (EventHistory, MovingSquare, i64) {
         let square = MovingSquare {
             side_px: side,
-            start_center_in_sensor: (400.0, 300.0),
-            velocity_px_per_sec: velocity,
+            start_center_in_sensor: Point2::new(400.0, 300.0),
+            velocity_px_per_sec: Velocity::new(velocity.0, velocity.1),
             noise_events_per_sec: noise,
             ..MovingSquare::default()
         };

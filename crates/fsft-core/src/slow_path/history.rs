@@ -42,12 +42,14 @@ impl EventHistory {
     }
 
     /// Events held.
+    #[cfg(test)]
     #[must_use]
     pub fn len(&self) -> usize {
         self.len
     }
 
     /// Whether no event is held.
+    #[cfg(test)]
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.len == 0

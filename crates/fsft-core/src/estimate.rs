@@ -1,0 +1,70 @@
+//! What the tracker says after each packet: the [`Estimate`] (time, box, velocity, confidence,
+//! [`TrackStatus`]) and the [`PacketDiagnostics`] of how it got there.
+
+use crate::fast_path::event_filter::FilterStats;
+use crate::geometry::{BoundingBox, Velocity};
+use crate::slow_path::CorrectionDiagnostics;
+
+/// What the tracker knows about the target after a packet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+#[non_exhaustive]
+pub enum TrackStatus {
+    /// Waiting for enough events at the initial box to build the template.
+    Initializing,
+    /// The packet's best match passed `τ_match`.
+    Tracking,
+    /// No match this packet; the estimate is the prediction.
+    Coasting,
+    /// No match for `lost_after_packets` packets.
+    Lost,
+}
+
+impl TrackStatus {
+    /// Lower-case name, as written in track files.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Initializing => "initializing",
+            Self::Tracking => "tracking",
+            Self::Coasting => "coasting",
+            Self::Lost => "lost",
+        }
+    }
+}
+
+/// The tracker's output for one packet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Estimate {
+    /// End of the packet's window, µs: the time the estimate stands for.
+    pub timestamp_micros: i64,
+    /// The target box, sensor pixels.
+    pub bbox: BoundingBox,
+    /// Velocity of the box centre, px/s (zero without the Kalman filter).
+    pub velocity_px_per_sec: Velocity,
+    /// Best spectral correlation of the packet, `[0, 1]` (0 without a match).
+    pub confidence: f32,
+    /// Tracking state.
+    pub status: TrackStatus,
+}
+
+/// Per-packet diagnostics (for benches, tests and the CLI's summary).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PacketDiagnostics {
+    /// Event filter counts.
+    pub filter: FilterStats,
+    /// Candidates correlated.
+    pub candidates: usize,
+    /// Search radius used, px.
+    pub search_radius_px: f32,
+    /// Whether the direction estimate (plane or local gradient) gave the cone, rather than the
+    /// Kalman velocity.
+    pub direction_measured: bool,
+    /// The slow pathway's activation this packet, if it ran.
+    pub correction: Option<CorrectionDiagnostics>,
+}
