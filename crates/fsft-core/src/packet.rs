@@ -33,6 +33,19 @@ impl<'a> EventPacket<'a> {
     /// # Errors
     /// [`PacketError::LengthMismatch`] when the columns differ in length,
     /// [`PacketError::WindowReversed`] when `end_micros < start_micros`.
+    ///
+    /// # Examples
+    /// ```
+    /// use fsft_core::{EventPacket, PacketError};
+    ///
+    /// let (x, y, t, p) = ([10u16, 11], [20u16, 20], [100i64, 140], [1u8, 0]);
+    /// let packet = EventPacket::new(&x, &y, &t, &p, 0, 1_000)?;
+    /// assert_eq!((packet.len(), packet.end_micros()), (2, 1_000));
+    ///
+    /// let short = EventPacket::new(&x, &y[..1], &t, &p, 0, 1_000);
+    /// assert!(matches!(short, Err(PacketError::LengthMismatch { .. })));
+    /// # Ok::<(), PacketError>(())
+    /// ```
     pub fn new(
         x: &'a [u16],
         y: &'a [u16],

@@ -3,30 +3,7 @@
 //! controller needs (box, velocity, uncertainty, status, and the target's bearing in the camera
 //! frame).
 //!
-//! # Real-time contract
-//! - [`StreamingTracker::new`] allocates everything (the tracker's buffers and one packet of
-//!   [`StreamConfig::max_events_per_packet`] events); [`push`](StreamingTracker::push),
-//!   [`poll`](StreamingTracker::poll) and [`reset`](StreamingTracker::reset) never allocate and
-//!   never panic, whatever the input.
-//! - Events must come in time order. An event earlier than the last accepted one is dropped and
-//!   counted ([`StreamStats::out_of_order`]); so is one earlier than the open packet (after a
-//!   `poll` closed it: [`StreamStats::too_old`]) and one outside the sensor
-//!   ([`StreamStats::outside_sensor`]).
-//! - A packet holds at most `max_events_per_packet` events; beyond that [`Overflow`] says what
-//!   is dropped (counted in [`StreamStats::overflow_dropped`]). The tracker's work per packet is
-//!   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
-//!   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
-//!   empty periods in between, each cheap).
-//! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
-//!   calls after the one that closed its packet, half in each
-//!   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
-//!   step or half an activation, rather than both; a packet that closes first runs what is
-//!   left. When the activation corrects the state it emits that packet's estimate again,
-//!   corrected, at the same time; the state the next packet starts from is the one
-//!   [`Tracker::process`] leaves.
-//! - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
-//!   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
-//!   depend on how the events were chunked.
+//! The real-time contract is on [`StreamingTracker`].
 
 use crate::camera::CameraIntrinsics;
 use crate::config::TrackerConfig;
@@ -63,8 +40,7 @@ pub struct StreamConfig {
     /// The camera, for bearings. Default [`CameraIntrinsics::EVK4_HD_12MM`].
     pub camera: CameraIntrinsics,
     /// Run the slow pathway's activation in the two calls after the one that closed its packet,
-    /// half in each ([`Tracker::process_deferred`], [`Tracker::run_deferred_half`]), so that one
-    /// call does a packet or half an activation, not both. The packet's estimate is then the
+    /// half in each, so that one call does a packet or half an activation, not both. The packet's estimate is then the
     /// fast pathway's, and an activation that corrects the state emits the corrected estimate
     /// of the same packet (same time) when it runs.
     /// Default true; false runs [`Tracker::process`], one estimate per packet.
@@ -158,7 +134,58 @@ pub struct StreamStats {
     pub empty_packets: u64,
 }
 
-/// The tracker behind a streaming front (see the module's real-time contract).
+/// The tracker behind a streaming front.
+///
+/// # Real-time contract
+/// - [`StreamingTracker::new`] allocates everything (the tracker's buffers and one packet of
+///   [`StreamConfig::max_events_per_packet`] events); [`push`](StreamingTracker::push),
+///   [`poll`](StreamingTracker::poll) and [`reset`](StreamingTracker::reset) never allocate and
+///   never panic, whatever the input.
+/// - Events must come in time order. An event earlier than the last accepted one is dropped and
+///   counted ([`StreamStats::out_of_order`]); so is one earlier than the open packet (after a
+///   `poll` closed it: [`StreamStats::too_old`]) and one outside the sensor
+///   ([`StreamStats::outside_sensor`]).
+/// - A packet holds at most `max_events_per_packet` events; beyond that [`Overflow`] says what
+///   is dropped (counted in [`StreamStats::overflow_dropped`]). The tracker's work per packet is
+///   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
+///   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
+///   empty periods in between, each cheap).
+/// - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
+///   calls after the one that closed its packet, half in each
+///   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
+///   step or half an activation, rather than both; a packet that closes first runs what is
+///   left. When the activation corrects the state it emits that packet's estimate again,
+///   corrected, at the same time; the state the next packet starts from is the one
+///   [`Tracker::process`] leaves.
+/// - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
+///   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
+///   depend on how the events were chunked.
+///
+/// # Examples
+/// Events in 1 ms chunks as a driver would deliver them, then a clock tick past the end:
+/// ```
+/// use fsft_core::synthetic::MovingSquare;
+/// use fsft_core::{EventBuffer, StreamConfig, StreamingTracker, TrackerConfig};
+///
+/// let scene = MovingSquare::default();
+/// let mut events = EventBuffer::default();
+/// scene.render(300_000, &mut events);
+/// let mut stream = StreamingTracker::new(
+///     TrackerConfig::default(),
+///     StreamConfig::default(), // 120 Hz packets
+///     scene.sensor,
+///     scene.truth_at(0),
+/// )?;
+/// let mut estimates = Vec::new();
+/// for chunk in events.packets_at_rate(1_000.0, 0, 300_000) {
+///     stream.push(&chunk, |e| estimates.push(*e));
+/// }
+/// stream.poll(400_000, |e| estimates.push(*e)); // closes the packets up to 0.4 s
+/// let last = estimates.last().expect("estimates");
+/// assert!(last.estimate.timestamp_micros <= 400_000);
+/// assert!(last.position_std_px.is_finite());
+/// # Ok::<(), fsft_core::ConfigError>(())
+/// ```
 pub struct StreamingTracker {
     tracker: Tracker,
     config: StreamConfig,

@@ -46,7 +46,22 @@ impl Default for Ablation {
     }
 }
 
-/// The whole configuration.
+/// The whole configuration: one section per stage and the ablation switches. Every number has
+/// a unit in its name or doc and a default; [`TrackerConfig::validate`] (which
+/// [`crate::Tracker::new`] calls) names the first one out of range.
+///
+/// # Examples
+/// ```
+/// use fsft_core::{ConfigError, TrackerConfig, Variant};
+///
+/// let mut config = TrackerConfig::variant(Variant::WithoutCorrection);
+/// config.fast_path.window_micros = 20_000;
+/// assert!(config.validate().is_ok() && !config.ablation.correction);
+///
+/// config.fast_path.match_threshold = 2.0;
+/// let Err(ConfigError::OutOfRange { name, .. }) = config.validate() else { panic!() };
+/// assert_eq!(name, "fast_path.match_threshold");
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(
     feature = "serde",

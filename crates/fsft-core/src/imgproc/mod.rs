@@ -1,6 +1,21 @@
 //! Stateless image operators over caller-provided buffers: nothing here allocates per call.
 //! Each operator is one function in its own file, with its reference and border policy in the
-//! module docs. The slow pathway ([`crate::slow_path`]) builds on them.
+//! module docs. The tracker's slow pathway builds on them.
+//!
+//! # Examples
+//! Scharr gradients of a vertical step edge, then their magnitude:
+//! ```
+//! use fsft_core::image::Image;
+//! use fsft_core::imgproc::{gradient_magnitude, scharr};
+//!
+//! let input = Image::<f32>::from_rows(&[[0.0, 0.0, 1.0, 1.0]; 4]);
+//! let (mut dx, mut dy) = (Image::new(4, 4), Image::new(4, 4));
+//! scharr(&input, &mut dx, &mut dy);
+//! assert!(dx.at(1, 1) > 0.0 && dy.at(1, 1).abs() < 1e-6); // the edge runs along y
+//! let mut magnitude = Image::new(4, 4);
+//! gradient_magnitude(&dx, &dy, &mut magnitude);
+//! assert!(magnitude.at(1, 1) > 0.0);
+//! ```
 
 pub mod box_filter;
 pub mod canny;

@@ -36,17 +36,9 @@ use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
 use crate::region::{RegionScan, SCAN_BLOCK};
 use crate::slow_path::{SlowPath, TargetState};
+use deferred::Deferred;
 
-/// An activation due after a packet's fast step: what its halves need from that packet.
-#[derive(Clone, Copy, Debug)]
-struct Deferred {
-    now: i64,
-    predicted: (f32, f32),
-    confidence: f32,
-    status: TrackStatus,
-    /// The ROI side, once the first half has run.
-    begun: Option<usize>,
-}
+mod deferred;
 
 /// The tracker: one target, one sensor, every buffer allocated by [`Tracker::new`].
 ///
@@ -264,41 +256,6 @@ impl Tracker {
             });
         }
         self.estimate(end, confidence, status)
-    }
-
-    /// Runs the activation [`Self::process_deferred`] left, if any (both its halves). Returns
-    /// the packet's estimate again, corrected, when the activation's detection reset the state
-    /// (`None` when nothing was pending or nothing was detected: the fast estimate stands).
-    pub(crate) fn run_deferred(&mut self) -> Option<Estimate> {
-        while self.deferred.is_some() {
-            if let Some(corrected) = self.run_deferred_half() {
-                return Some(corrected);
-            }
-        }
-        None
-    }
-
-    /// Runs the next half of the deferred activation: first the accumulation and the features
-    /// every mode shares, then the mode's features, the segmentation and the correction (which
-    /// returns as [`Self::run_deferred`] does).
-    pub(crate) fn run_deferred_half(&mut self) -> Option<Estimate> {
-        let deferred = self.deferred?;
-        let target = self.target_state();
-        let Some(side) = deferred.begun else {
-            let side = self.slow.begin(deferred.now, &target);
-            self.deferred = Some(Deferred {
-                begun: Some(side),
-                ..deferred
-            });
-            return None;
-        };
-        self.deferred = None;
-        let tracking = deferred.status == TrackStatus::Tracking;
-        let (detection, diagnostics) = self.slow.finish(deferred.now, &target, tracking, side);
-        self.diagnostics.correction = Some(diagnostics);
-        let d = detection?;
-        self.correct(d, deferred.predicted);
-        Some(self.estimate(deferred.now, deferred.confidence, TrackStatus::Tracking))
     }
 
     /// The estimate at `timestamp_micros` from the current state.
