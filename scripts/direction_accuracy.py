@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How often the fast path's normal-flow direction is confident, and how right it is, on a
-rendered suite: the local-gradient estimate (`fsft_core::fast_path::direction::GradientFit`)
+rendered suite: the local-gradient estimate (the fast pathway's `GradientFit`)
 recomputed on the window the tracker would see if it were on the truth, against the truth's own
 motion.
 

@@ -68,6 +68,19 @@ impl std::str::FromStr for SensorGeometry {
 }
 
 /// An axis-aligned box in sensor space, by centre and size, in pixels.
+///
+/// # Examples
+/// ```
+/// use fsft_core::{BoundingBox, GeometryError, SensorGeometry};
+///
+/// let b = BoundingBox { cx: 640.0, cy: 360.0, w: 30.0, h: 20.0 };
+/// assert!(b.is_valid() && b.validate_in(SensorGeometry::EVK4_HD).is_ok());
+/// let away = BoundingBox { cx: -100.0, ..b };
+/// assert!(matches!(
+///     away.validate_in(SensorGeometry::EVK4_HD),
+///     Err(GeometryError::BoxOutsideSensor { .. })
+/// ));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BoundingBox {
@@ -181,7 +194,11 @@ pub fn iou_cxcywh(a: [f64; 4], b: [f64; 4]) -> f64 {
 /// A point in sensor pixels: x to the right, y down, origin at the top-left corner of the
 /// top-left pixel (so pixel `(x, y)`'s centre is `(x + ½, y + ½)`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(from = "(f32, f32)", into = "(f32, f32)")
+)]
 pub struct Point2 {
     /// Column coordinate, px.
     pub x: f32,
@@ -197,9 +214,26 @@ impl Point2 {
     }
 }
 
+/// From `(x, y)`, px (serialized so too: `[x, y]`).
+impl From<(f32, f32)> for Point2 {
+    fn from((x, y): (f32, f32)) -> Self {
+        Self { x, y }
+    }
+}
+
+impl From<Point2> for (f32, f32) {
+    fn from(v: Point2) -> Self {
+        (v.x, v.y)
+    }
+}
+
 /// A velocity in the sensor plane, px/s (x to the right, y down).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(from = "(f32, f32)", into = "(f32, f32)")
+)]
 pub struct Velocity {
     /// Rate along x, px/s.
     pub x: f32,
@@ -212,6 +246,19 @@ impl Velocity {
     #[must_use]
     pub const fn new(x: f32, y: f32) -> Self {
         Self { x, y }
+    }
+}
+
+/// From `(x, y)`, px/s (serialized so too: `[x, y]`).
+impl From<(f32, f32)> for Velocity {
+    fn from((x, y): (f32, f32)) -> Self {
+        Self { x, y }
+    }
+}
+
+impl From<Velocity> for (f32, f32) {
+    fn from(v: Velocity) -> Self {
+        (v.x, v.y)
     }
 }
 

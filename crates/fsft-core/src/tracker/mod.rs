@@ -132,6 +132,18 @@ impl Tracker {
     /// # Errors
     /// An initial box that is not finite, empty or outside the sensor; the tracker is then
     /// unchanged.
+    ///
+    /// # Examples
+    /// ```
+    /// use fsft_core::{BoundingBox, SensorGeometry, Tracker, TrackerConfig};
+    ///
+    /// let first = BoundingBox { cx: 100.0, cy: 80.0, w: 20.0, h: 20.0 };
+    /// let mut tracker = Tracker::new(TrackerConfig::default(), SensorGeometry::EVK4_HD, first)?;
+    /// // ... process a sequence, then the next one starts elsewhere:
+    /// tracker.reset(BoundingBox { cx: 900.0, ..first })?;
+    /// assert!(tracker.reset(BoundingBox { w: f32::NAN, ..first }).is_err());
+    /// # Ok::<(), fsft_core::ConfigError>(())
+    /// ```
     pub fn reset(&mut self, init_box: BoundingBox) -> Result<(), ConfigError> {
         init_box.validate_in(self.sensor)?;
         let k = &self.config.kalman;
