@@ -238,10 +238,10 @@ impl Tracker {
             self.slow.record(end, prior.predicted);
             return self.estimate(end, 0.0, TrackStatus::Initializing);
         }
-        let mut stats = LocateStats::default();
-        let measurement = self.fast.locate(&prior, fit, &mut stats);
-        self.diagnostics.candidates = stats.candidates;
-        self.diagnostics.direction_measured = stats.direction_measured;
+        let mut located = LocateStats::default();
+        let measurement = self.fast.locate(&prior, fit, &mut located);
+        self.diagnostics.candidates = located.candidates;
+        self.diagnostics.direction_measured = located.direction_measured;
         let (confidence, status) = match measurement {
             Some(m) => {
                 self.position = if self.config.ablation.kalman {
