@@ -4,7 +4,6 @@
 
 mod cli;
 mod commands;
-mod render;
 mod stats;
 
 use std::process::ExitCode;

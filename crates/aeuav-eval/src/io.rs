@@ -44,6 +44,13 @@ pub enum EvalError {
         /// What is missing.
         message: String,
     },
+    /// A plot could not be drawn or written.
+    #[error("drawing the plots")]
+    Plot {
+        /// The renderer's error (it names the file).
+        #[from]
+        source: aeuav_viz::VizError,
+    },
     /// Keyframes the annotator cannot fit, or truth rows out of time order.
     #[error("the ground truth of {}", path.display())]
     Annotate {

@@ -11,7 +11,7 @@
 //! time; frame-indexed `x,y,w,h` results (pytracking, got10k) are read row `k` = frame `k` of
 //! the grid. A latency-aware mode scores, at each frame time, the last box the tracker had
 //! emitted by then. [`report`] writes JSON, got10k's `performance.json`, CSV, Markdown and the
-//! plots ([`plot`]).
+//! plots (drawn by `aeuav_viz::plot`).
 //!
 //! Boxes are centre and size in sensor pixels, continuous coordinates (no "+1" pixel
 //! convention). An invalid prediction (non-finite, zero or negative size) is a failure under the
@@ -22,7 +22,6 @@
 pub mod compare;
 pub mod io;
 pub mod metrics;
-pub mod plot;
 pub mod protocol;
 pub mod report;
 pub mod sequence;

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use aeuav_viz::plot::{Curve, PlotSpec, write_plot};
 use serde::Serialize;
 
 use crate::io::{EvalError, Result};
@@ -166,8 +167,55 @@ impl Report {
         put("summary.csv", self.summary_csv())?;
         put("sequences.csv", self.sequences_csv())?;
         put("report.md", self.markdown())?;
-        crate::plot::write_suite_plots(dir, &self.trackers)?;
+        self.write_suite_plots(dir)?;
         self.write_iou_plots(&dir.join("iou"))
+    }
+
+    /// The three suite plots in `dir`: `success`, `precision`, `norm_precision` (PNG and SVG),
+    /// one curve per tracker over the thresholds of [`crate::metrics`], scores as fractions.
+    fn write_suite_plots(&self, dir: &Path) -> Result<()> {
+        let curves = |curve: fn(&Overall) -> (&[f64], f64), step: f64| -> Vec<Curve<'_>> {
+            self.trackers
+                .iter()
+                .map(|t| {
+                    let (values, score) = curve(&t.overall);
+                    Curve {
+                        name: &t.name,
+                        points: values
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &v)| (k as f64 * step, v))
+                            .collect(),
+                        score,
+                    }
+                })
+                .collect()
+        };
+        let success = curves(
+            |o| (&o.curves.success_curve, o.curves.success_auc / 100.0),
+            0.05,
+        );
+        let precision = curves(
+            |o| (&o.curves.precision_curve, o.curves.precision_20 / 100.0),
+            1.0,
+        );
+        let norm_precision = curves(
+            |o| {
+                (
+                    &o.curves.norm_precision_curve,
+                    o.curves.norm_precision_02 / 100.0,
+                )
+            },
+            0.01,
+        );
+        for (name, spec) in [
+            ("success", PlotSpec::success(success)),
+            ("precision", PlotSpec::precision(precision)),
+            ("norm_precision", PlotSpec::norm_precision(norm_precision)),
+        ] {
+            write_plot(&dir.join(name), &spec)?;
+        }
+        Ok(())
     }
 
     /// IoU over time of every sequence, one curve per tracker: `<dir>/<sequence>.png|svg`.
@@ -191,7 +239,10 @@ impl Report {
                 })
                 .collect();
             let title = format!("IoU over time: {}", sequence.name);
-            crate::plot::write_iou_over_time(&dir.join(&sequence.name), &title, &series)?;
+            write_plot(
+                &dir.join(&sequence.name),
+                &PlotSpec::iou_over_time(&title, &series),
+            )?;
         }
         Ok(())
     }

@@ -1,12 +1,13 @@
 //! Writing one scene: the event stream (EVT 3.0 `.raw` or MCAP, by extension), the dense truth at
 //! every render step, 15 Hz keyframes with annotator-like noise, per-event labels on request, a
-//! JSON sidecar with the scenario's attributes and challenge tags, and a preview image.
+//! JSON sidecar with the scenario's attributes and challenge tags, and a preview image (drawn by
+//! `aeuav-viz`).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use fsft_core::{BoundingBox, EventBuffer};
+use fsft_core::{BoundingBox, EventBuffer, SensorGeometry};
 use serde::Serialize;
 
 use crate::camera::Camera;
@@ -326,7 +327,7 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     }
     keyframes_csv.flush().map_err(io(&outputs.keyframes))?;
     if let Some(path) = &outputs.preview {
-        preview::write_preview(path, sensor, &preview_events, &renderer.truth_at(mid).bbox)?;
+        write_preview(path, sensor, &preview_events, &renderer.truth_at(mid).bbox)?;
     }
     let summary = tally.summary(&config, outputs, renderer.distractors());
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -338,103 +339,17 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     Ok(summary)
 }
 
-/// The preview image.
-pub mod preview {
-    use std::path::Path;
-
-    use fsft_core::{BoundingBox, EventBuffer, SensorGeometry};
-
-    use crate::error::SimError;
-
-    /// Neutral background, ON and OFF colours, and the truth box colour (RGB).
-    pub const BACKGROUND: [u8; 3] = [96, 96, 96];
-    /// ON events.
-    pub const ON: [u8; 3] = [255, 240, 200];
-    /// OFF events.
-    pub const OFF: [u8; 3] = [40, 110, 255];
-    /// The truth box.
-    pub const TRUTH: [u8; 3] = [0, 230, 0];
-
-    /// Writes `events` accumulated over the sensor (last polarity wins) with `truth` drawn on it.
-    ///
-    /// # Errors
-    /// The image cannot be written.
-    pub fn write_preview(
-        path: &Path,
-        sensor: SensorGeometry,
-        events: &EventBuffer,
-        truth: &BoundingBox,
-    ) -> Result<(), SimError> {
-        let (w, h) = (u32::from(sensor.width), u32::from(sensor.height));
-        let mut img = image::RgbImage::from_pixel(w, h, image::Rgb(BACKGROUND));
-        for i in 0..events.len() {
-            let colour = if events.polarity[i] != 0 { ON } else { OFF };
-            img.put_pixel(
-                u32::from(events.x[i]),
-                u32::from(events.y[i]),
-                image::Rgb(colour),
-            );
-        }
-        draw_box(&mut img, truth, TRUTH);
-        inset_zoom(&mut img, truth);
-        img.save(path).map_err(|source| SimError::Image {
+/// Writes the preview of `events` with `truth` ([`aeuav_viz::preview::preview`]) to `path`.
+fn write_preview(
+    path: &Path,
+    sensor: SensorGeometry,
+    events: &EventBuffer,
+    truth: &BoundingBox,
+) -> Result<(), SimError> {
+    aeuav_viz::preview::preview(sensor, &events.as_packet(), truth)
+        .save(path)
+        .map_err(|source| SimError::Image {
             path: path.display().to_string(),
             source,
         })
-    }
-
-    /// Side of the zoomed inset drawn in the top-left corner, pixels.
-    pub const INSET_PX: u32 = 240;
-
-    /// Copies the neighbourhood of `b` (the box and as much again around it, at least 40 px),
-    /// magnified with nearest-neighbour sampling, into the top-left corner, framed in white.
-    pub fn inset_zoom(img: &mut image::RgbImage, b: &BoundingBox) {
-        let side = (b.w.max(b.h) * 2.0).max(40.0);
-        let (x0, y0) = (b.cx - side / 2.0, b.cy - side / 2.0);
-        let source = img.clone();
-        let (w, h) = (source.width() as f32, source.height() as f32);
-        for v in 0..INSET_PX {
-            for u in 0..INSET_PX {
-                let sx = x0 + (u as f32 + 0.5) * side / INSET_PX as f32;
-                let sy = y0 + (v as f32 + 0.5) * side / INSET_PX as f32;
-                let colour = if (0.0..w).contains(&sx) && (0.0..h).contains(&sy) {
-                    *source.get_pixel(sx as u32, sy as u32)
-                } else {
-                    image::Rgb([0, 0, 0])
-                };
-                let border = u < 2 || v < 2 || u >= INSET_PX - 2 || v >= INSET_PX - 2;
-                img.put_pixel(
-                    u,
-                    v,
-                    if border {
-                        image::Rgb([255, 255, 255])
-                    } else {
-                        colour
-                    },
-                );
-            }
-        }
-    }
-
-    /// Draws the outline of `b` (one pixel outside the box, so the target stays visible).
-    pub fn draw_box(img: &mut image::RgbImage, b: &BoundingBox, colour: [u8; 3]) {
-        let (w, h) = (i64::from(img.width()), i64::from(img.height()));
-        let x0 = (b.cx - b.w / 2.0).floor() as i64 - 1;
-        let x1 = (b.cx + b.w / 2.0).ceil() as i64;
-        let y0 = (b.cy - b.h / 2.0).floor() as i64 - 1;
-        let y1 = (b.cy + b.h / 2.0).ceil() as i64;
-        let mut put = |x: i64, y: i64| {
-            if (0..w).contains(&x) && (0..h).contains(&y) {
-                img.put_pixel(x as u32, y as u32, image::Rgb(colour));
-            }
-        };
-        for x in x0..=x1 {
-            put(x, y0);
-            put(x, y1);
-        }
-        for y in y0..=y1 {
-            put(x0, y);
-            put(x1, y);
-        }
-    }
 }

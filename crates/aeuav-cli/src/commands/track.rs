@@ -46,7 +46,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
         {
-            Some(crate::render::FoxgloveMcap::create(
+            Some(aeuav_viz::FoxgloveMcap::create(
                 path,
                 sensor,
                 MCAP_IMAGE_HZ,
@@ -79,7 +79,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let wall = started.elapsed().as_secs_f64();
     match (foxglove, &args.output) {
         (Some(foxglove), Some(path)) => {
-            let [images, _, _] = foxglove.finish()?;
+            let images = foxglove.finish()?.images;
             eprintln!(
                 "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
                 path.display(),
