@@ -18,6 +18,7 @@
 
 mod annotate;
 mod eval;
+mod render;
 
 use std::path::PathBuf;
 
@@ -685,6 +686,7 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<eval::PyScores>()?;
     m.add_function(wrap_pyfunction!(eval::eval_scores, m)?)?;
     m.add_function(wrap_pyfunction!(eval::eval_write_report, m)?)?;
+    m.add_function(wrap_pyfunction!(render::render_video, m)?)?;
     m.add_class::<PyTrackerConfig>()?;
     m.add_class::<PyEstimate>()?;
     m.add_class::<PyTracker>()?;

@@ -6,7 +6,8 @@ Events travel as numpy arrays. ``read`` and ``iter_packets`` give structured arr
 Prophesee's ``EventCD`` layout (``EVENTS_DTYPE``: x ``<u2``, y ``<u2``, p ``<i2``, t ``<i8``,
 16 bytes); ``Tracker.process`` takes four contiguous columns and borrows them without copying.
 ``columns`` turns any structured layout in use (tonic, faery, dv-processing, Metavision) into
-those columns.
+those columns. ``render`` draws a recording with its track into a GIF, PNG frames, an MP4 or a
+Foxglove MCAP, byte for byte as ``aeuav-cli render``.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ __all__ = [
     "columns",
     "iter_packets",
     "read",
+    "render",
     "scharr",
     "skeletonize",
     "track",
@@ -144,4 +146,5 @@ def track(
     return tracker.track(events, hz=hz)
 
 
+from ._render import render  # noqa: E402  (it needs `columns`)
 from . import annotate, eval  # noqa: E402,A004  (the submodules need the names above)

@@ -26,6 +26,7 @@ __all__ = [
     "Scores",
     "eval_scores",
     "eval_write_report",
+    "render_video",
     "TrackerConfig",
     "Estimate",
     "Tracker",
@@ -218,3 +219,21 @@ def eval_write_report(
     attributes: Optional[Dict[str, List[str]]] = None,
     test_fps: Optional[Dict[str, float]] = None,
 ) -> None: ...
+
+def render_video(
+    output: str,
+    events: Union[str, _Columns],
+    *,
+    track: Optional[
+        Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]
+    ] = None,
+    truth: Optional[Union[str, Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]]] = None,
+    hz: float = 60.0,
+    scale: Optional[float] = None,
+    surface_ms: Optional[float] = None,
+    start_s: float = 0.0,
+    end_s: Optional[float] = None,
+    sensor: Optional[Tuple[int, int]] = None,
+    format: Optional[str] = None,
+    topic: Optional[str] = None,
+) -> int: ...
