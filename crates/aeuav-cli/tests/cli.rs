@@ -756,6 +756,32 @@ fn render_draws_the_boxes_where_they_are() {
 }
 
 #[test]
+fn render_refuses_a_status_it_does_not_know() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, track, _) = scene_with_known_track(dir.path());
+    let text = std::fs::read_to_string(&track)
+        .unwrap()
+        .replacen(",tracking\n", ",flying\n", 1);
+    std::fs::write(&track, text).unwrap();
+    for output in ["out.gif", "out.mcap"] {
+        let out = cli(&[
+            "render",
+            &raw,
+            "--track",
+            &track,
+            "-o",
+            &dir.path().join(output).display().to_string(),
+        ]);
+        assert!(!out.status.success(), "{output}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("unknown status \"flying\" at t_us 16666"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
 fn track_to_mcap_holds_every_channel_foxglove_needs() {
     use base64::Engine as _;
     let dir = tempfile::tempdir().unwrap();

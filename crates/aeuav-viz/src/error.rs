@@ -66,6 +66,7 @@ pub enum VizError {
         source: Box<aeuav_io::Error>,
     },
     /// The embedded font could not be parsed (a build fault, never the input's).
+    #[cfg(feature = "frames")]
     #[error("the embedded DejaVu Sans font")]
     Font {
         /// The parser's error.
@@ -86,6 +87,7 @@ pub type Result<T, E = VizError> = std::result::Result<T, E>;
 
 impl VizError {
     /// An I/O fault `action`ing `path`.
+    #[cfg(feature = "frames")]
     pub(crate) fn io(
         action: &'static str,
         path: impl Into<PathBuf>,
@@ -99,6 +101,7 @@ impl VizError {
     }
 
     /// An image fault writing `path`.
+    #[cfg(feature = "frames")]
     pub(crate) fn image(path: impl Into<PathBuf>) -> impl FnOnce(image::ImageError) -> Self {
         let path = path.into();
         move |source| Self::Image { path, source }
