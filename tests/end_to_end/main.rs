@@ -5,5 +5,6 @@
 
 mod annotate;
 mod bad_input;
+mod imu;
 mod real_data;
 mod round_trip;

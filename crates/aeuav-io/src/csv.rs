@@ -186,7 +186,7 @@ impl<R: BufRead + Send> CsvReader<R> {
     }
 }
 
-fn bad_text(e: std::io::Error, line: u64) -> Error {
+pub(crate) fn bad_text(e: std::io::Error, line: u64) -> Error {
     let kind = if e.kind() == std::io::ErrorKind::InvalidData {
         ErrorKind::BadValue {
             detail: "line is not UTF-8 text".into(),

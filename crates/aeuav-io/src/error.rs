@@ -139,6 +139,21 @@ pub enum ErrorKind {
         /// What is wrong.
         detail: String,
     },
+    /// IMU samples and events whose time spans do not overlap: not one clock.
+    #[error(
+        "IMU samples span {imu_first_micros}..={imu_last_micros} µs, the events {events_first_micros}..={events_last_micros} µs: they are not on one clock (IMU − events ≈ {} s)",
+        (*imu_first_micros as f64 - *events_first_micros as f64) * 1e-6
+    )]
+    ImuClockMismatch {
+        /// First IMU sample time.
+        imu_first_micros: i64,
+        /// Last IMU sample time.
+        imu_last_micros: i64,
+        /// First event time.
+        events_first_micros: i64,
+        /// Last event time.
+        events_last_micros: i64,
+    },
     /// Events that a writer cannot encode.
     #[error("cannot encode: {detail}")]
     Unencodable {

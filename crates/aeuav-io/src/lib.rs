@@ -10,6 +10,7 @@
 //! | iniVation AEDAT 4.0 | yes (events, triggers) | no | [`aedat4`] |
 //! | CSV / text | yes | yes | [`csv`] |
 //! | NumPy `.npy` | yes | yes (Prophesee `EventCD` layout) | [`npy`] |
+//! | IMU: CSV, AEDAT4 `IMUS`, MCAP `sensor_msgs/msg/Imu` | yes | CSV, MCAP `/imu` | [`imu`] |
 //!
 //! Every reader streams: it decodes one chunk of input per [`EventSource::read_chunk`] call, so
 //! memory is bounded by the chunk, not the file. Every fault is an [`Error`] naming the problem,
@@ -37,6 +38,7 @@ pub mod evt2;
 pub mod evt3;
 pub mod format;
 pub mod header;
+pub mod imu;
 pub mod libcaer_cmp;
 pub mod mcap;
 pub mod npy;
@@ -52,6 +54,7 @@ use fsft_core::SensorGeometry;
 
 pub use error::{Error, ErrorKind, Location, Result};
 pub use format::Format;
+pub use imu::{ImuReadOptions, ImuSource, open_imu};
 pub use packetizer::{PacketSpan, Packetizer};
 pub use source::{EventSource, StreamInfo, TopicInfo, Trigger};
 pub use writer::{EventSink, WriteOptions, WriteSummary, create};

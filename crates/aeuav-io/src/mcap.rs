@@ -1,4 +1,5 @@
-//! MCAP files of ROS 2 `event_camera_msgs/msg/EventPacket` messages (CDR), read and written.
+//! MCAP files of ROS 2 `event_camera_msgs/msg/EventPacket` messages (CDR), read and written, and
+//! their `sensor_msgs/msg/Imu` topics ([`McapImuReader`], [`McapWriter::write_imu`]).
 //!
 //! Reference: `../shared/notes/formats.md` §4.5 and §4.7; event_camera_codecs for the payloads.
 //!
@@ -13,17 +14,24 @@
 //! topic, `evt3` payloads cut every `message_span_micros` of sensor time from one continuous
 //! [`Evt3Encoder`] stream, zstd chunks. Streams starting past 2²⁴ µs store their time offset in the
 //! channel metadata key `aeuav.time_offset_us`, which this reader honours.
+//!
+//! IMU: `sensor_msgs/msg/Imu` messages on their own topic (default `/imu`), `header.stamp` the
+//! sample time (µs of the same clock as the events when the writer is this crate; ROS time in
+//! most recorded bags), `orientation_covariance[0] = −1` (no orientation), the noise variances on
+//! the diagonals of the other two covariances. Read back by [`McapImuReader`], which takes the
+//! stamp floored to µs and parses the CDR by hand like the event payloads.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, Seek, Write};
 
-use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
+use fsft_core::{EventBuffer, EventPacket, ImuSample, SensorGeometry};
 use serde::Serialize;
 
 use crate::OpenOptions;
 use crate::error::{Error, ErrorKind, Location, Result};
 use crate::evt3::{Evt3Decoder, Evt3Encoder, time_offset_for};
 use crate::format::Format;
+use crate::imu::{ImuChannel, ImuChecker, ImuChecks, ImuReadOptions, ImuSource, ImuStreamInfo};
 use crate::libcaer_cmp::LibcaerCmpDecoder;
 use crate::source::{EventSource, StreamInfo, TopicInfo, Trigger, WordDecoder};
 
@@ -60,6 +68,39 @@ int32 sec
 uint32 nanosec
 ";
 
+/// The ROS 2 type name of IMU samples.
+pub const IMU_SCHEMA: &str = "sensor_msgs/msg/Imu";
+
+/// The `ros2msg` schema text written for [`IMU_SCHEMA`] (comments of the ROS definition left out).
+pub const IMU_ROS2MSG: &str = "\
+std_msgs/Header header
+geometry_msgs/Quaternion orientation
+float64[9] orientation_covariance
+geometry_msgs/Vector3 angular_velocity
+float64[9] angular_velocity_covariance
+geometry_msgs/Vector3 linear_acceleration
+float64[9] linear_acceleration_covariance
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+";
+
 #[derive(Debug, Serialize)]
 struct Time {
     sec: i32,
@@ -83,6 +124,70 @@ struct EventPacketMsg {
     is_bigendian: bool,
     #[serde(with = "serde_bytes")]
     events: Vec<u8>,
+}
+
+#[derive(Debug, Serialize)]
+struct Quaternion {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Vector3 {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct ImuMsg {
+    header: Header,
+    orientation: Quaternion,
+    orientation_covariance: [f64; 9],
+    angular_velocity: Vector3,
+    angular_velocity_covariance: [f64; 9],
+    linear_acceleration: Vector3,
+    linear_acceleration_covariance: [f64; 9],
+}
+
+impl ImuMsg {
+    fn new(sample: &ImuSample, channel: &ImuChannel) -> Self {
+        let nanos = i128::from(sample.timestamp_micros) * 1000;
+        let vector = |v: [f32; 3]| Vector3 {
+            x: f64::from(v[0]),
+            y: f64::from(v[1]),
+            z: f64::from(v[2]),
+        };
+        let diagonal = |d: [f64; 3]| [d[0], 0.0, 0.0, 0.0, d[1], 0.0, 0.0, 0.0, d[2]];
+        let mut no_orientation = [0.0; 9];
+        no_orientation[0] = -1.0;
+        Self {
+            header: Header {
+                stamp: Time {
+                    sec: nanos.div_euclid(1_000_000_000) as i32,
+                    nanosec: nanos.rem_euclid(1_000_000_000) as u32,
+                },
+                frame_id: channel.frame_id.clone(),
+            },
+            orientation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            },
+            orientation_covariance: no_orientation,
+            angular_velocity: vector(sample.gyro_rad_per_sec),
+            angular_velocity_covariance: diagonal(channel.gyro_variance),
+            linear_acceleration: vector(sample.accel_m_per_sec2),
+            linear_acceleration_covariance: diagonal(channel.accel_variance),
+        }
+    }
+}
+
+fn is_imu_schema(name: &str) -> bool {
+    name == IMU_SCHEMA || name == "sensor_msgs/Imu"
 }
 
 fn is_event_schema(name: &str) -> bool {
@@ -353,6 +458,34 @@ struct CdrCursor<'a> {
 }
 
 impl<'a> CdrCursor<'a> {
+    /// A cursor over a whole message: checks the encapsulation header (plain CDR, either byte
+    /// order) and starts after it.
+    fn over(data: &'a [u8]) -> std::result::Result<Self, (usize, String)> {
+        if data.len() < CDR_HEADER_BYTES {
+            return Err((
+                0,
+                format!(
+                    "CDR message of {} bytes has no encapsulation header",
+                    data.len()
+                ),
+            ));
+        }
+        if data[0] != 0 || data[1] > 1 {
+            return Err((
+                0,
+                format!(
+                    "CDR representation 0x{:02x}{:02x} is not plain CDR (XCDR2 is not supported)",
+                    data[0], data[1]
+                ),
+            ));
+        }
+        Ok(CdrCursor {
+            body: &data[CDR_HEADER_BYTES..],
+            pos: 0,
+            little_endian: data[1] == 1,
+        })
+    }
+
     /// The byte offset of the cursor in the whole message.
     fn offset(&self) -> usize {
         CDR_HEADER_BYTES + self.pos
@@ -400,6 +533,15 @@ impl<'a> CdrCursor<'a> {
         Ok(u64::from_le_bytes(self.le_bytes(field)?))
     }
 
+    fn f64(&mut self, field: &str) -> std::result::Result<f64, (usize, String)> {
+        Ok(f64::from_le_bytes(self.le_bytes(field)?))
+    }
+
+    /// Three `float64` (a `geometry_msgs/Vector3`).
+    fn vector3(&mut self, field: &str) -> std::result::Result<[f64; 3], (usize, String)> {
+        Ok([self.f64(field)?, self.f64(field)?, self.f64(field)?])
+    }
+
     /// A `sequence<uint8>`: a 32-bit length, then the bytes.
     fn bytes(&mut self, field: &str) -> std::result::Result<&'a [u8], (usize, String)> {
         let n = self.u32(field)?;
@@ -421,29 +563,7 @@ const CDR_HEADER_BYTES: usize = 4;
 impl<'a> EventPacketView<'a> {
     /// Parses a message; the error carries the byte offset of the fault in the message.
     fn parse(data: &'a [u8]) -> std::result::Result<Self, (usize, String)> {
-        if data.len() < CDR_HEADER_BYTES {
-            return Err((
-                0,
-                format!(
-                    "CDR message of {} bytes has no encapsulation header",
-                    data.len()
-                ),
-            ));
-        }
-        if data[0] != 0 || data[1] > 1 {
-            return Err((
-                0,
-                format!(
-                    "CDR representation 0x{:02x}{:02x} is not plain CDR (XCDR2 is not supported)",
-                    data[0], data[1]
-                ),
-            ));
-        }
-        let mut c = CdrCursor {
-            body: &data[CDR_HEADER_BYTES..],
-            pos: 0,
-            little_endian: data[1] == 1,
-        };
+        let mut c = CdrCursor::over(data)?;
         c.u32("header.stamp.sec")?;
         c.u32("header.stamp.nanosec")?;
         c.string("header.frame_id")?;
@@ -526,6 +646,238 @@ impl<R: BufRead + Send> EventSource for McapReader<R> {
     }
 }
 
+/// The fields of a CDR-encoded `sensor_msgs/msg/Imu` the reader uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ImuView<'a> {
+    stamp_micros: i64,
+    frame_id: &'a str,
+    angular_velocity: [f64; 3],
+    linear_acceleration: [f64; 3],
+}
+
+impl<'a> ImuView<'a> {
+    /// Parses a message; the error carries the byte offset of the fault in the message.
+    fn parse(data: &'a [u8]) -> std::result::Result<Self, (usize, String)> {
+        let mut c = CdrCursor::over(data)?;
+        let sec = c.u32("header.stamp.sec")? as i32;
+        let at = c.offset();
+        let nanosec = c.u32("header.stamp.nanosec")?;
+        if nanosec >= 1_000_000_000 {
+            return Err((
+                at,
+                format!("header.stamp.nanosec {nanosec} is not below 10⁹"),
+            ));
+        }
+        let frame_id = c.string("header.frame_id")?;
+        for _ in 0..4 + 9 {
+            c.f64("orientation")?;
+        }
+        let angular_velocity = c.vector3("angular_velocity")?;
+        for _ in 0..9 {
+            c.f64("angular_velocity_covariance")?;
+        }
+        let linear_acceleration = c.vector3("linear_acceleration")?;
+        for _ in 0..9 {
+            c.f64("linear_acceleration_covariance")?;
+        }
+        Ok(Self {
+            stamp_micros: i64::from(sec) * 1_000_000 + i64::from(nanosec / 1000),
+            frame_id,
+            angular_velocity,
+            linear_acceleration,
+        })
+    }
+
+    fn sample(&self) -> ImuSample {
+        ImuSample {
+            timestamp_micros: self.stamp_micros,
+            gyro_rad_per_sec: self.angular_velocity.map(|v| v as f32),
+            accel_m_per_sec2: self.linear_acceleration.map(|v| v as f32),
+        }
+    }
+}
+
+/// Messages read per [`ImuSource::read_chunk`] call of [`McapImuReader`].
+pub const IMU_MESSAGES_PER_CHUNK: usize = 1024;
+
+/// A streaming reader of one `sensor_msgs/msg/Imu` topic of an MCAP file.
+pub struct McapImuReader<R> {
+    messages: mcap::io::MessageReader<R>,
+    topic: Option<String>,
+    pending: Option<mcap::Message<'static>>,
+    message_index: u64,
+    checker: ImuChecker,
+    info: ImuStreamInfo,
+    finished: bool,
+}
+
+impl<R: BufRead + Send> McapImuReader<R> {
+    /// Prepares to read the Imu topic chosen by `options.topic`, or the only one; `Ok(None)`
+    /// when the file has none. `summary` (from [`read_summary`]) lists the topics up front;
+    /// without it the file is read up to its first Imu message.
+    ///
+    /// # Errors
+    /// Several Imu topics and none chosen, a topic that is not one, MCAP faults.
+    pub fn new(
+        source: R,
+        options: &ImuReadOptions,
+        summary: Option<&mcap::Summary>,
+    ) -> Result<Option<Self>> {
+        let mut topic = options.topic.clone();
+        if let Some(summary) = summary {
+            let imu: Vec<String> = summary
+                .channels
+                .values()
+                .filter(|c| c.schema.as_ref().is_some_and(|s| is_imu_schema(&s.name)))
+                .map(|c| c.topic.clone())
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect();
+            match (&topic, imu.len()) {
+                (Some(t), _) if !imu.contains(t) => {
+                    let detail = format!(
+                        "topic {t:?} is not a {IMU_SCHEMA} topic of this file (those: [{}])",
+                        imu.join(", ")
+                    );
+                    return Err(Error::bare(ErrorKind::BadHeader { detail }));
+                }
+                (Some(_), _) => {}
+                (None, 0) => return Ok(None),
+                (None, 1) => topic = Some(imu[0].clone()),
+                (None, _) => {
+                    let detail = format!(
+                        "several {IMU_SCHEMA} topics [{}]: choose one",
+                        imu.join(", ")
+                    );
+                    return Err(Error::bare(ErrorKind::BadHeader { detail }));
+                }
+            }
+        }
+        let mut reader = Self {
+            messages: mcap::io::MessageReader::new_with_options(
+                source,
+                mcap::sans_io::LinearReaderOptions::default()
+                    .with_record_length_limit(MAX_RECORD_BYTES),
+            ),
+            topic,
+            pending: None,
+            message_index: 0,
+            checker: ImuChecker::new(options),
+            info: ImuStreamInfo {
+                format: Some(Format::Mcap),
+                ..ImuStreamInfo::default()
+            },
+            finished: false,
+        };
+        reader.pending = reader.next_imu_message()?;
+        let Some(first) = &reader.pending else {
+            return Ok(None);
+        };
+        let view = ImuView::parse(&first.data)
+            .map_err(|(at, detail)| reader.error_at(ErrorKind::BadMessage { detail }, at as u64))?;
+        reader.info.frame_id = Some(view.frame_id.to_owned());
+        reader.info.header = first
+            .channel
+            .metadata
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        reader.info.stream.clone_from(&reader.topic);
+        Ok(Some(reader))
+    }
+
+    fn location(&self, payload_byte: u64) -> Location {
+        Location::Message {
+            index: self.message_index,
+            topic: self.topic.clone().unwrap_or_default(),
+            payload_byte,
+        }
+    }
+
+    fn error_at(&self, kind: ErrorKind, payload_byte: u64) -> Error {
+        Error::new(
+            kind,
+            self.location(payload_byte),
+            self.checker.checks().accepted,
+        )
+    }
+
+    /// The next message on the topic (see [`McapReader::next_raw`] for the panic guard).
+    fn next_imu_message(&mut self) -> Result<Option<mcap::Message<'static>>> {
+        loop {
+            let messages = &mut self.messages;
+            let next = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| messages.next()));
+            let message = match next {
+                Ok(None) => return Ok(None),
+                Ok(Some(Ok(message))) => message,
+                Ok(Some(Err(e))) => return Err(self.error_at(ErrorKind::Mcap(e), 0)),
+                Err(_) => {
+                    let detail = "the mcap library failed on a corrupt record or chunk".into();
+                    return Err(self.error_at(ErrorKind::BadMessage { detail }, 0));
+                }
+            };
+            let schema = message
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.as_str())
+                .unwrap_or_default();
+            if !is_imu_schema(schema) {
+                continue;
+            }
+            match &self.topic {
+                Some(t) if *t != message.channel.topic => continue,
+                Some(_) => {}
+                None => self.topic = Some(message.channel.topic.clone()),
+            }
+            return Ok(Some(message));
+        }
+    }
+
+    fn read_messages(&mut self, samples: &mut Vec<ImuSample>) -> Result<bool> {
+        let before = samples.len();
+        for _ in 0..IMU_MESSAGES_PER_CHUNK {
+            let next = match self.pending.take() {
+                Some(m) => Some(m),
+                None => self.next_imu_message()?,
+            };
+            let Some(message) = next else {
+                self.finished = true;
+                self.checker.finish();
+                break;
+            };
+            let view = ImuView::parse(&message.data).map_err(|(at, detail)| {
+                self.error_at(ErrorKind::BadMessage { detail }, at as u64)
+            })?;
+            let at = self.location(0);
+            self.checker.push(view.sample(), || at, samples)?;
+            self.message_index += 1;
+        }
+        Ok(samples.len() > before || !self.finished)
+    }
+}
+
+impl<R: BufRead + Send> ImuSource for McapImuReader<R> {
+    fn info(&self) -> &ImuStreamInfo {
+        &self.info
+    }
+
+    fn read_chunk(&mut self, samples: &mut Vec<ImuSample>) -> Result<bool> {
+        if self.finished {
+            return Ok(false);
+        }
+        let result = self.read_messages(samples);
+        if result.is_err() {
+            self.finished = true;
+        }
+        result
+    }
+
+    fn checks(&self) -> &ImuChecks {
+        self.checker.checks()
+    }
+}
+
 /// Writes events as `EventPacket` messages with `evt3` payloads.
 pub struct McapWriter<W: Write + Seek> {
     writer: mcap::Writer<W>,
@@ -538,6 +890,7 @@ pub struct McapWriter<W: Write + Seek> {
     message_start: Option<i64>,
     seq: u64,
     events: u64,
+    imu_channels: BTreeMap<String, (u16, u32)>,
 }
 
 impl<W: Write + Seek> McapWriter<W> {
@@ -567,6 +920,7 @@ impl<W: Write + Seek> McapWriter<W> {
             message_start: None,
             seq: 0,
             events: 0,
+            imu_channels: BTreeMap::new(),
         })
     }
 
@@ -701,6 +1055,50 @@ impl<W: Write + Seek> McapWriter<W> {
         };
         self.writer.write_to_known_channel(&header, &data)?;
         self.seq += 1;
+        Ok(())
+    }
+
+    /// Writes IMU samples as `sensor_msgs/msg/Imu` messages on `channel.topic` (the channel is
+    /// added at its first samples), logged at each sample's time.
+    ///
+    /// # Errors
+    /// MCAP faults, a message that does not serialise.
+    pub fn write_imu(&mut self, channel: &ImuChannel, samples: &[ImuSample]) -> Result<()> {
+        let known = self.imu_channels.get(&channel.topic).copied();
+        let (id, mut sequence) = if let Some(entry) = known {
+            entry
+        } else {
+            let schema = self
+                .writer
+                .add_schema(IMU_SCHEMA, "ros2msg", IMU_ROS2MSG.as_bytes())?;
+            let metadata: BTreeMap<String, String> = channel.metadata.iter().cloned().collect();
+            let id = self
+                .writer
+                .add_channel(schema, &channel.topic, "cdr", &metadata)?;
+            (id, 0)
+        };
+        for sample in samples {
+            let data =
+                cdr::serialize::<_, _, cdr::CdrLe>(&ImuMsg::new(sample, channel), cdr::Infinite)
+                    .map_err(|e| {
+                        Error::bare(ErrorKind::Unencodable {
+                            detail: format!("CDR: {e}"),
+                        })
+                    })?;
+            let nanos = u64::try_from(sample.timestamp_micros)
+                .unwrap_or(0)
+                .saturating_mul(1000);
+            let header = mcap::records::MessageHeader {
+                channel_id: id,
+                sequence,
+                log_time: nanos,
+                publish_time: nanos,
+            };
+            self.writer.write_to_known_channel(&header, &data)?;
+            sequence = sequence.wrapping_add(1);
+        }
+        self.imu_channels
+            .insert(channel.topic.clone(), (id, sequence));
         Ok(())
     }
 

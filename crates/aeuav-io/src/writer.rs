@@ -6,12 +6,13 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use fsft_core::{EventPacket, SensorGeometry};
+use fsft_core::{EventPacket, ImuSample, SensorGeometry};
 
 use crate::csv::CsvWriter;
 use crate::error::{Error, ErrorKind, Location, Result};
 use crate::evt3::{Evt3Encoder, TIME_OFFSET_KEY, time_offset_for};
 use crate::format::Format;
+use crate::imu::ImuChannel;
 use crate::mcap::{DEFAULT_TOPIC, McapWriter};
 use crate::npy::NpyWriter;
 use crate::source::Trigger;
@@ -60,6 +61,19 @@ pub trait EventSink {
     /// # Errors
     /// Unencodable events, I/O faults.
     fn write(&mut self, events: &EventPacket<'_>, triggers: &[Trigger]) -> Result<()>;
+
+    /// Appends IMU samples on `channel`, for formats that carry them beside the events (MCAP:
+    /// `sensor_msgs/msg/Imu` messages). Returns whether the format stored them; the others
+    /// store nothing and return `Ok(false)` (write a CSV sidecar with [`ImuCsvWriter`] instead).
+    ///
+    /// # Errors
+    /// I/O and format faults.
+    ///
+    /// [`ImuCsvWriter`]: crate::imu::ImuCsvWriter
+    fn write_imu(&mut self, channel: &ImuChannel, samples: &[ImuSample]) -> Result<bool> {
+        let _ = (channel, samples);
+        Ok(false)
+    }
 
     /// Completes the file (counts, summaries, flush).
     ///
@@ -125,6 +139,12 @@ impl EventSink for NamedSink {
     fn write(&mut self, events: &EventPacket<'_>, triggers: &[Trigger]) -> Result<()> {
         self.inner
             .write(events, triggers)
+            .map_err(|e| e.in_file(&self.path))
+    }
+
+    fn write_imu(&mut self, channel: &ImuChannel, samples: &[ImuSample]) -> Result<bool> {
+        self.inner
+            .write_imu(channel, samples)
             .map_err(|e| e.in_file(&self.path))
     }
 
@@ -231,6 +251,11 @@ impl<W: Write + std::io::Seek> EventSink for McapSink<W> {
         self.summary.events += events.len() as u64;
         self.summary.triggers += triggers.len() as u64;
         Ok(())
+    }
+
+    fn write_imu(&mut self, channel: &ImuChannel, samples: &[ImuSample]) -> Result<bool> {
+        self.writer.write_imu(channel, samples)?;
+        Ok(true)
     }
 
     fn finish(self: Box<Self>) -> Result<WriteSummary> {

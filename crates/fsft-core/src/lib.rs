@@ -46,6 +46,7 @@ pub mod fast_path;
 pub mod geometry;
 pub mod image;
 pub mod imgproc;
+pub mod imu;
 pub mod kalman;
 pub mod packet;
 pub mod slow_path;
@@ -60,6 +61,7 @@ pub use config::{
 pub use error::{ConfigError, GeometryError, PacketError};
 pub use event::{Event, Polarity};
 pub use geometry::{BoundingBox, SensorGeometry};
+pub use imu::{CameraFromImu, ImuFrameError, ImuSample};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use stream::{
     CameraIntrinsics, ControlEstimate, Overflow, StreamConfig, StreamStats, StreamingTracker,
