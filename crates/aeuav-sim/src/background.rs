@@ -193,6 +193,14 @@ impl Texture {
         }
     }
 
+    /// The vertical shift [`Texture::render`] applies for `shift_y_px`: pitch beyond the
+    /// texture's margin clamps.
+    #[must_use]
+    pub fn clamp_shift_y(&self, shift_y_px: f64) -> f64 {
+        let margin = TEXTURE_MARGIN_Y as f64;
+        (shift_y_px + margin).clamp(0.0, (self.height - self.view_height - 1) as f64) - margin
+    }
+
     /// Fills `frame` (`view_width × view_height`, row-major) with the view shifted by `shift_px`:
     /// frame pixel `(x, y)` shows texture point `(x + shift.0, y + shift.1 + margin)`.
     ///

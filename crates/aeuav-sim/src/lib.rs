@@ -17,6 +17,7 @@
 //! | [`distractor`] | other drones, birds and strobes passing near the target |
 //! | [`background`] | log-intensity panoramas |
 //! | [`dvs`] | the event pixel |
+//! | [`imu`] | the observer's IMU: gyro and accelerometer with bias and noise |
 //! | [`render`] | one scene, step by step |
 //! | [`output`] | events, dense truth, keyframes, labels, sidecar, preview |
 //! | [`suite`] | the standard benchmark suite |
@@ -28,6 +29,7 @@ pub mod camera;
 pub mod distractor;
 pub mod dvs;
 pub mod error;
+pub mod imu;
 pub mod motion;
 pub mod output;
 pub mod render;
@@ -37,6 +39,7 @@ pub mod suite;
 pub mod target;
 
 pub use error::SimError;
+pub use imu::{ImuConfig, ImuModel};
 pub use output::{SceneOutputs, SceneSummary, write_scene};
 pub use render::{SceneConfig, SceneRenderer, StepTruth};
 pub use scenario::{Background, Illumination, MotionGeometry, Scenario, SizeClass, Trajectory};

@@ -1,17 +1,21 @@
 //! Writing one scene: the event stream (EVT 3.0 `.raw` or MCAP, by extension), the dense truth at
-//! every render step, 15 Hz keyframes with annotator-like noise, per-event labels on request, a
-//! JSON sidecar with the scenario's attributes and challenge tags, and a preview image.
+//! every render step, 15 Hz keyframes with annotator-like noise, the observer's IMU (`x.imu.csv`,
+//! and an `/imu` topic in MCAP outputs), per-event labels on request, a JSON sidecar with the
+//! scenario's attributes and challenge tags, and a preview image.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use fsft_core::{BoundingBox, EventBuffer};
+use aeuav_io::imu::{CAMERA_FROM_IMU_METADATA_KEY, DEFAULT_IMU_FRAME_ID, ImuChannel, ImuCsvWriter};
+use fsft_core::{BoundingBox, EventBuffer, ImuSample};
 use serde::Serialize;
 
 use crate::camera::Camera;
 use crate::distractor::{Distractor, Pass};
 use crate::error::SimError;
+use crate::imu::{ImuBias, ImuConfig, ImuModel};
+use crate::motion::MotionPlan;
 use crate::render::{SceneConfig, SceneRenderer, StepTruth, noisy_keyframes};
 use crate::scenario::{Background, Scenario, SizeClass, Trajectory};
 
@@ -39,6 +43,9 @@ pub struct SceneOutputs {
     /// distractor on the sensor; written only when the scene has distractors (and removed when
     /// a scene without them is rendered to the same name).
     pub distractors: PathBuf,
+    /// The observer's IMU samples, CSV ([`aeuav_io::imu::CSV_COLUMNS`]); written when the scene
+    /// has an IMU (and removed when a scene without one is rendered to the same name).
+    pub imu: PathBuf,
     /// Per-event labels (`.npy` of `u8`: 1 inside the truth box), when wanted.
     pub labels: Option<PathBuf>,
     /// An accumulated event frame with the truth box (PNG), when wanted.
@@ -47,7 +54,7 @@ pub struct SceneOutputs {
 
 impl SceneOutputs {
     /// The outputs beside an event file `x.raw`: `x.gt.csv`, `x.keyframes.csv`, `x.json`,
-    /// `x.distractors.csv`.
+    /// `x.distractors.csv`, `x.imu.csv`.
     #[must_use]
     pub fn beside(events: &Path) -> Self {
         let stem = events.with_extension("");
@@ -58,6 +65,7 @@ impl SceneOutputs {
             keyframes: with(".keyframes.csv"),
             sidecar: with(".json"),
             distractors: with(".distractors.csv"),
+            imu: aeuav_io::imu::sidecar_path(events),
             labels: None,
             preview: None,
         }
@@ -111,9 +119,36 @@ pub struct SceneSummary {
     pub tags: ChallengeTags,
     /// The distractors' passes near the target.
     pub distractors: Vec<Pass>,
+    /// The observer's IMU, when the scene has one.
+    pub imu: Option<ImuSummary>,
     /// File names, relative to the sidecar.
     pub files: Vec<String>,
 }
+
+/// The observer's IMU in the sidecar: where the samples are and how they were made.
+#[derive(Clone, Debug, Serialize)]
+pub struct ImuSummary {
+    /// The CSV file, relative to the sidecar.
+    pub file: String,
+    /// Its columns (time µs on the IMU's clock; rad/s and m/s² along the IMU's axes).
+    pub columns: [&'static str; 7],
+    /// The MCAP topic of `sensor_msgs/msg/Imu` messages, for MCAP outputs.
+    pub topic: Option<String>,
+    /// `header.frame_id` of those messages.
+    pub frame_id: &'static str,
+    /// Samples written.
+    pub samples: u64,
+    /// The model: rate, noise and bias figures, the camera-from-IMU rotation (rows,
+    /// `v_camera = R·v_imu`), the time offset (IMU clock − camera clock, µs).
+    pub config: ImuConfig,
+    /// This scene's constant (turn-on) bias, IMU axes; the drift comes on top of it.
+    pub turn_on_bias: ImuBias,
+    /// What a sample holds (see `aeuav_sim::imu`).
+    pub model: &'static str,
+}
+
+/// [`ImuSummary::model`].
+pub const IMU_MODEL: &str = "sample k at k/rate s (camera clock) + time offset; gyro = the camera's mean angular rate over the preceding period (small-angle yaw/pitch, the renderer's background shift), accel = gravity's reaction at the period's middle (the observer does not accelerate); both rotated by camera_from_imu transposed, plus turn-on bias, Gauss-Markov drift and white noise";
 
 fn create(path: &Path) -> Result<BufWriter<File>, SimError> {
     File::create(path)
@@ -189,6 +224,7 @@ impl Tally {
         config: &SceneConfig,
         outputs: &SceneOutputs,
         distractors: &[Distractor],
+        imu: Option<ImuSummary>,
     ) -> SceneSummary {
         let side = |b: &BoundingBox| (f64::from(b.w) * f64::from(b.h)).sqrt();
         let class = |b: &BoundingBox| SizeClass::of_box(f64::from(b.w), f64::from(b.h));
@@ -229,6 +265,7 @@ impl Tally {
                 Some(&outputs.truth),
                 Some(&outputs.keyframes),
                 (!distractors.is_empty()).then_some(&outputs.distractors),
+                imu.is_some().then_some(&outputs.imu),
                 outputs.labels.as_ref(),
                 outputs.preview.as_ref(),
             ]
@@ -236,7 +273,122 @@ impl Tally {
             .flatten()
             .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
             .collect(),
+            imu,
         }
+    }
+}
+
+/// Writes the scene's 15 Hz keyframes with annotator noise.
+fn write_keyframes(renderer: &SceneRenderer, path: &Path) -> Result<(), SimError> {
+    let mut csv = create(path)?;
+    writeln!(csv, "t_us,cx,cy,w,h").map_err(io(path))?;
+    for k in noisy_keyframes(renderer, KEYFRAME_HZ, ANNOTATOR_NOISE.0, ANNOTATOR_NOISE.1) {
+        write_box_row(&mut csv, k.timestamp_micros, &k.bbox).map_err(io(path))?;
+    }
+    csv.flush().map_err(io(path))
+}
+
+/// Removes a file an earlier render of the same name left, which the new sidecar would
+/// contradict.
+fn remove_stale(path: &Path) -> Result<(), SimError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(path)(e)),
+        _ => Ok(()),
+    }
+}
+
+/// The IMU of a scene being written: its model, the CSV, and the samples not yet handed to the
+/// event sink (MCAP stores them as `sensor_msgs/msg/Imu` between the event messages).
+struct SceneImu<'a> {
+    model: ImuModel,
+    csv: ImuCsvWriter<BufWriter<File>>,
+    path: &'a Path,
+    batch: Vec<ImuSample>,
+    channel: ImuChannel,
+    in_sink: bool,
+    samples: u64,
+}
+
+impl<'a> SceneImu<'a> {
+    /// The scene's IMU writing into `path`, or none (an older file of that name removed).
+    fn open(
+        config: Option<&ImuConfig>,
+        seed: u64,
+        path: &'a Path,
+    ) -> Result<Option<Self>, SimError> {
+        let Some(config) = config else {
+            remove_stale(path)?;
+            return Ok(None);
+        };
+        Self::new(config, seed, path).map(Some)
+    }
+
+    fn new(config: &ImuConfig, seed: u64, path: &'a Path) -> Result<Self, SimError> {
+        let model = ImuModel::new(config, seed)?;
+        let rows = config.camera_from_imu.rows();
+        let channel = ImuChannel {
+            gyro_variance: [config.gyro_sample_sigma().powi(2); 3],
+            accel_variance: [config.accel_sample_sigma().powi(2); 3],
+            metadata: vec![
+                (
+                    CAMERA_FROM_IMU_METADATA_KEY.to_owned(),
+                    serde_json::to_string(&rows).unwrap_or_default(),
+                ),
+                (
+                    "aeuav.imu_time_offset_us".to_owned(),
+                    config.time_offset_micros.to_string(),
+                ),
+            ],
+            ..ImuChannel::default()
+        };
+        Ok(Self {
+            model,
+            csv: ImuCsvWriter::new(create(path)?)?,
+            path,
+            batch: Vec::new(),
+            channel,
+            in_sink: false,
+            samples: 0,
+        })
+    }
+
+    /// Writes the samples up to `until_micros` (camera clock).
+    fn advance(&mut self, plan: &MotionPlan, until_micros: i64) -> Result<(), SimError> {
+        while let Some(reading) = self.model.next_until(plan, until_micros) {
+            self.csv
+                .write(&reading.measured)
+                .map_err(|e| e.in_file(self.path))?;
+            self.batch.push(reading.measured);
+            self.samples += 1;
+        }
+        Ok(())
+    }
+
+    fn flush_into(&mut self, sink: &mut dyn aeuav_io::EventSink) -> Result<(), SimError> {
+        if !self.batch.is_empty() {
+            self.in_sink |= sink.write_imu(&self.channel, &self.batch)?;
+            self.batch.clear();
+        }
+        Ok(())
+    }
+
+    fn finish(self, outputs: &SceneOutputs) -> Result<ImuSummary, SimError> {
+        self.csv.finish().map_err(|e| e.in_file(self.path))?;
+        let name = |p: &Path| {
+            p.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        Ok(ImuSummary {
+            file: name(&outputs.imu),
+            columns: aeuav_io::imu::CSV_COLUMNS,
+            topic: self.in_sink.then(|| self.channel.topic.clone()),
+            frame_id: DEFAULT_IMU_FRAME_ID,
+            samples: self.samples,
+            config: self.model.config().clone(),
+            turn_on_bias: self.model.turn_on_bias(),
+            model: IMU_MODEL,
+        })
     }
 }
 
@@ -258,17 +410,14 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     let mut distractors_csv = if renderer.distractors().is_empty() {
         // A box file left by an earlier render of this scene with distractors would contradict
         // the new sidecar.
-        match std::fs::remove_file(&outputs.distractors) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(io(&outputs.distractors)(e));
-            }
-            _ => None,
-        }
+        remove_stale(&outputs.distractors)?;
+        None
     } else {
         let mut out = create(&outputs.distractors)?;
         writeln!(out, "t_us,id,kind,cx,cy,w,h").map_err(io(&outputs.distractors))?;
         Some(out)
     };
+    let mut imu = SceneImu::open(config.imu.as_ref(), config.seed, &outputs.imu)?;
     let mut boxes = Vec::new();
     let mid = (config.duration_s * 0.5e6) as i64;
     let (mut events, mut preview_events, mut step_labels) =
@@ -300,8 +449,14 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
             preview_events.extend_from_range(&events, step_start..events.len());
         }
         tally.add_step(&truth);
+        if let Some(imu) = &mut imu {
+            imu.advance(renderer.plan(), truth.timestamp_micros)?;
+        }
         if step % STEPS_PER_WRITE == 0 || step == renderer.steps() {
             sink.write(&events.as_packet(), &[])?;
+            if let Some(imu) = &mut imu {
+                imu.flush_into(sink.as_mut())?;
+            }
             if let Some(writer) = &mut labels {
                 writer.write(&step_labels)?;
             }
@@ -311,6 +466,10 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         }
     }
     sink.finish()?;
+    let imu_summary = match imu {
+        Some(imu) => Some(imu.finish(outputs)?),
+        None => None,
+    };
     truth_csv.flush().map_err(io(&outputs.truth))?;
     if let Some(mut out) = distractors_csv {
         out.flush().map_err(io(&outputs.distractors))?;
@@ -318,17 +477,11 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     if let Some(writer) = labels {
         writer.finish()?;
     }
-    let mut keyframes_csv = create(&outputs.keyframes)?;
-    writeln!(keyframes_csv, "t_us,cx,cy,w,h").map_err(io(&outputs.keyframes))?;
-    for k in noisy_keyframes(&renderer, KEYFRAME_HZ, ANNOTATOR_NOISE.0, ANNOTATOR_NOISE.1) {
-        write_box_row(&mut keyframes_csv, k.timestamp_micros, &k.bbox)
-            .map_err(io(&outputs.keyframes))?;
-    }
-    keyframes_csv.flush().map_err(io(&outputs.keyframes))?;
+    write_keyframes(&renderer, &outputs.keyframes)?;
     if let Some(path) = &outputs.preview {
         preview::write_preview(path, sensor, &preview_events, &renderer.truth_at(mid).bbox)?;
     }
-    let summary = tally.summary(&config, outputs, renderer.distractors());
+    let summary = tally.summary(&config, outputs, renderer.distractors(), imu_summary);
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
     let mut sidecar = create(&outputs.sidecar)?;
     sidecar

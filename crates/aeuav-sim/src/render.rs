@@ -9,6 +9,7 @@ use crate::camera::Camera;
 use crate::distractor::{Distractor, DistractorKind, Drawn, TargetAt, plan_passes};
 use crate::dvs::{Dvs, DvsConfig};
 use crate::error::SimError;
+use crate::imu::ImuConfig;
 use crate::motion::MotionPlan;
 use crate::rng::{Distributions, stream};
 use crate::scenario::{Background, Illumination, Scenario};
@@ -34,6 +35,15 @@ pub struct SceneConfig {
     /// [`crate::distractor`]). Default 0, at most [`MAX_DISTRACTORS`].
     #[serde(default)]
     pub distractors: u32,
+    /// The observer's IMU, written beside the events ([`crate::imu`]); `None` writes none.
+    /// Default [`ImuConfig::default`].
+    #[serde(default = "default_imu")]
+    pub imu: Option<ImuConfig>,
+}
+
+#[allow(clippy::unnecessary_wraps)] // serde's default takes the field's type
+fn default_imu() -> Option<ImuConfig> {
+    Some(ImuConfig::default())
 }
 
 /// The most distractor passes a scene may have.
@@ -51,13 +61,15 @@ impl SceneConfig {
             camera: Camera::evk4_12mm(),
             dvs: None,
             distractors: 0,
+            imu: default_imu(),
         }
     }
 
     /// Checks the numbers.
     ///
     /// # Errors
-    /// A non-positive or non-finite duration, a step outside `1..=1000` µs.
+    /// A non-positive or non-finite duration, a step outside `1..=1000` µs, too many
+    /// distractors, an invalid IMU ([`ImuConfig::validate`]).
     pub fn validate(&self) -> Result<(), SimError> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 3600.0) {
             return Err(SimError::BadValue {
@@ -79,6 +91,9 @@ impl SceneConfig {
                 value: self.distractors.to_string(),
                 expected: "0 to 64 passes",
             });
+        }
+        if let Some(imu) = &self.imu {
+            imu.validate()?;
         }
         Ok(())
     }
@@ -365,6 +380,17 @@ impl SceneRenderer {
     #[must_use]
     pub fn steps(&self) -> i64 {
         self.steps
+    }
+
+    /// The background's image shift the renderer applies at `timestamp_micros`, pixels: frame
+    /// pixel `(x, y)` shows panorama point `(x + shift.0, y + shift.1)` (x before the panorama's
+    /// wrap, y after the clamp to its margin).
+    #[must_use]
+    pub fn background_shift_px(&self, timestamp_micros: i64) -> (f64, f64) {
+        let state = self.plan.state(timestamp_micros as f64 * 1e-6);
+        let f = self.config.camera.focal_px;
+        let (x, y) = (f * state.yaw_pitch_rad.0, f * state.yaw_pitch_rad.1);
+        (x, self.texture.clamp_shift_y(y))
     }
 
     /// The silhouette at `timestamp_micros`.
