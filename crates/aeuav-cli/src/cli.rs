@@ -298,15 +298,17 @@ pub struct SimArgs {
 /// Subcommands of `sim`.
 #[derive(Debug, Subcommand)]
 pub enum SimCommand {
-    /// Render the standard suite of 24 sequences (geometry × illumination × background, with
-    /// trajectories and sizes rotated through them) and its manifest.
+    /// Render a suite of 24 sequences (geometry × illumination × background, with trajectories
+    /// and sizes rotated through them) and its manifest: the standard one, or the fast family.
     Suite(SuiteArgs),
 }
 
 /// One scene's factors and outputs.
 #[derive(Debug, Args)]
 pub struct SceneArgs {
-    /// Motion geometry: pursuit, evasion, head-on.
+    /// Motion geometry: pursuit, evasion, head-on; or of the fast family (5,000–15,000 px/s, the
+    /// target rendered every 100 µs unless `--target-step-us` says otherwise): close-pass, orbit,
+    /// tumble.
     #[arg(long, default_value = "pursuit")]
     pub geometry: String,
     /// Illumination: day, backlit, night-on, night-off.
@@ -330,6 +332,10 @@ pub struct SceneArgs {
     /// Render step, microseconds (1 to 1000).
     #[arg(long, default_value_t = 1000)]
     pub step_us: i64,
+    /// Render the target's neighbourhood every this many microseconds inside each step (a
+    /// divisor of --step-us; default: 100 for the fast geometries, none otherwise).
+    #[arg(long)]
+    pub target_step_us: Option<i64>,
     /// Passes of distractors near the target: another drone, a bird by day, a distant strobe
     /// at night (0 to 64).
     #[arg(long, default_value_t = 0)]
@@ -344,6 +350,20 @@ pub struct SceneArgs {
     /// Also write a PNG of the events around mid-sequence with the truth box.
     #[arg(long)]
     pub preview: Option<PathBuf>,
+    /// The observer's IMU.
+    #[command(flatten)]
+    pub imu: ImuArgs,
+}
+
+/// The observer's IMU written beside a scene (`x.imu.csv`, and `/imu` in MCAP).
+#[derive(Debug, Args)]
+pub struct ImuArgs {
+    /// IMU sample rate, Hz; 0 writes no IMU.
+    #[arg(long, default_value_t = 200.0)]
+    pub imu_rate: f64,
+    /// IMU clock minus camera clock, µs: the samples are stamped on the IMU's clock.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub imu_time_offset_us: i64,
 }
 
 /// Arguments of `sim suite`.
@@ -367,6 +387,20 @@ pub struct SuiteArgs {
     /// Passes of distractors near the target in every sequence (0 to 64).
     #[arg(long, default_value_t = 0)]
     pub distractors: u32,
+    /// Which suite: plain (the standard one, `s00`…) or fast (close passes, orbits and tumbling
+    /// objects at 5,000–15,000 px/s, tiny and small targets, `f00`…).
+    #[arg(long, default_value = "plain")]
+    pub family: String,
+    /// Render step, microseconds (1 to 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub step_us: i64,
+    /// Render each target's neighbourhood every this many microseconds inside each step
+    /// (default: 100 for fast, none for plain).
+    #[arg(long)]
+    pub target_step_us: Option<i64>,
+    /// The observer's IMU.
+    #[command(flatten)]
+    pub imu: ImuArgs,
 }
 
 /// How to read an input file.

@@ -14,6 +14,7 @@
 //! - Urban: the sky above a skyline of buildings (random widths, heights and facade brightness)
 //!   with window grids (dark by day, a share lit at night), and the ground below.
 
+use crate::dvs::PixelRect;
 use crate::rng::{Distributions, XorShift64, stream};
 use crate::scenario::{Background, Illumination};
 
@@ -212,25 +213,64 @@ impl Texture {
             self.view_width * self.view_height,
             "frame size"
         );
+        let (ix, iy, w) = self.sample_at(shift_px);
+        let width = self.view_width;
+        for (y, out) in frame.chunks_exact_mut(width).enumerate() {
+            self.blend_row(ix, iy + y, w, out);
+        }
+    }
+
+    /// As [`Texture::render`] for the pixels of `rect` only (the same values there).
+    ///
+    /// # Panics
+    /// When `frame` does not hold exactly one view or `rect` does not fit it.
+    pub fn render_rect(&self, shift_px: (f64, f64), rect: PixelRect, frame: &mut [f32]) {
+        assert_eq!(
+            frame.len(),
+            self.view_width * self.view_height,
+            "frame size"
+        );
+        assert!(
+            rect.fits(self.view_width, self.view_height),
+            "rect {rect:?}"
+        );
+        let (ix, iy, w) = self.sample_at(shift_px);
+        let width = self.view_width;
+        for y in rect.y0..rect.y1 {
+            let out = &mut frame[y * width + rect.x0..y * width + rect.x1];
+            self.blend_row(ix + rect.x0, iy + y, w, out);
+        }
+    }
+
+    /// The texture column and row of frame pixel (0, 0) for `shift_px`, and the four bilinear
+    /// weights (one set for every pixel).
+    fn sample_at(&self, shift_px: (f64, f64)) -> (usize, usize, [f32; 4]) {
         let sx = shift_px.0.rem_euclid(TEXTURE_WIDTH as f64);
         let sy = (shift_px.1 + TEXTURE_MARGIN_Y as f64)
             .clamp(0.0, (self.height - self.view_height - 1) as f64);
         let (ix, iy) = (sx.floor() as usize, sy.floor() as usize);
         let (fx, fy) = ((sx - ix as f64) as f32, (sy - iy as f64) as f32);
         let ix = ix.min(TEXTURE_WIDTH - 1);
-        let (w00, w10, w01, w11) = (
-            (1.0 - fx) * (1.0 - fy),
-            fx * (1.0 - fy),
-            (1.0 - fx) * fy,
-            fx * fy,
-        );
-        let w = self.view_width;
-        for (y, out) in frame.chunks_exact_mut(w).enumerate() {
-            let r0 = &self.rows[(iy + y) * self.stride + ix..][..=w];
-            let r1 = &self.rows[(iy + y + 1) * self.stride + ix..][..=w];
-            for x in 0..w {
-                out[x] = w00 * r0[x] + w10 * r0[x + 1] + w01 * r1[x] + w11 * r1[x + 1];
-            }
+        (
+            ix,
+            iy,
+            [
+                (1.0 - fx) * (1.0 - fy),
+                fx * (1.0 - fy),
+                (1.0 - fx) * fy,
+                fx * fy,
+            ],
+        )
+    }
+
+    /// Blends `out.len()` pixels of texture row `row` (and the next) from column `column`.
+    fn blend_row(&self, column: usize, row: usize, w: [f32; 4], out: &mut [f32]) {
+        let n = out.len();
+        let r0 = &self.rows[row * self.stride + column..][..=n];
+        let r1 = &self.rows[(row + 1) * self.stride + column..][..=n];
+        let [w00, w10, w01, w11] = w;
+        for x in 0..n {
+            out[x] = w00 * r0[x] + w10 * r0[x + 1] + w01 * r1[x] + w11 * r1[x + 1];
         }
     }
 }
@@ -317,5 +357,30 @@ mod tests {
         day.render((0.0, 0.0), &mut a);
         night.render((0.0, 0.0), &mut b);
         assert!(a.iter().sum::<f32>() > b.iter().sum::<f32>() + 1024.0 * 2.0);
+    }
+
+    #[test]
+    fn a_rect_renders_the_values_of_the_whole_view() {
+        let t = Texture::new(Background::Urban, Illumination::Day, 64, 32, 5);
+        let (mut whole, mut part) = (vec![0f32; 64 * 32], vec![-1f32; 64 * 32]);
+        let shift = (4091.3, -7.6);
+        let rect = PixelRect {
+            x0: 9,
+            y0: 4,
+            x1: 64,
+            y1: 21,
+        };
+        t.render(shift, &mut whole);
+        t.render_rect(shift, rect, &mut part);
+        for y in 0..32 {
+            for x in 0..64 {
+                let (a, b) = (whole[y * 64 + x], part[y * 64 + x]);
+                if rect.contains(x, y) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "({x}, {y})");
+                } else {
+                    assert_eq!(b.to_bits(), (-1f32).to_bits());
+                }
+            }
+        }
     }
 }

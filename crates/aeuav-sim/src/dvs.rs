@@ -49,6 +49,39 @@ impl Default for DvsConfig {
     }
 }
 
+/// A rectangle of sensor pixels, `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelRect {
+    /// First column.
+    pub x0: usize,
+    /// First row.
+    pub y0: usize,
+    /// One past the last column.
+    pub x1: usize,
+    /// One past the last row.
+    pub y1: usize,
+}
+
+impl PixelRect {
+    /// Pixels inside.
+    #[must_use]
+    pub fn area(&self) -> usize {
+        self.x1.saturating_sub(self.x0) * self.y1.saturating_sub(self.y0)
+    }
+
+    /// Whether pixel `(x, y)` is inside.
+    #[must_use]
+    pub fn contains(&self, x: usize, y: usize) -> bool {
+        (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
+    }
+
+    /// Whether it lies within a `width × height` sensor (and is not inverted).
+    #[must_use]
+    pub fn fits(&self, width: usize, height: usize) -> bool {
+        self.x0 <= self.x1 && self.y0 <= self.y1 && self.x1 <= width && self.y1 <= height
+    }
+}
+
 /// Per-pixel state of the sensor.
 pub struct Dvs {
     width: usize,
@@ -113,15 +146,86 @@ impl Dvs {
     /// When `frame` is not one sensor frame.
     pub fn step(&mut self, frame: &[f32], t0_micros: i64, dt_micros: i64, out: &mut Vec<Event>) {
         assert_eq!(frame.len(), self.reference.len(), "frame size");
+        self.step_span(frame, 0..frame.len(), t0_micros, dt_micros, out);
+        self.add_noise(t0_micros, dt_micros, out);
+    }
+
+    /// As [`Dvs::step`] for the pixels of `rect` only (noise too): the others keep their state.
+    ///
+    /// # Panics
+    /// When `frame` is not one sensor frame or `rect` does not fit the sensor.
+    pub fn step_rect(
+        &mut self,
+        frame: &[f32],
+        rect: PixelRect,
+        t0_micros: i64,
+        dt_micros: i64,
+        out: &mut Vec<Event>,
+    ) {
+        assert_eq!(frame.len(), self.reference.len(), "frame size");
+        assert!(rect.fits(self.width, self.height), "rect {rect:?}");
+        for y in rect.y0..rect.y1 {
+            let row = y * self.width;
+            self.step_span(
+                frame,
+                row + rect.x0..row + rect.x1,
+                t0_micros,
+                dt_micros,
+                out,
+            );
+        }
+        self.add_noise_where(t0_micros, dt_micros, out, rect.area(), |idx, width| {
+            rect.contains(idx % width, idx / width)
+        });
+    }
+
+    /// As [`Dvs::step`] for every pixel outside `rect` (noise too).
+    ///
+    /// # Panics
+    /// When `frame` is not one sensor frame or `rect` does not fit the sensor.
+    pub fn step_outside(
+        &mut self,
+        frame: &[f32],
+        rect: PixelRect,
+        t0_micros: i64,
+        dt_micros: i64,
+        out: &mut Vec<Event>,
+    ) {
+        assert_eq!(frame.len(), self.reference.len(), "frame size");
+        assert!(rect.fits(self.width, self.height), "rect {rect:?}");
         let width = self.width;
-        for (idx, &level) in frame.iter().enumerate() {
+        let mut start = 0;
+        for y in rect.y0..rect.y1 {
+            let row = y * width;
+            self.step_span(frame, start..row + rect.x0, t0_micros, dt_micros, out);
+            start = row + rect.x1;
+        }
+        self.step_span(frame, start..frame.len(), t0_micros, dt_micros, out);
+        let outside = width * self.height - rect.area();
+        self.add_noise_where(t0_micros, dt_micros, out, outside, |idx, width| {
+            !rect.contains(idx % width, idx / width)
+        });
+    }
+
+    /// The pixel update of [`Dvs::step`] over the pixel indices `span`.
+    fn step_span(
+        &mut self,
+        frame: &[f32],
+        span: std::ops::Range<usize>,
+        t0_micros: i64,
+        dt_micros: i64,
+        out: &mut Vec<Event>,
+    ) {
+        let width = self.width;
+        let first = span.start;
+        for (k, &level) in frame[span].iter().enumerate() {
+            let idx = first + k;
             let diff = level - self.reference[idx];
             if diff >= self.threshold_on[idx] || -diff >= self.threshold_off[idx] {
                 self.fire(idx, level, t0_micros, dt_micros, width, out);
             }
             self.previous[idx] = level;
         }
-        self.add_noise(t0_micros, dt_micros, out);
     }
 
     #[cold]
@@ -176,6 +280,39 @@ impl Dvs {
         let hot_lambda = self.config.hot_pixel_rate_hz * dt as f64 * 1e-6;
         for k in 0..self.hot.len() {
             let idx = self.hot[k];
+            for _ in 0..self.noise.poisson(hot_lambda) {
+                self.noise_event(idx, t0, dt, out);
+            }
+        }
+    }
+
+    /// The noise of [`Dvs::add_noise`] on the `pixels` pixels where `inside(idx, width)` holds:
+    /// uniform positions drawn until one is inside (rejection), hot pixels that are inside.
+    fn add_noise_where(
+        &mut self,
+        t0: i64,
+        dt: i64,
+        out: &mut Vec<Event>,
+        pixels: usize,
+        inside: impl Fn(usize, usize) -> bool,
+    ) {
+        let all = (self.width * self.height) as u64;
+        let lambda = self.config.background_rate_hz * pixels as f64 * dt as f64 * 1e-6;
+        for _ in 0..self.noise.poisson(lambda) {
+            let idx = loop {
+                let idx = self.noise.below(all) as usize;
+                if inside(idx, self.width) {
+                    break idx;
+                }
+            };
+            self.noise_event(idx, t0, dt, out);
+        }
+        let hot_lambda = self.config.hot_pixel_rate_hz * dt as f64 * 1e-6;
+        for k in 0..self.hot.len() {
+            let idx = self.hot[k];
+            if !inside(idx, self.width) {
+                continue;
+            }
             for _ in 0..self.noise.poisson(hot_lambda) {
                 self.noise_event(idx, t0, dt, out);
             }
@@ -259,5 +396,62 @@ mod tests {
         }
         // 2 Hz × 10⁴ pixels × 1 s = 20 000 expected.
         assert!((19_000..21_000).contains(&out.len()), "{}", out.len());
+    }
+
+    #[test]
+    fn stepping_a_rect_and_the_rest_equals_stepping_the_frame() {
+        let (w, h) = (40, 30);
+        let start: Vec<f32> = (0..w * h).map(|i| (i % 7) as f32 * 0.1).collect();
+        let next: Vec<f32> = (0..w * h).map(|i| (i % 11) as f32 * 0.13).collect();
+        let rect = PixelRect {
+            x0: 5,
+            y0: 3,
+            x1: 17,
+            y1: 20,
+        };
+        let mut whole = Dvs::new(w, h, quiet(), &start, 2);
+        let mut parts = Dvs::new(w, h, quiet(), &start, 2);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        whole.step(&next, 0, 1000, &mut a);
+        parts.step_rect(&next, rect, 0, 1000, &mut b);
+        parts.step_outside(&next, rect, 0, 1000, &mut b);
+        let key = |e: &Event| (e.timestamp_micros, e.y, e.x, e.polarity.as_byte());
+        a.sort_by_key(key);
+        b.sort_by_key(key);
+        assert!(!a.is_empty());
+        assert_eq!(a, b);
+        assert_eq!(whole.reference, parts.reference);
+    }
+
+    #[test]
+    fn noise_stays_in_its_region_at_its_rate() {
+        let config = DvsConfig {
+            background_rate_hz: 5.0,
+            hot_pixels: 0,
+            ..DvsConfig::default()
+        };
+        let frame = vec![0.0; 100 * 100];
+        let rect = PixelRect {
+            x0: 10,
+            y0: 20,
+            x1: 60,
+            y1: 40,
+        };
+        let mut dvs = Dvs::new(100, 100, config, &frame, 3);
+        let (mut inside, mut outside) = (Vec::new(), Vec::new());
+        for k in 0..1000 {
+            dvs.step_rect(&frame, rect, k * 1000, 1000, &mut inside);
+            dvs.step_outside(&frame, rect, k * 1000, 1000, &mut outside);
+        }
+        let at = |e: &Event| (usize::from(e.x), usize::from(e.y));
+        assert!(inside.iter().all(|e| rect.contains(at(e).0, at(e).1)));
+        assert!(outside.iter().all(|e| !rect.contains(at(e).0, at(e).1)));
+        // 5 Hz × 1000 pixels × 1 s and 5 Hz × 9000 pixels × 1 s.
+        assert!((4500..5500).contains(&inside.len()), "{}", inside.len());
+        assert!(
+            (43_000..47_000).contains(&outside.len()),
+            "{}",
+            outside.len()
+        );
     }
 }

@@ -86,6 +86,80 @@ pub struct ChallengeTags {
     pub complex_background: bool,
     /// Other objects pass near the target (drones, birds, strobes; not one of the paper's tags).
     pub distractors: bool,
+    /// The target's image moves at [`FAST_SPEED_PX_PER_SEC`] or more for at least half of the
+    /// sequence (median box-centre speed from the dense truth; not one of the paper's tags).
+    pub fast: bool,
+}
+
+/// Image speed from which a sequence is tagged [`ChallengeTags::fast`], px/s.
+pub const FAST_SPEED_PX_PER_SEC: f64 = 5000.0;
+/// Half the baseline of the dense truth's finite differences, µs (at least one render step).
+pub const MOTION_HALF_BASELINE_MICROS: i64 = 500;
+
+/// Median, 95th percentile and maximum of a quantity over a sequence.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// The median.
+    pub median: f64,
+    /// The 95th percentile.
+    pub p95: f64,
+    /// The maximum.
+    pub max: f64,
+}
+
+impl Percentiles {
+    /// Of `values` (sorted in place; NaN-free); zeros when empty.
+    #[must_use]
+    pub fn of(values: &mut [f64]) -> Self {
+        if values.is_empty() {
+            return Self::default();
+        }
+        values.sort_unstable_by(f64::total_cmp);
+        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        Self {
+            median: at(0.5),
+            p95: at(0.95),
+            max: at(1.0),
+        }
+    }
+}
+
+/// How fast the target's box moves on the sensor, measured from the dense truth: central
+/// differences of the box centre over ±[`MOTION_HALF_BASELINE_MICROS`] (rounded to whole render
+/// steps, at least one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ImageMotion {
+    /// Speed, px/s.
+    pub speed_px_per_sec: Percentiles,
+    /// Acceleration magnitude, px/s².
+    pub accel_px_per_sec2: Percentiles,
+    /// Share of the measured instants with a speed of 5,000–15,000 px/s (the fast family's band).
+    pub share_5k_to_15k: f64,
+}
+
+impl ImageMotion {
+    /// From the box centres of consecutive render steps `step_micros` apart.
+    #[must_use]
+    pub fn from_centres(centres: &[(f32, f32)], step_micros: i64) -> Self {
+        let k = ((MOTION_HALF_BASELINE_MICROS as f64 / step_micros as f64).round() as usize).max(1);
+        let h = k as f64 * step_micros as f64 * 1e-6;
+        let at = |i: usize| (f64::from(centres[i].0), f64::from(centres[i].1));
+        let (mut speeds, mut accels) = (Vec::new(), Vec::new());
+        for i in k..centres.len().saturating_sub(k) {
+            let (a, b, c) = (at(i - k), at(i), at(i + k));
+            speeds.push((c.0 - a.0).hypot(c.1 - a.1) / (2.0 * h));
+            accels.push((c.0 - 2.0 * b.0 + a.0).hypot(c.1 - 2.0 * b.1 + a.1) / (h * h));
+        }
+        let in_band = speeds
+            .iter()
+            .filter(|v| (5000.0..=15_000.0).contains(*v))
+            .count();
+        Self {
+            share_5k_to_15k: in_band as f64 / speeds.len().max(1) as f64,
+            speed_px_per_sec: Percentiles::of(&mut speeds),
+            accel_px_per_sec2: Percentiles::of(&mut accels),
+        }
+    }
 }
 
 /// What one scene holds: the sidecar's content.
@@ -117,6 +191,8 @@ pub struct SceneSummary {
     pub area_ratio: f64,
     /// Challenge tags.
     pub tags: ChallengeTags,
+    /// How fast the target moves on the sensor (from the dense truth).
+    pub image_motion: ImageMotion,
     /// The distractors' passes near the target.
     pub distractors: Vec<Pass>,
     /// The observer's IMU, when the scene has one.
@@ -190,6 +266,7 @@ struct Tally {
     steps: u64,
     first: BoundingBox,
     last: BoundingBox,
+    centres: Vec<(f32, f32)>,
 }
 
 impl Tally {
@@ -203,6 +280,7 @@ impl Tally {
             steps: 0,
             first,
             last: first,
+            centres: Vec::new(),
         }
     }
 
@@ -217,6 +295,7 @@ impl Tally {
         self.side_sum_px += area.sqrt();
         self.steps += 1;
         self.last = b;
+        self.centres.push((b.cx, b.cy));
     }
 
     fn summary(
@@ -235,6 +314,7 @@ impl Tally {
         };
         let (area_lo, area_hi) = self.area_px;
         let scenario = config.scenario;
+        let image_motion = ImageMotion::from_centres(&self.centres, config.step_micros);
         SceneSummary {
             scenario,
             seed: config.seed,
@@ -258,7 +338,9 @@ impl Tally {
                 direction_change: scenario.trajectory != Trajectory::Straight,
                 complex_background: scenario.background == Background::Urban,
                 distractors: !distractors.is_empty(),
+                fast: image_motion.speed_px_per_sec.median >= FAST_SPEED_PX_PER_SEC,
             },
+            image_motion,
             distractors: distractors.iter().map(|d| d.pass).collect(),
             files: [
                 Some(&outputs.events),

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::background::{LOG_EPS, Texture};
 use crate::camera::Camera;
 use crate::distractor::{Distractor, DistractorKind, Drawn, TargetAt, plan_passes};
-use crate::dvs::{Dvs, DvsConfig};
+use crate::dvs::{Dvs, DvsConfig, PixelRect};
 use crate::error::SimError;
 use crate::imu::ImuConfig;
 use crate::motion::MotionPlan;
@@ -35,6 +35,12 @@ pub struct SceneConfig {
     /// [`crate::distractor`]). Default 0, at most [`MAX_DISTRACTORS`].
     #[serde(default)]
     pub distractors: u32,
+    /// Finer step for the target's neighbourhood, µs: inside each render step, the pixels the
+    /// target covers during the step (its box over the step, grown by its glow and 2 px) are
+    /// re-rendered and stepped every `target_step_micros`, the rest of the sensor once per step.
+    /// For fast targets (the fast family: 100 µs in 1000 µs steps). `None` (default): one step.
+    #[serde(default)]
+    pub target_step_micros: Option<i64>,
     /// The observer's IMU, written beside the events ([`crate::imu`]); `None` writes none.
     /// Default [`ImuConfig::default`].
     #[serde(default = "default_imu")]
@@ -45,6 +51,9 @@ pub struct SceneConfig {
 fn default_imu() -> Option<ImuConfig> {
     Some(ImuConfig::default())
 }
+
+/// Instants over which a fast-family target's mean box side is measured to set its range.
+const FAST_SIZE_SAMPLES: usize = 400;
 
 /// The most distractor passes a scene may have.
 pub const MAX_DISTRACTORS: u32 = 64;
@@ -61,6 +70,7 @@ impl SceneConfig {
             camera: Camera::evk4_12mm(),
             dvs: None,
             distractors: 0,
+            target_step_micros: None,
             imu: default_imu(),
         }
     }
@@ -68,8 +78,8 @@ impl SceneConfig {
     /// Checks the numbers.
     ///
     /// # Errors
-    /// A non-positive or non-finite duration, a step outside `1..=1000` µs, too many
-    /// distractors, an invalid IMU ([`ImuConfig::validate`]).
+    /// A non-positive or non-finite duration, a step outside `1..=1000` µs, a target step that
+    /// does not divide it, too many distractors, an invalid IMU ([`ImuConfig::validate`]).
     pub fn validate(&self) -> Result<(), SimError> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 3600.0) {
             return Err(SimError::BadValue {
@@ -90,6 +100,15 @@ impl SceneConfig {
                 name: "distractors",
                 value: self.distractors.to_string(),
                 expected: "0 to 64 passes",
+            });
+        }
+        if let Some(d) = self.target_step_micros
+            && !(d >= 1 && d <= self.step_micros && self.step_micros % d == 0)
+        {
+            return Err(SimError::BadValue {
+                name: "target_step_micros",
+                value: d.to_string(),
+                expected: "a divisor of the render step, at least 1 µs",
             });
         }
         if let Some(imu) = &self.imu {
@@ -209,6 +228,8 @@ struct Canvas<'a> {
     frame: &'a mut [f32],
     width: usize,
     height: usize,
+    /// The pixels that may be painted.
+    clip: PixelRect,
     look: &'a TargetLook,
 }
 
@@ -224,12 +245,12 @@ impl Canvas<'_> {
     ) {
         let clip = |v: f64, limit: usize| (v.max(0.0) as usize).min(limit);
         let (x0, y0) = (
-            clip(bounds.0.floor(), self.width),
-            clip(bounds.1.floor(), self.height),
+            clip(bounds.0.floor(), self.width).max(self.clip.x0),
+            clip(bounds.1.floor(), self.height).max(self.clip.y0),
         );
         let (x1, y1) = (
-            clip(bounds.2.ceil(), self.width),
-            clip(bounds.3.ceil(), self.height),
+            clip(bounds.2.ceil(), self.width).min(self.clip.x1),
+            clip(bounds.3.ceil(), self.height).min(self.clip.y1),
         );
         for y in y0..y1 {
             for x in x0..x1 {
@@ -309,8 +330,22 @@ impl SceneRenderer {
             height,
             config,
         };
-        let (_, _, w, h) = renderer.silhouette_at(0).bounding_box();
-        renderer.plan.calibrate((w * h).sqrt());
+        let side_at = |t: i64| {
+            let (_, _, w, h) = renderer.silhouette_at(t).bounding_box();
+            (w * h).sqrt()
+        };
+        let measured = if renderer.config.scenario.geometry.is_fast() {
+            // A banking, spinning, swinging fast target: its class is its mean box's.
+            let end = (renderer.config.duration_s * 1e6) as i64;
+            let samples = FAST_SIZE_SAMPLES as i64;
+            (0..samples)
+                .map(|k| side_at(k * end / samples))
+                .sum::<f64>()
+                / FAST_SIZE_SAMPLES as f64
+        } else {
+            side_at(0)
+        };
+        renderer.plan.calibrate(measured);
         renderer.distractors = plan_passes(
             renderer.config.distractors,
             renderer.config.scenario.illumination,
@@ -409,6 +444,28 @@ impl SceneRenderer {
         }
     }
 
+    /// The pixels the target paints at any of the times `t0, t0 + d, …, t1` µs: the union of
+    /// its painted bounds (box grown by the glow) and 2 px more, clipped to the sensor.
+    fn target_rect(&self, t0: i64, t1: i64, d: i64) -> PixelRect {
+        let glow = if self.look.lights { 3.0 } else { 1.0 } + 2.0;
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
+        for t in (t0..=t1).step_by(d.max(1) as usize) {
+            let (cx, cy, w, h) = self.silhouette_at(t).bounding_box();
+            lo = (lo.0.min(cx - w / 2.0 - glow), lo.1.min(cy - h / 2.0 - glow));
+            hi = (hi.0.max(cx + w / 2.0 + glow), hi.1.max(cy + h / 2.0 + glow));
+        }
+        let clip = |v: f64, limit: usize| (v.max(0.0) as usize).min(limit);
+        PixelRect {
+            x0: clip(lo.0.floor(), self.width),
+            y0: clip(lo.1.floor(), self.height),
+            x1: clip(hi.0.ceil(), self.width),
+            y1: clip(hi.1.ceil(), self.height),
+        }
+    }
+
     /// The true box at any time, µs.
     #[must_use]
     pub fn truth_at(&self, timestamp_micros: i64) -> StepTruth {
@@ -419,22 +476,40 @@ impl SceneRenderer {
         }
     }
 
+    /// The whole sensor as a [`PixelRect`].
+    fn sensor_rect(&self) -> PixelRect {
+        PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: self.width,
+            y1: self.height,
+        }
+    }
+
     /// Draws the frame of time `timestamp_micros` into `self.frame`: the background, then the
     /// distractors farther than the target, the target, and the nearer distractors.
     fn draw(&mut self, timestamp_micros: i64) {
+        self.draw_in(timestamp_micros, self.sensor_rect());
+    }
+
+    /// [`Self::draw`] for the pixels of `clip` only (the same values there).
+    fn draw_in(&mut self, timestamp_micros: i64, clip: PixelRect) {
         let t = timestamp_micros as f64 * 1e-6;
         let state = self.plan.state(t);
         let f = self.config.camera.focal_px;
-        self.texture.render(
-            (f * state.yaw_pitch_rad.0, f * state.yaw_pitch_rad.1),
-            &mut self.frame,
-        );
+        let shift = (f * state.yaw_pitch_rad.0, f * state.yaw_pitch_rad.1);
+        if clip == self.sensor_rect() {
+            self.texture.render(shift, &mut self.frame);
+        } else {
+            self.texture.render_rect(shift, clip, &mut self.frame);
+        }
         let silhouette = self.silhouette_at(timestamp_micros);
         let look = &self.look;
         let mut canvas = Canvas {
             frame: &mut self.frame,
             width: self.width,
             height: self.height,
+            clip,
             look,
         };
         let camera = &self.config.camera;
@@ -480,10 +555,28 @@ impl SceneRenderer {
         self.step += 1;
         let dt = self.config.step_micros;
         let t1 = self.step * dt;
-        self.draw(t1);
         self.step_events.clear();
-        self.dvs
-            .step(&self.frame, t1 - dt, dt, &mut self.step_events);
+        match self.config.target_step_micros.filter(|&d| d < dt) {
+            None => {
+                self.draw(t1);
+                self.dvs
+                    .step(&self.frame, t1 - dt, dt, &mut self.step_events);
+            }
+            Some(d) => {
+                // The target's neighbourhood in sub-steps, then the rest of the sensor at once.
+                let rect = self.target_rect(t1 - dt, t1, d);
+                for t in (t1 - dt + d..t1).step_by(d as usize) {
+                    self.draw_in(t, rect);
+                    self.dvs
+                        .step_rect(&self.frame, rect, t - d, d, &mut self.step_events);
+                }
+                self.draw(t1);
+                self.dvs
+                    .step_rect(&self.frame, rect, t1 - d, d, &mut self.step_events);
+                self.dvs
+                    .step_outside(&self.frame, rect, t1 - dt, dt, &mut self.step_events);
+            }
+        }
         self.step_events
             .sort_unstable_by_key(|e| (e.timestamp_micros, e.y, e.x));
         events.reserve(self.step_events.len());

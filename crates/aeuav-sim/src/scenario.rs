@@ -14,6 +14,28 @@ pub enum MotionGeometry {
     Evasion,
     /// The target approaches: the range falls fast and the target grows.
     HeadOn,
+    /// Fast family: repeated close passes, straight legs at high image speed joined by tight
+    /// turns (a stadium-shaped image path), while the gimbal slews.
+    ClosePass,
+    /// Fast family: a tight orbit (an ellipse of a few hundred pixels, nearer on one side), while
+    /// the gimbal slews.
+    Orbit,
+    /// Fast family: a tumbling object spinning on a circle, like the rotating dot of
+    /// `expelliarmus/evt2_sample.raw` (≈107 px radius, ≈19 rev/s), while the gimbal slews.
+    Tumble,
+}
+
+impl MotionGeometry {
+    /// The geometries of the standard suite (the paper's three).
+    pub const PLAIN: &'static [Self] = &[Self::Pursuit, Self::Evasion, Self::HeadOn];
+    /// The fast family ([`crate::motion`]: image speeds of 5,000–15,000 px/s).
+    pub const FAST: &'static [Self] = &[Self::ClosePass, Self::Orbit, Self::Tumble];
+
+    /// Whether this is a geometry of the fast family.
+    #[must_use]
+    pub const fn is_fast(self) -> bool {
+        matches!(self, Self::ClosePass | Self::Orbit | Self::Tumble)
+    }
 }
 
 /// Lighting of the scene.
@@ -129,7 +151,14 @@ macro_rules! names {
     };
 }
 
-names!(MotionGeometry { Pursuit => "pursuit", Evasion => "evasion", HeadOn => "head-on" });
+names!(MotionGeometry {
+    Pursuit => "pursuit",
+    Evasion => "evasion",
+    HeadOn => "head-on",
+    ClosePass => "close-pass",
+    Orbit => "orbit",
+    Tumble => "tumble",
+});
 names!(Illumination { Day => "day", Backlit => "backlit", NightLightsOn => "night-on", NightLightsOff => "night-off" });
 names!(Background { Sky => "sky", Urban => "urban" });
 names!(Trajectory { Straight => "straight", Turning => "turning", Lateral => "lateral", Vertical => "vertical" });

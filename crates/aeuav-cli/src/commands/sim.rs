@@ -4,7 +4,7 @@ use aeuav_sim::output::SceneOutputs;
 use aeuav_sim::{Scenario, SceneConfig};
 use anyhow::{Context, anyhow, bail};
 
-use crate::cli::{SceneArgs, SimArgs, SimCommand, SuiteArgs};
+use crate::cli::{ImuArgs, SceneArgs, SimArgs, SimCommand, SuiteArgs};
 
 /// Runs `sim` or `sim suite`.
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
@@ -25,16 +25,31 @@ fn scenario(args: &SceneArgs) -> anyhow::Result<Scenario> {
     })
 }
 
+/// The IMU of `--imu-rate` and `--imu-time-offset-us` (none at rate 0).
+fn imu(args: &ImuArgs) -> Option<aeuav_sim::ImuConfig> {
+    (args.imu_rate != 0.0).then(|| aeuav_sim::ImuConfig {
+        rate_hz: args.imu_rate,
+        time_offset_micros: args.imu_time_offset_us,
+        ..aeuav_sim::ImuConfig::default()
+    })
+}
+
 fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
     let Some(output) = &args.output else {
         bail!("sim needs an output event file (-o x.raw or -o x.mcap)")
     };
+    let scenario = scenario(args)?;
     let config = SceneConfig {
         duration_s: args.duration,
         seed: args.seed,
         step_micros: args.step_us,
+        target_step_micros: args.target_step_us.or(scenario
+            .geometry
+            .is_fast()
+            .then_some(aeuav_sim::suite::FAST_TARGET_STEP_MICROS)),
         distractors: args.distractors,
-        ..SceneConfig::new(scenario(args)?)
+        imu: imu(&args.imu),
+        ..SceneConfig::new(scenario)
     };
     let mut outputs = SceneOutputs::beside(output);
     outputs.labels.clone_from(&args.labels);
@@ -68,13 +83,21 @@ fn run_suite(args: &SuiteArgs) -> anyhow::Result<()> {
         extension: args.format.clone(),
         labels: args.labels,
         distractors: args.distractors,
+        family: args
+            .family
+            .parse()
+            .map_err(|e: String| anyhow!("--family: {e}"))?,
+        step_micros: args.step_us,
+        target_step_micros: args.target_step_us,
+        imu: imu(&args.imu),
     };
     let manifest = aeuav_sim::suite::write_suite(&args.output, &options)
         .with_context(|| format!("writing the suite into {}", args.output.display()))?;
     let events: u64 = manifest.sequences.iter().map(|s| s.summary.events).sum();
     eprintln!(
-        "{} sequences of {} s, {} events, written to {} in {:.1} s",
+        "{} {} sequences of {} s, {} events, written to {} in {:.1} s",
         manifest.sequences.len(),
+        manifest.family.name(),
         args.duration,
         events,
         args.output.display(),
