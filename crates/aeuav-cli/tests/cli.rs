@@ -818,3 +818,90 @@ fn track_to_mcap_holds_every_channel_foxglove_needs() {
     let scene: serde_json::Value = serde_json::from_slice(&scene.stdout).unwrap();
     assert_eq!(report["events"], scene["events"]);
 }
+
+#[test]
+fn info_shows_the_imu_stream_of_a_recording_and_of_a_sim_sidecar() {
+    let out = cli_ok(&["info", "--json", &real("faery/davis346.aedat4")]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["imu"]["samples"], 2363);
+    assert_eq!(report["imu"]["clock"], "shared with the events");
+    let rate = report["imu"]["rate_hz"].as_f64().unwrap();
+    assert!((900.0..1100.0).contains(&rate), "{rate}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("s.raw").display().to_string();
+    cli_ok(&[
+        "sim",
+        "--duration",
+        "0.3",
+        "--imu-time-offset-us",
+        "-700",
+        "-o",
+        &raw,
+    ]);
+    let text = String::from_utf8(cli_ok(&["info", &raw]).stdout).unwrap();
+    assert!(text.contains("imu samples       61 at 200.0 Hz"), "{text}");
+    assert!(
+        text.contains("imu clock         shared with the events"),
+        "{text}"
+    );
+    // The sidecar alone, and its stamps on the IMU's clock.
+    let csv = dir.path().join("s.imu.csv").display().to_string();
+    let alone: serde_json::Value =
+        serde_json::from_slice(&cli_ok(&["info", "--json", &csv]).stdout).unwrap();
+    assert_eq!(alone["first_micros"], -700);
+    // Without an IMU there is none to show.
+    cli_ok(&["sim", "--duration", "0.3", "--imu-rate", "0", "-o", &raw]);
+    let text = String::from_utf8(cli_ok(&["info", &raw]).stdout).unwrap();
+    assert!(!text.contains("imu"), "{text}");
+    assert!(!dir.path().join("s.imu.csv").exists());
+}
+
+#[test]
+fn sim_suite_renders_the_fast_family_and_refuses_bad_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("fast");
+    cli_ok(&[
+        "sim",
+        "suite",
+        "--family",
+        "fast",
+        "--duration",
+        "0.05",
+        "-o",
+        &suite.display().to_string(),
+    ]);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(suite.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["family"], "fast");
+    assert_eq!(manifest["target_step_micros"], 100);
+    let sequences = manifest["sequences"].as_array().unwrap();
+    assert_eq!(sequences.len(), 24);
+    for (i, s) in sequences.iter().enumerate() {
+        let name = s["name"].as_str().unwrap();
+        assert!(name.starts_with(&format!("f{i:02}-")), "{name}");
+        let summary = &s["summary"];
+        assert_eq!(summary["tags"]["fast"], true, "{name}");
+        let median = summary["image_motion"]["speed_px_per_sec"]["median"]
+            .as_f64()
+            .unwrap();
+        // 50 ms of each: fast, near the 5,000–15,000 px/s band of whole sequences (sim tests).
+        assert!((5000.0..=17_000.0).contains(&median), "{name}: {median}");
+        assert!(suite.join(format!("{name}.imu.csv")).exists());
+    }
+    let bad = cli(&["sim", "suite", "--family", "quick", "-o", "x"]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--family"));
+    let raw = dir.path().join("o.raw").display().to_string();
+    let bad = cli(&[
+        "sim",
+        "--geometry",
+        "orbit",
+        "--target-step-us",
+        "300",
+        "-o",
+        &raw,
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("target_step_micros"));
+}

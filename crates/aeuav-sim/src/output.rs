@@ -93,8 +93,11 @@ pub struct ChallengeTags {
 
 /// Image speed from which a sequence is tagged [`ChallengeTags::fast`], px/s.
 pub const FAST_SPEED_PX_PER_SEC: f64 = 5000.0;
-/// Half the baseline of the dense truth's finite differences, µs (at least one render step).
-pub const MOTION_HALF_BASELINE_MICROS: i64 = 500;
+/// Half the baselines of the dense truth's central differences, µs: speed, acceleration (whole
+/// render steps, at least one). Long enough to average out the flicker the spinning rotor blades
+/// give the box (220 Hz: a ±1 ms difference reads it as ~5·10⁵ px/s²), short enough for the
+/// tightest turns (ω·h ≤ 0.6 rad: under 3 % low).
+pub const MOTION_HALF_BASELINES_MICROS: (i64, i64) = (2000, 5000);
 
 /// Median, 95th percentile and maximum of a quantity over a sequence.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -125,8 +128,7 @@ impl Percentiles {
 }
 
 /// How fast the target's box moves on the sensor, measured from the dense truth: central
-/// differences of the box centre over ±[`MOTION_HALF_BASELINE_MICROS`] (rounded to whole render
-/// steps, at least one).
+/// differences of the box centre over ±[`MOTION_HALF_BASELINES_MICROS`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ImageMotion {
     /// Speed, px/s.
@@ -141,15 +143,25 @@ impl ImageMotion {
     /// From the box centres of consecutive render steps `step_micros` apart.
     #[must_use]
     pub fn from_centres(centres: &[(f32, f32)], step_micros: i64) -> Self {
-        let k = ((MOTION_HALF_BASELINE_MICROS as f64 / step_micros as f64).round() as usize).max(1);
-        let h = k as f64 * step_micros as f64 * 1e-6;
+        let steps = |half: i64| ((half as f64 / step_micros as f64).round() as usize).max(1);
+        let (ks, ka) = (
+            steps(MOTION_HALF_BASELINES_MICROS.0),
+            steps(MOTION_HALF_BASELINES_MICROS.1),
+        );
         let at = |i: usize| (f64::from(centres[i].0), f64::from(centres[i].1));
-        let (mut speeds, mut accels) = (Vec::new(), Vec::new());
-        for i in k..centres.len().saturating_sub(k) {
-            let (a, b, c) = (at(i - k), at(i), at(i + k));
-            speeds.push((c.0 - a.0).hypot(c.1 - a.1) / (2.0 * h));
-            accels.push((c.0 - 2.0 * b.0 + a.0).hypot(c.1 - 2.0 * b.1 + a.1) / (h * h));
-        }
+        let seconds = |k: usize| k as f64 * step_micros as f64 * 1e-6;
+        let mut speeds: Vec<f64> = (ks..centres.len().saturating_sub(ks))
+            .map(|i| {
+                let (a, c) = (at(i - ks), at(i + ks));
+                (c.0 - a.0).hypot(c.1 - a.1) / (2.0 * seconds(ks))
+            })
+            .collect();
+        let mut accels: Vec<f64> = (ka..centres.len().saturating_sub(ka))
+            .map(|i| {
+                let (a, b, c) = (at(i - ka), at(i), at(i + ka));
+                (c.0 - 2.0 * b.0 + a.0).hypot(c.1 - 2.0 * b.1 + a.1) / seconds(ka).powi(2)
+            })
+            .collect();
         let in_band = speeds
             .iter()
             .filter(|v| (5000.0..=15_000.0).contains(*v))

@@ -8,16 +8,19 @@ use aeuav_sim::suite::{Family, fast_scenarios, name};
 use aeuav_sim::{MotionGeometry, SceneConfig, SceneRenderer};
 
 /// Speeds (px/s) and accelerations (px/s²) of box centres 1 ms apart: central differences over
-/// ±1 ms.
+/// ±2 ms and ±5 ms (the rotor blades make the box flicker at 220 Hz; shorter baselines read that).
 fn kinematics(centres: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
-    let h = 1e-3;
-    let mut speeds = Vec::new();
-    let mut accels = Vec::new();
-    for w in centres.windows(3) {
-        let (a, b, c) = (w[0], w[1], w[2]);
-        speeds.push((c.0 - a.0).hypot(c.1 - a.1) / (2.0 * h));
-        accels.push((c.0 - 2.0 * b.0 + a.0).hypot(c.1 - 2.0 * b.1 + a.1) / (h * h));
-    }
+    let speeds = centres
+        .windows(5)
+        .map(|w| (w[4].0 - w[0].0).hypot(w[4].1 - w[0].1) / 4e-3)
+        .collect();
+    let accels = centres
+        .windows(11)
+        .map(|w| {
+            let (a, b, c) = (w[0], w[5], w[10]);
+            (c.0 - 2.0 * b.0 + a.0).hypot(c.1 - 2.0 * b.1 + a.1) / 25e-6
+        })
+        .collect();
     (speeds, accels)
 }
 

@@ -21,7 +21,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             .with_context(|| format!("{} holds no IMU samples", args.file.display()))?;
         let report = imu_report(source.as_mut(), None)
             .with_context(|| format!("reading {}", args.file.display()))?;
-        return print(args, &serde_json::to_value(&report)?, &report.to_text());
+        return print(args, &report, &report.to_text());
     }
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
@@ -47,20 +47,29 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     outcome.with_context(|| format!("reading {}", args.file.display()))?;
     let info = source.info();
     let report = stats.report(info);
-    let mut json = serde_json::to_value(&report)?;
-    let mut text = report.to_text();
-    if let Some(mut imu) = find_imu(&args.file, &imu_options)? {
-        let span = first.zip(last);
-        let imu = imu_report(imu.as_mut(), span).context("reading the IMU stream")?;
-        text.push_str(&imu.to_text());
-        if let Some(object) = json.as_object_mut() {
-            object.insert("imu".into(), serde_json::to_value(&imu)?);
+    let imu = match find_imu(&args.file, &imu_options)? {
+        Some(mut imu) => {
+            Some(imu_report(imu.as_mut(), first.zip(last)).context("reading the IMU stream")?)
         }
+        None => None,
+    };
+    let mut text = report.to_text();
+    if let Some(imu) = &imu {
+        text.push_str(&imu.to_text());
     }
-    print(args, &json, &text)
+    print(args, &WithImu { report, imu }, &text)
 }
 
-fn print(args: &InfoArgs, json: &serde_json::Value, text: &str) -> anyhow::Result<()> {
+/// The event report with the IMU's after its fields, in their order.
+#[derive(Serialize)]
+struct WithImu<R> {
+    #[serde(flatten)]
+    report: R,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    imu: Option<ImuReport>,
+}
+
+fn print(args: &InfoArgs, json: &impl Serialize, text: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(json)?)?;
