@@ -92,6 +92,7 @@ pub(crate) mod fast_path;
 pub(crate) mod geometry;
 pub mod image;
 pub mod imgproc;
+pub mod imu;
 #[cfg(feature = "internals")]
 pub mod internals;
 pub(crate) mod kalman;
@@ -114,6 +115,7 @@ pub use estimate::{Estimate, PacketDiagnostics, TrackStatus};
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
 pub use geometry::{BoundingBox, Point2, SensorGeometry, Velocity, iou_cxcywh};
+pub use imu::{CameraFromImu, ImuFrameError, ImuSample};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use region::PixelRegion;
 pub use slow_path::{Acquirer, ActivationStats, CorrectionDiagnostics, Detection};
