@@ -15,3 +15,17 @@ pub fn drain(format: aeuav_io::Format, data: &[u8]) {
         triggers.clear();
     }
 }
+
+/// Reads all of `data` as an IMU stream (CSV, AEDAT4 `IMUS` or MCAP `sensor_msgs/msg/Imu`, by
+/// content), discarding samples and errors.
+pub fn drain_imu(data: &[u8]) {
+    let reader = std::io::Cursor::new(data.to_vec());
+    let options = aeuav_io::ImuReadOptions::default();
+    let Ok(Some(mut source)) = aeuav_io::imu::open_imu_reader(reader, &options) else {
+        return;
+    };
+    let mut samples = Vec::new();
+    while let Ok(true) = source.read_chunk(&mut samples) {
+        samples.clear();
+    }
+}

@@ -400,25 +400,43 @@ pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn 
     let mut reader = BufReader::with_capacity(crate::READ_BUFFER_BYTES, file);
     let head = reader.fill_buf().map_err(|e| named(e.into()))?;
     let source: Option<Box<dyn ImuSource>> = if head.starts_with(MCAP_MAGIC) {
+        // The summary at the end of the file lists the topics before any message is read.
         let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
         let summary = crate::mcap::read_summary(&mut seekable).map_err(named)?;
         crate::mcap::McapImuReader::new(reader, options, summary.as_ref())
             .map_err(named)?
             .map(|r| Box::new(r) as Box<dyn ImuSource>)
-    } else if head.starts_with(AEDAT4_MAGIC) {
-        crate::aedat4::Aedat4ImuReader::new(reader, options)
-            .map_err(named)?
-            .map(|r| Box::new(r) as Box<dyn ImuSource>)
-    } else if is_imu_csv_header(head) {
-        Some(Box::new(CsvImuReader::new(reader, options).map_err(named)?))
     } else {
-        None
+        open_imu_reader(reader, options).map_err(named)?
     };
     Ok(source.map(|inner| {
         let mut info = inner.info().clone();
         info.path = Some(path.to_path_buf());
         Box::new(NamedImuSource { inner, info }) as Box<dyn ImuSource>
     }))
+}
+
+/// Opens the IMU stream of any buffered byte source, recognised by its content as
+/// [`open_imu`] does (MCAP without its summary: the first Imu topic met is read).
+///
+/// # Errors
+/// As [`open_imu`], without the file name.
+pub fn open_imu_reader<R: BufRead + Send + 'static>(
+    mut reader: R,
+    options: &ImuReadOptions,
+) -> Result<Option<Box<dyn ImuSource>>> {
+    let head = reader.fill_buf()?;
+    Ok(if head.starts_with(MCAP_MAGIC) {
+        crate::mcap::McapImuReader::new(reader, options, None)?
+            .map(|r| Box::new(r) as Box<dyn ImuSource>)
+    } else if head.starts_with(AEDAT4_MAGIC) {
+        crate::aedat4::Aedat4ImuReader::new(reader, options)?
+            .map(|r| Box::new(r) as Box<dyn ImuSource>)
+    } else if is_imu_csv_header(head) {
+        Some(Box::new(CsvImuReader::new(reader, options)?))
+    } else {
+        None
+    })
 }
 
 /// The IMU stream that goes with an event file: the file's own (see [`open_imu`]), else its
