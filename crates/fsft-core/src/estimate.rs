@@ -1,6 +1,7 @@
 //! What the tracker says after each packet: the [`Estimate`] (time, box, velocity, confidence,
 //! [`TrackStatus`]) and the [`PacketDiagnostics`] of how it got there.
 
+use crate::ego_motion::EgoMotionDiagnostics;
 use crate::fast_path::event_filter::FilterStats;
 use crate::geometry::{BoundingBox, Velocity};
 use crate::slow_path::CorrectionDiagnostics;
@@ -47,10 +48,26 @@ pub struct Estimate {
     pub bbox: BoundingBox,
     /// Velocity of the box centre, px/s (zero without the Kalman filter).
     pub velocity_px_per_sec: Velocity,
-    /// Best spectral correlation of the packet, `[0, 1]` (0 without a match).
+    /// How far the box is to be trusted, `[0, 1]`: with drift awareness (the default) the
+    /// calibrated probability that the box overlaps the target (from the measurement's contrast
+    /// and `ρ`), else the best spectral correlation `ρ`; 0 without a measurement.
     pub confidence: f32,
     /// Tracking state.
     pub status: TrackStatus,
+}
+
+/// What the drift awareness saw of the packet's measurement.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EvidenceDiagnostics {
+    /// The best candidate's spectral correlation `ρ` (0 without a candidate above `τ_match`).
+    pub rho: f32,
+    /// The measurement's contrast: on-pixel density in the box over the ring's (0 without a
+    /// measurement).
+    pub contrast: f32,
+    /// Whether the measurement was refused for its contrast.
+    pub refused: bool,
+    /// Whether the box took its centre and size from the extent of its events.
+    pub extent: bool,
 }
 
 /// Per-packet diagnostics (for benches, tests and the CLI's summary).
@@ -67,4 +84,8 @@ pub struct PacketDiagnostics {
     pub direction_measured: bool,
     /// The slow pathway's activation this packet, if it ran.
     pub correction: Option<CorrectionDiagnostics>,
+    /// The ego-motion stage's share of the packet.
+    pub ego_motion: EgoMotionDiagnostics,
+    /// The drift awareness's view of the measurement.
+    pub evidence: EvidenceDiagnostics,
 }

@@ -132,6 +132,19 @@ impl<const N: usize> Kalman<N> {
         }
     }
 
+    /// Moves the position by a known displacement, px (a control input: the background's motion
+    /// over the packet), leaving the covariance.
+    pub fn shift_position(&mut self, (dx, dy): (f32, f32)) {
+        self.state[0] += dx;
+        self.state[1] += dy;
+    }
+
+    /// Adds a known change to the velocity, px/s, leaving the covariance.
+    pub fn shift_velocity(&mut self, (dvx, dvy): (f32, f32)) {
+        self.state[2] += dvx;
+        self.state[3] += dvy;
+    }
+
     /// Clamps the position into `[x0, x1] × [y0, y1]`, leaving the covariance.
     pub fn clamp_position(&mut self, (x0, x1): (f32, f32), (y0, y1): (f32, f32)) {
         self.state[0] = self.state[0].clamp(x0, x1);
@@ -272,6 +285,16 @@ impl MotionFilter {
     /// See [`Kalman::damp_velocity`].
     pub fn damp_velocity(&mut self, factor: f32) {
         both!(self, k => k.damp_velocity(factor));
+    }
+
+    /// See [`Kalman::shift_position`].
+    pub fn shift_position(&mut self, delta_px: (f32, f32)) {
+        both!(self, k => k.shift_position(delta_px));
+    }
+
+    /// See [`Kalman::shift_velocity`].
+    pub fn shift_velocity(&mut self, delta_px_per_sec: (f32, f32)) {
+        both!(self, k => k.shift_velocity(delta_px_per_sec));
     }
 
     /// See [`Kalman::clamp_position`].

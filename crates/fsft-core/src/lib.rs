@@ -85,6 +85,7 @@
 
 pub(crate) mod camera;
 pub(crate) mod config;
+pub(crate) mod ego_motion;
 pub(crate) mod error;
 pub(crate) mod estimate;
 pub(crate) mod event;
@@ -105,12 +106,13 @@ pub(crate) mod tracker;
 
 pub use camera::{CameraIntrinsics, IMX636_PIXEL_PITCH_M};
 pub use config::{
-    Ablation, DetectionMode, DirectionMethod, FastPathConfig, KalmanConfig,
-    MAX_EXTRAPOLATION_POSITIONS, MotionModel, Refinement, SlowPathConfig, SpectralWindow,
-    TrackerConfig, Variant,
+    Ablation, DetectionMode, DirectionMethod, EgoMotionConfig, EgoMotionSource, EvidenceConfig,
+    FastPathConfig, KalmanConfig, MAX_EXTRAPOLATION_POSITIONS, MotionModel, Refinement,
+    SlowPathConfig, SpectralWindow, TrackerConfig, Variant,
 };
+pub use ego_motion::{EgoMotionDiagnostics, image_velocity};
 pub use error::{ConfigError, GeometryError, PacketError};
-pub use estimate::{Estimate, PacketDiagnostics, TrackStatus};
+pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
 pub use geometry::{BoundingBox, Point2, SensorGeometry, Velocity, iou_cxcywh};

@@ -30,6 +30,8 @@ fn label(variant: Variant) -> &'static str {
         Variant::WithoutDirection => "FSFT w/o direction",
         Variant::WithoutCorrection => "FSFT w/o correction",
         Variant::Origin => "Origin",
+        Variant::WithoutEgoMotion => "FSFT w/o ego-motion",
+        Variant::WithoutDriftAwareness => "FSFT w/o drift awareness",
     }
 }
 

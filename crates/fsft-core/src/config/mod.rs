@@ -6,10 +6,14 @@
 //! here are this project's choices, measured on the synthetic suite (see the closing notes).
 
 mod check;
+mod ego_motion;
+mod evidence;
 mod fast_path;
 mod kalman;
 mod slow_path;
 
+pub use ego_motion::{EgoMotionConfig, EgoMotionSource};
+pub use evidence::EvidenceConfig;
 pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
 pub use kalman::{KalmanConfig, MotionModel};
 pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
@@ -33,6 +37,13 @@ pub struct Ablation {
     pub correction: bool,
     /// Event filtering (repeated and reactivated events). Default on.
     pub event_filter: bool,
+    /// Ego-motion: events that move with the background set aside (the ego-motion stage).
+    /// This project's addition. Default on.
+    pub ego_motion: bool,
+    /// Drift awareness: measurements refused below the contrast, the calibrated confidence,
+    /// the box from the target's events, the widening search while not tracking (the evidence
+    /// stage). This project's addition. Default on.
+    pub drift_awareness: bool,
 }
 
 impl Default for Ablation {
@@ -42,6 +53,8 @@ impl Default for Ablation {
             direction: true,
             correction: true,
             event_filter: true,
+            ego_motion: true,
+            drift_awareness: true,
         }
     }
 }
@@ -75,6 +88,10 @@ pub struct TrackerConfig {
     pub fast_path: FastPathConfig,
     /// The slow pathway.
     pub slow_path: SlowPathConfig,
+    /// The ego-motion stage.
+    pub ego_motion: EgoMotionConfig,
+    /// Drift awareness and the box from the target's events.
+    pub evidence: EvidenceConfig,
     /// Component switches.
     pub ablation: Ablation,
 }
@@ -97,16 +114,22 @@ pub enum Variant {
     WithoutCorrection,
     /// Plain FFT matching: none of the three.
     Origin,
+    /// No ego-motion stage.
+    WithoutEgoMotion,
+    /// No drift awareness.
+    WithoutDriftAwareness,
 }
 
 impl Variant {
-    /// Every variant, in the paper's table order.
-    pub const ALL: [Self; 5] = [
+    /// Every variant: the paper's table order, then this project's components.
+    pub const ALL: [Self; 7] = [
         Self::Full,
         Self::WithoutDirection,
         Self::WithoutKalman,
         Self::WithoutCorrection,
         Self::Origin,
+        Self::WithoutEgoMotion,
+        Self::WithoutDriftAwareness,
     ];
 
     /// Kebab-case name.
@@ -118,6 +141,8 @@ impl Variant {
             Self::WithoutDirection => "without-direction",
             Self::WithoutCorrection => "without-correction",
             Self::Origin => "origin",
+            Self::WithoutEgoMotion => "without-ego-motion",
+            Self::WithoutDriftAwareness => "without-drift-awareness",
         }
     }
 }
@@ -134,6 +159,8 @@ impl TrackerConfig {
             Variant::WithoutDirection => a.direction = false,
             Variant::WithoutCorrection => a.correction = false,
             Variant::Origin => (a.kalman, a.direction, a.correction) = (false, false, false),
+            Variant::WithoutEgoMotion => a.ego_motion = false,
+            Variant::WithoutDriftAwareness => a.drift_awareness = false,
         }
         config
     }
@@ -154,7 +181,9 @@ impl TrackerConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.kalman.validate()?;
         self.fast_path.validate()?;
-        self.slow_path.validate()
+        self.slow_path.validate()?;
+        self.ego_motion.validate()?;
+        self.evidence.validate()
     }
 }
 

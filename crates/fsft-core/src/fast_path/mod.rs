@@ -15,6 +15,7 @@
 pub(crate) mod candidates;
 pub(crate) mod direction;
 pub(crate) mod event_filter;
+mod evidence;
 mod patch;
 mod refine;
 mod region_image;
@@ -253,6 +254,36 @@ impl FastPath {
             position: measured,
             rho,
         })
+    }
+
+    /// The contrast of the box of size `box_size` at `at` in the region image centred at
+    /// `predicted` (see the `evidence` module).
+    pub(crate) fn contrast(
+        &self,
+        predicted: (f32, f32),
+        at: (f32, f32),
+        box_size: (f32, f32),
+    ) -> f32 {
+        evidence::contrast(&self.region, predicted, at, box_size)
+    }
+
+    /// The trimmed extent of the on pixels around `at` (centre and size), when it holds enough.
+    pub(crate) fn extent(
+        &self,
+        predicted: (f32, f32),
+        at: (f32, f32),
+        box_size: (f32, f32),
+        config: &crate::config::EvidenceConfig,
+    ) -> Option<((f32, f32), (f32, f32))> {
+        evidence::extent(
+            &self.region,
+            predicted,
+            at,
+            box_size,
+            config.extent_scale,
+            config.extent_trim,
+            config.extent_min_pixels,
+        )
     }
 
     /// Step 6's template update after an accepted measurement: above `τ_conf` the template

@@ -42,6 +42,8 @@ pub(crate) struct TargetState {
     pub speed_px_per_sec: f32,
     /// Whether the target is lost (the ROI is then the largest).
     pub lost: bool,
+    /// What the ROI's side grows by while the target is not observed, px (drift awareness).
+    pub search_growth_px: f32,
 }
 
 /// What one activation did (for the packet's diagnostics).
@@ -210,13 +212,14 @@ impl SlowPath {
         if target.lost {
             return hi;
         }
-        roi_side(
+        let side = roi_side(
             target.bbox.w.max(target.bbox.h),
             target.speed_px_per_sec,
             slow.accumulation_micros as f32 * 1e-6,
             slow.roi_scale,
             (lo, hi),
-        )
+        );
+        (side + target.search_growth_px.max(0.0) as usize).min(hi)
     }
 }
 

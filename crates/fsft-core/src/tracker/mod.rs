@@ -27,13 +27,15 @@
 //! event history and the detector's planes; and the scan's index blocks); [`Tracker::process`]
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::TrackerConfig;
+use crate::config::{EgoMotionSource, TrackerConfig};
+use crate::ego_motion::EgoMotion;
 use crate::error::ConfigError;
-use crate::estimate::{Estimate, PacketDiagnostics, TrackStatus};
-use crate::fast_path::{FastPath, LocateStats, Prior};
+use crate::estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
+use crate::fast_path::{FastPath, LocateStats, Measurement, Prior};
 use crate::geometry::{BoundingBox, SensorGeometry, Velocity};
 use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
+use crate::region::PixelRegion;
 use crate::region::{RegionScan, SCAN_BLOCK};
 use crate::slow_path::{SlowPath, TargetState};
 use deferred::Deferred;
@@ -72,10 +74,14 @@ pub struct Tracker {
     scan: RegionScan,
     fast: FastPath,
     slow: SlowPath,
+    ego: EgoMotion,
     box_size: (f32, f32),
     position: (f32, f32),
     last_end_micros: Option<i64>,
     misses: u32,
+    /// Time since the last accepted measurement or detection, s (drift awareness widens the
+    /// slow pathway's search with it).
+    unobserved_secs: f32,
     diagnostics: PacketDiagnostics,
     /// The activation [`Self::process_deferred`] left for [`Self::run_deferred`].
     deferred: Option<Deferred>,
@@ -115,10 +121,12 @@ impl Tracker {
             scan: RegionScan::default(),
             fast: FastPath::new(config.fast_path, config.ablation, sensor, init_box),
             slow: SlowPath::new(config.slow_path, config.ablation.correction, sensor),
+            ego: EgoMotion::new(config.ego_motion, sensor),
             box_size: (init_box.w, init_box.h),
             position: (init_box.cx, init_box.cy),
             last_end_micros: None,
             misses: 0,
+            unobserved_secs: 0.0,
             diagnostics: PacketDiagnostics::default(),
             deferred: None,
             sensor,
@@ -151,10 +159,12 @@ impl Tracker {
             .reset((init_box.cx, init_box.cy), &k.initial_stds());
         self.fast.reset();
         self.slow.reset();
+        self.ego.reset();
         self.box_size = (init_box.w, init_box.h);
         self.position = (init_box.cx, init_box.cy);
         self.last_end_micros = None;
         self.misses = 0;
+        self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
     }
@@ -242,8 +252,9 @@ impl Tracker {
         let measurement = self.fast.locate(&prior, fit, &mut located);
         self.diagnostics.candidates = located.candidates;
         self.diagnostics.direction_measured = located.direction_measured;
-        let (confidence, status) = match measurement {
-            Some(m) => {
+        let judged = measurement.and_then(|m| self.judge(m, &prior));
+        let (confidence, status) = match judged {
+            Some((m, confidence)) => {
                 self.position = if self.config.ablation.kalman {
                     self.kalman.update(m.position);
                     self.kalman.position_px()
@@ -251,8 +262,9 @@ impl Tracker {
                     m.position
                 };
                 self.misses = 0;
+                self.unobserved_secs = 0.0;
                 self.fast.learn(m.rho);
-                (m.rho.max(0.0), TrackStatus::Tracking)
+                (confidence, TrackStatus::Tracking)
             }
             None => (0.0, self.coast(&prior)),
         };
@@ -294,6 +306,9 @@ impl Tracker {
         let use_kalman = self.config.ablation.kalman;
         if use_kalman {
             self.kalman.predict(dt_secs);
+            if let Some((vx, vy)) = self.compensation() {
+                self.kalman.shift_position((vx * dt_secs, vy * dt_secs));
+            }
         }
         let (predicted, radius) = if use_kalman {
             let radius = self.kalman.search_radius_px(
@@ -335,6 +350,17 @@ impl Tracker {
             .begin_scan(packet, initialized, prior.predicted, &target);
         let mut fast = self.fast.begin_scan(packet, prior);
         let union = slow.region().union(fast.region());
+        let mut ego = self.config.ablation.ego_motion.then(|| {
+            let side = self.box_size.0.max(self.box_size.1);
+            let exclude = PixelRegion::around(
+                prior.predicted.0,
+                prior.predicted.1,
+                0.5 * self.config.ego_motion.exclusion_box_scale * side,
+                self.sensor,
+            );
+            let secs = (packet.end_micros() - packet.start_micros()) as f32 * 1e-6;
+            self.ego.begin_scan(None, exclude, union, secs)
+        });
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         let budget = self.config.fast_path.max_events_near_target;
         let (stride, skipped) = if xs.len() > budget {
@@ -350,11 +376,18 @@ impl Tracker {
             .for_each_block_inside_every(xs, ys, union, stride, |base, inside, spare| {
                 let end = (base + SCAN_BLOCK).min(xs.len());
                 let block = (&xs[base..end], &ys[base..end], &ts[base..end]);
+                let inside = match &mut ego {
+                    Some(ego) => ego.take(block, inside),
+                    None => inside,
+                };
                 slow.take(block, inside, spare);
                 fast.take(block, inside, spare);
             });
         let (stats, fit) = fast.finish(xs.len(), skipped);
         self.diagnostics.filter = stats;
+        if let Some(ego) = ego {
+            self.diagnostics.ego_motion = ego.finish();
+        }
         fit
     }
 
@@ -363,9 +396,17 @@ impl Tracker {
     fn coast(&mut self, prior: &Prior) -> TrackStatus {
         let fast = &self.config.fast_path;
         self.misses = self.misses.saturating_add(1);
+        self.unobserved_secs += prior.dt_secs;
         if self.config.ablation.kalman {
             let decay = (-prior.dt_secs * 1e6 / fast.coast_velocity_tau_micros).exp();
             self.kalman.damp_velocity(decay);
+            if let Some((vx, vy)) = self.compensation() {
+                // Relative to the background the velocity is the target's minus the
+                // background's; what decays is the velocity on the sensor (the camera keeps a
+                // target it follows in view).
+                self.kalman
+                    .shift_velocity((-(1.0 - decay) * vx, -(1.0 - decay) * vy));
+            }
         }
         self.position = prior.predicted;
         if self.misses >= fast.lost_after_packets {
@@ -391,6 +432,7 @@ impl Tracker {
         }
         self.position = (d.cx, d.cy);
         self.misses = 0;
+        self.unobserved_secs = 0.0;
         if slow.reseed_template {
             let delta = (d.cx - predicted.0, d.cy - predicted.1);
             self.fast.rebuild_template(predicted, delta);
@@ -404,7 +446,62 @@ impl Tracker {
             bbox: self.current_box(),
             speed_px_per_sec: vx.hypot(vy),
             lost: self.misses >= self.config.fast_path.lost_after_packets,
+            search_growth_px: if self.config.ablation.drift_awareness {
+                2.0 * self.config.evidence.lost_search_px_per_sec * self.unobserved_secs
+            } else {
+                0.0
+            },
         }
+    }
+
+    /// The background's image velocity the prediction moves with, px/s, when the ego-motion
+    /// stage runs and `ego_motion.compensate_prediction` is on.
+    fn compensation(&self) -> Option<(f32, f32)> {
+        let on = self.config.ablation.ego_motion && self.config.ego_motion.compensate_prediction;
+        if !on || self.config.ego_motion.source == EgoMotionSource::Imu {
+            return None;
+        }
+        self.ego.estimate()
+    }
+
+    /// Drift awareness: keeps the measurement when its contrast reaches `min_contrast`; the box
+    /// then takes its centre and size from the extent of its events when the view is clean.
+    /// Returns the measurement and its calibrated confidence (`ρ` without drift awareness).
+    fn judge(&mut self, m: Measurement, prior: &Prior) -> Option<(Measurement, f32)> {
+        if !self.config.ablation.drift_awareness {
+            self.diagnostics.evidence.rho = m.rho;
+            return Some((m, m.rho.max(0.0)));
+        }
+        let e = self.config.evidence;
+        let contrast = self
+            .fast
+            .contrast(prior.predicted, m.position, self.box_size);
+        let mut evidence = EvidenceDiagnostics {
+            rho: m.rho,
+            contrast,
+            refused: contrast < e.min_contrast,
+            extent: false,
+        };
+        if evidence.refused {
+            self.diagnostics.evidence = evidence;
+            return None;
+        }
+        let mut m = m;
+        if contrast >= e.extent_min_contrast
+            && let Some((center, size)) =
+                self.fast
+                    .extent(prior.predicted, m.position, self.box_size, &e)
+        {
+            m.position = center;
+            let rate = 1.0 - (-prior.dt_secs * e.extent_rate_per_sec).exp();
+            self.box_size = (
+                (1.0 - rate) * self.box_size.0 + rate * size.0,
+                (1.0 - rate) * self.box_size.1 + rate * size.1,
+            );
+            evidence.extent = true;
+        }
+        self.diagnostics.evidence = evidence;
+        Some((m, e.confidence(contrast, m.rho)))
     }
 
     /// The Kalman velocity, px/s (zero without the filter).

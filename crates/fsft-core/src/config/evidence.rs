@@ -1,0 +1,124 @@
+//! What a measurement must show before the tracker believes it (drift awareness), and how the
+//! box follows the target's own events.
+//!
+//! The magnitude-spectrum correlation `ρ` says little about whether the box is on the target:
+//! over a textured background or an empty sky the best candidate correlates at 0.6 to 0.97
+//! whatever it holds (on the training suites, the share of `tracking` packets that overlapped
+//! the truth was 65 to 78 % in every bin of `ρ`). What does say it is the *contrast*: the
+//! density of on pixels in the box over the density in the ring around it. Neither number is
+//! in the paper; each default is this project's, measured on the training suites (seeds 1
+//! and 3) and reported on suites it was not chosen on (docs/BENCHMARKS.md, "Drift awareness").
+
+use super::check::{in_range, positive};
+use crate::error::ConfigError;
+
+/// Drift awareness and the box from the target's events.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct EvidenceConfig {
+    /// A measurement whose contrast (on-pixel density in the box over the density in the ring
+    /// out to twice the box) is below this is refused: the packet coasts, as without a match.
+    /// Default 2.
+    pub min_contrast: f32,
+    /// The reported confidence is `1 / (1 + exp(−(c₀ + c₁·ln contrast + c₂·ρ)))`, the
+    /// probability that a `tracking` box overlaps the target. Default (−1.16, 1.41, 2.69): a
+    /// logistic fit on the training suites' `tracking` packets (docs/BENCHMARKS.md has the
+    /// reliability table on the suites it was not fitted on).
+    pub confidence_logistic: [f32; 3],
+    /// The box takes its centre and size from the trimmed extent of its on pixels only when the
+    /// contrast reaches this (a clean view of the target). Default 10.
+    pub extent_min_contrast: f32,
+    /// ... and the extent holds at least this many on pixels. Default 60.
+    pub extent_min_pixels: usize,
+    /// The window the extent is measured in: the box grown by this factor. Default 1.5.
+    pub extent_scale: f32,
+    /// Share of the on pixels trimmed from each end of each axis before the extent is read.
+    /// Default 0.03.
+    pub extent_trim: f32,
+    /// Rate at which the box size moves towards the extent's, per second (the EMA's weight per
+    /// packet is `1 − exp(−rate·dt)`). Default 2.
+    pub extent_rate_per_sec: f32,
+    /// While the target is not tracked, the slow pathway's ROI grows by twice this for every
+    /// second without a measurement (up to the largest ROI), px/s. Default 300.
+    pub lost_search_px_per_sec: f32,
+}
+
+impl Default for EvidenceConfig {
+    fn default() -> Self {
+        Self {
+            min_contrast: 2.0,
+            confidence_logistic: [-1.16, 1.41, 2.69],
+            extent_min_contrast: 10.0,
+            extent_min_pixels: 60,
+            extent_scale: 1.5,
+            extent_trim: 0.03,
+            extent_rate_per_sec: 2.0,
+            lost_search_px_per_sec: 300.0,
+        }
+    }
+}
+
+impl EvidenceConfig {
+    /// The calibrated confidence of a measurement of contrast `contrast` and correlation `rho`.
+    #[must_use]
+    pub fn confidence(&self, contrast: f32, rho: f32) -> f32 {
+        let [c0, c1, c2] = self.confidence_logistic;
+        let z = c0 + c1 * contrast.max(1e-3).ln() + c2 * rho;
+        1.0 / (1.0 + (-z).exp())
+    }
+
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// The first parameter out of range, named.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        in_range("evidence.min_contrast", self.min_contrast, 0.0, 1e6)?;
+        for (c, name) in self.confidence_logistic.iter().zip([
+            "evidence.confidence_logistic[0]",
+            "evidence.confidence_logistic[1]",
+            "evidence.confidence_logistic[2]",
+        ]) {
+            in_range(name, *c, -1e3, 1e3)?;
+        }
+        in_range(
+            "evidence.extent_min_contrast",
+            self.extent_min_contrast,
+            0.0,
+            1e6,
+        )?;
+        super::check::count_in(
+            "evidence.extent_min_pixels",
+            self.extent_min_pixels,
+            1,
+            1 << 20,
+        )?;
+        in_range("evidence.extent_scale", self.extent_scale, 1.0, 8.0)?;
+        in_range("evidence.extent_trim", self.extent_trim, 0.0, 0.25)?;
+        positive("evidence.extent_rate_per_sec", self.extent_rate_per_sec)?;
+        in_range(
+            "evidence.lost_search_px_per_sec",
+            self.lost_search_px_per_sec,
+            0.0,
+            1e6,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EvidenceConfig;
+
+    #[test]
+    fn confidence_rises_with_contrast_and_rho() {
+        let c = EvidenceConfig::default();
+        assert!(c.confidence(2.0, 0.5) < c.confidence(10.0, 0.5));
+        assert!(c.confidence(10.0, 0.3) < c.confidence(10.0, 0.9));
+        let p = c.confidence(1e9, 1.0);
+        assert!(p > 0.99 && p <= 1.0);
+        assert!(c.confidence(0.0, 0.0).is_finite());
+    }
+}
