@@ -1,5 +1,6 @@
-//! The allocation contract: after `Tracker::new`, `Tracker::process` allocates nothing, over
-//! thousands of packets of real recordings and of synthetic scenes; after
+//! The allocation contract: after `Tracker::new`, `Tracker::process` (and `push_imu`, with an
+//! IMU feeding the ego-motion stage) allocates nothing, over thousands of packets of real
+//! recordings and of synthetic scenes; after
 //! `StreamingTracker::new`, neither do `push`, `poll` and `reset`. The counting allocator
 //! (`allocation-counter`, which installs a global allocator) is binary-wide, so this file holds
 //! exactly one test.
@@ -7,23 +8,40 @@
 use aeuav_io::OpenOptions;
 use aeuav_tests::{read_all, real_data_dir};
 use fsft_core::{
-    BoundingBox, EventBuffer, MotionModel, Overflow, SensorGeometry, StreamConfig,
-    StreamingTracker, Tracker, TrackerConfig, Variant,
+    BoundingBox, CameraIntrinsics, EventBuffer, ImuCalibration, ImuSample, MotionModel, Overflow,
+    SensorGeometry, StreamConfig, StreamingTracker, Tracker, TrackerConfig, Variant,
 };
 
-/// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` only;
-/// returns the packets, the allocations and the slow pathway's activations.
+/// Runs `tracker` over `events` cut at `hz`, counting allocations inside `process` (and, with
+/// `imu`, `push_imu` of a 200 Hz gyro turning the camera) only; returns the packets, the
+/// allocations and the slow pathway's activations.
 fn allocations_while_tracking(
     tracker: &mut Tracker,
     events: &EventBuffer,
     hz: f64,
+    imu: bool,
 ) -> (usize, usize, usize) {
     let t0 = events.timestamp_micros.first().copied().unwrap_or(0);
     let t_end = events.timestamp_micros.last().copied().unwrap_or(0) + 1;
+    if imu {
+        tracker.set_imu_calibration(ImuCalibration::new(CameraIntrinsics::EVK4_HD_12MM));
+    }
+    let mut next_imu = t0;
     let (mut packets, mut allocations, mut activations) = (0, 0, 0);
     for packet in events.packets_at_rate(hz, t0, t_end) {
         let mut estimate = None;
-        let info = allocation_counter::measure(|| estimate = Some(tracker.process(&packet)));
+        let info = allocation_counter::measure(|| {
+            while imu && next_imu <= packet.end_micros() {
+                let sample = ImuSample {
+                    timestamp_micros: next_imu,
+                    gyro_rad_per_sec: [0.0, 0.02, 0.05],
+                    accel_m_per_sec2: [0.0, 0.0, 9.81],
+                };
+                tracker.push_imu(&sample).unwrap();
+                next_imu += 5_000;
+            }
+            estimate = Some(tracker.process(&packet));
+        });
         allocations += info.count_total as usize;
         std::hint::black_box(estimate);
         packets += 1;
@@ -115,17 +133,25 @@ fn process_never_allocates() {
     for (name, events, sensor, init) in &inputs {
         let mut accelerating = TrackerConfig::default();
         accelerating.kalman.motion_model = MotionModel::ConstantAcceleration;
+        // The default runs the ego-motion stage (from the events, or the IMU) and drift
+        // awareness; the paper preset neither.
         let configs = [
-            ("full", TrackerConfig::variant(Variant::Full)),
-            ("origin", TrackerConfig::variant(Variant::Origin)),
-            ("constant acceleration", accelerating),
+            ("full", TrackerConfig::variant(Variant::Full), false),
+            (
+                "full with an IMU",
+                TrackerConfig::variant(Variant::Full),
+                true,
+            ),
+            ("origin", TrackerConfig::variant(Variant::Origin), false),
+            ("paper", TrackerConfig::paper(), false),
+            ("constant acceleration", accelerating, false),
         ];
-        for (label, config) in configs {
+        for (label, config, imu) in configs {
             for hz in [120.0, 500.0] {
                 let correcting = config.ablation.correction;
                 let mut tracker = Tracker::new(config.clone(), *sensor, *init).unwrap();
                 let (packets, allocations, activations) =
-                    allocations_while_tracking(&mut tracker, events, hz);
+                    allocations_while_tracking(&mut tracker, events, hz, imu);
                 assert_eq!(
                     allocations, 0,
                     "{name}, {label} at {hz} Hz: {allocations} allocations in {packets} packets"

@@ -188,6 +188,9 @@ pub struct BenchArgs {
     #[arg(long)]
     pub config: Option<std::path::PathBuf>,
     /// How results meet the truth.
+    /// The observer's IMU (`x.imu.csv` beside each sequence, with `auto`).
+    #[command(flatten)]
+    pub imu: ImuInputArgs,
     #[command(flatten)]
     pub scoring: ScoringArgs,
     /// Output directory: report, tables, plots, and every run's results under `pred/`.
@@ -271,13 +274,18 @@ pub struct TrackArgs {
     /// second row at its packet's time), each with the time of the call that emitted it.
     #[arg(long, value_name = "US", conflicts_with = "events_per_packet")]
     pub stream_chunk_us: Option<u32>,
-    /// Ablation variant: full, without-kalman, without-direction, without-correction, origin.
+    /// Variant: full, without-kalman, without-direction, without-correction, origin,
+    /// without-ego-motion, without-drift-awareness, or paper (the paper's text: every departure
+    /// of this project off).
     #[arg(long, default_value = "full")]
     pub variant: String,
     /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or
     /// `.mcap` (Foxglove-ready: the events, frames every 1/15 s with the boxes, the estimates).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// The observer's IMU.
+    #[command(flatten)]
+    pub imu: ImuInputArgs,
     /// How to read the input.
     #[command(flatten)]
     pub input: InputArgs,
@@ -420,6 +428,34 @@ pub struct InputArgs {
     /// `events=/PATH` (compound x, y, t, p), or `x=/P,y=/P,t=/P,p=/P[,t_offset=/P][,unit=us|ns|ms|s]`.
     #[arg(long, value_name = "LAYOUT")]
     pub hdf5_layout: Option<String>,
+}
+
+/// The observer's IMU, for the tracker's ego-motion stage.
+#[derive(Debug, Args)]
+pub struct ImuInputArgs {
+    /// IMU samples: `auto` (the file's own stream — AEDAT4 `IMUS`, MCAP `sensor_msgs/msg/Imu` —
+    /// else an `x.imu.csv` beside it), `none`, or a file (IMU CSV, AEDAT4, MCAP). Without one
+    /// the tracker estimates the background's motion from the events.
+    #[arg(long, value_name = "auto|none|PATH", default_value = "auto")]
+    pub imu: String,
+    /// IMU clock minus camera clock, µs (the samples are stamped on the IMU's clock).
+    #[arg(
+        long,
+        value_name = "US",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
+    pub imu_time_offset_us: i64,
+    /// The IMU's mounting: `flu` (x forward, y left, z up: a body frame whose forward is the
+    /// optical axis), `identity` (the IMU's axes are the camera's: x right, y down, z forward),
+    /// or nine numbers, the rotation's rows (camera from IMU). Default: what the file states
+    /// (MCAP channel metadata `aeuav.camera_from_imu`), else `flu`.
+    #[arg(long, value_name = "flu|identity|R00,..,R22")]
+    pub camera_from_imu: Option<String>,
+    /// Focal length, px. Default: a 12 mm lens on the EVK4's 4.86 µm pixels (≈2469 px); the
+    /// principal point is the sensor's centre.
+    #[arg(long, value_name = "PX")]
+    pub focal_px: Option<f64>,
 }
 
 /// Arguments of `info`.

@@ -4,6 +4,7 @@
 
 mod cli;
 mod commands;
+mod imu_feed;
 mod stats;
 
 use std::process::ExitCode;

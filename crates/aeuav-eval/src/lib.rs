@@ -23,6 +23,7 @@ pub mod compare;
 pub mod io;
 pub mod metrics;
 pub mod protocol;
+pub mod reliability;
 pub mod report;
 pub mod sequence;
 pub mod suite;

@@ -101,6 +101,8 @@ pub(crate) struct EgoMotion {
     samples: Vec<(f32, f32)>,
     /// The events' own estimate from the packets before, px/s.
     estimate: Option<(f32, f32)>,
+    /// The velocity the last packet's test used, px/s.
+    last_velocity: Option<(f32, f32)>,
     /// Background-consistent events around the box on the previous packet, per px per second.
     clutter: f32,
     /// Scanned events of the previous packet (sets the sampling stride).
@@ -118,6 +120,7 @@ impl EgoMotion {
             latest_micros: vec![NEVER; sensor.pixel_count()],
             samples: Vec::with_capacity(config.max_samples),
             estimate: None,
+            last_velocity: None,
             clutter: 0.0,
             last_scanned: 0,
             kept: Box::new([0; SCAN_BLOCK]),
@@ -130,27 +133,30 @@ impl EgoMotion {
         self.latest_micros.fill(NEVER);
         self.samples.clear();
         self.estimate = None;
+        self.last_velocity = None;
         self.clutter = 0.0;
         self.last_scanned = 0;
     }
 
-    /// The events' own estimate from the packets so far, px/s.
-    pub(crate) fn estimate(&self) -> Option<(f32, f32)> {
-        self.estimate
+    /// The background velocity the last packet's test used (the IMU's or the events'), px/s.
+    pub(crate) fn last_velocity(&self) -> Option<(f32, f32)> {
+        self.last_velocity
     }
 
-    /// Starts a packet's share of the scan. `velocity` is the background's image velocity for
-    /// this packet (the IMU's, or `None` to use the events' estimate); `exclude` is the box
+    /// Starts a packet's share of the scan. `imu_velocity` is the background's image velocity
+    /// for this packet from the IMU (`None`: the events' estimate, when `use_events`); `exclude` is the box
     /// grown by `exclusion_box_scale`; `scanned` the region the scan covers (for the clutter
     /// density); `packet_secs` the packet's length.
     pub(crate) fn begin_scan(
         &mut self,
         imu_velocity: Option<(f32, f32)>,
+        use_events: bool,
         exclude: PixelRegion,
         scanned: PixelRegion,
         packet_secs: f32,
     ) -> EgoIngest<'_> {
-        let velocity = imu_velocity.or(self.estimate);
+        let velocity = imu_velocity.or(self.estimate.filter(|_| use_events));
+        self.last_velocity = velocity;
         let test = velocity.and_then(|v| self.upstream_test(v));
         let stride = (self.last_scanned / self.config.max_samples).max(1);
         self.samples.clear();
@@ -391,7 +397,7 @@ mod tests {
         exclude: PixelRegion,
     ) -> EgoMotionDiagnostics {
         let all = PixelRegion::around(100.0, 60.0, 1000.0, SENSOR);
-        let mut ingest = stage.begin_scan(None, exclude, all, 0.01);
+        let mut ingest = stage.begin_scan(None, true, exclude, all, 0.01);
         for chunk in events.chunks(SCAN_BLOCK) {
             let xs: Vec<u16> = chunk.iter().map(|e| e.0).collect();
             let ys: Vec<u16> = chunk.iter().map(|e| e.1).collect();
@@ -410,7 +416,7 @@ mod tests {
             let events = moving_edges(-240.0, 7.3, k * 10_000, (k + 1) * 10_000);
             scan(&mut stage, &events, none);
         }
-        let (vx, vy) = stage.estimate().expect("an estimate");
+        let (vx, vy) = stage.estimate.expect("an estimate");
         assert!((vx + 240.0).abs() < 15.0 && vy.abs() < 15.0, "{vx}, {vy}");
     }
 

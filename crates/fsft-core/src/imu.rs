@@ -218,3 +218,229 @@ mod tests {
         assert!(!sample.is_finite());
     }
 }
+
+/// How the tracker turns gyro samples into the image motion the observer's rotation induces.
+///
+/// # Examples
+/// ```
+/// use fsft_core::{BoundingBox, CameraIntrinsics, ImuCalibration, ImuSample, SensorGeometry, Tracker, TrackerConfig};
+///
+/// let sensor = SensorGeometry::EVK4_HD;
+/// let init = BoundingBox { cx: 640.0, cy: 360.0, w: 40.0, h: 30.0 };
+/// let mut tracker = Tracker::new(TrackerConfig::default(), sensor, init)?;
+/// tracker.set_imu_calibration(ImuCalibration::new(CameraIntrinsics::EVK4_HD_12MM));
+/// tracker.push_imu(&ImuSample {
+///     timestamp_micros: 5_000,
+///     gyro_rad_per_sec: [0.0, 0.0, 0.1],
+///     accel_m_per_sec2: [0.0, 0.0, 9.81],
+/// })?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuCalibration {
+    /// The camera the image motion is computed for.
+    pub camera: crate::CameraIntrinsics,
+    /// The IMU's mounting.
+    pub camera_from_imu: CameraFromImu,
+    /// Added to every sample's time to put it on the events' clock, µs.
+    pub time_offset_micros: i64,
+}
+
+impl ImuCalibration {
+    /// `camera` with the IMU mounted as a FLU body frame ([`CameraFromImu::FLU_BODY`]) on the
+    /// events' clock.
+    #[must_use]
+    pub const fn new(camera: crate::CameraIntrinsics) -> Self {
+        Self {
+            camera,
+            camera_from_imu: CameraFromImu::FLU_BODY,
+            time_offset_micros: 0,
+        }
+    }
+}
+
+/// A sample the tracker did not take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ImuRejected {
+    /// No [`ImuCalibration`] was given (`Tracker::set_imu_calibration`).
+    #[error("IMU sample at {timestamp_micros} µs: the tracker has no IMU calibration")]
+    NoCalibration {
+        /// The sample's time, µs.
+        timestamp_micros: i64,
+    },
+    /// A NaN or infinite gyro value.
+    #[error("IMU sample at {timestamp_micros} µs: a gyro value is not finite")]
+    NonFinite {
+        /// The sample's time, µs.
+        timestamp_micros: i64,
+    },
+    /// A time that does not move forward.
+    #[error(
+        "IMU sample at {timestamp_micros} µs is not after the previous one at {previous_micros} µs"
+    )]
+    OutOfOrder {
+        /// The sample's time (events' clock), µs.
+        timestamp_micros: i64,
+        /// The previous sample's, µs.
+        previous_micros: i64,
+    },
+}
+
+/// Samples the gyro ring holds: 1.28 s at 200 Hz, 0.26 s at 1 kHz (a packet needs only the
+/// samples of its own span).
+pub(crate) const GYRO_RING_CAPACITY: usize = 256;
+
+/// The latest gyro samples in the camera frame, on the events' clock: a fixed ring, filled by
+/// `Tracker::push_imu` and read once per packet.
+#[derive(Clone, Debug)]
+pub(crate) struct GyroRing {
+    calibration: Option<ImuCalibration>,
+    times: [i64; GYRO_RING_CAPACITY],
+    rates: [[f32; 3]; GYRO_RING_CAPACITY],
+    /// Index of the next write.
+    head: usize,
+    len: usize,
+}
+
+impl GyroRing {
+    pub(crate) fn new() -> Self {
+        Self {
+            calibration: None,
+            times: [0; GYRO_RING_CAPACITY],
+            rates: [[0.0; 3]; GYRO_RING_CAPACITY],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    pub(crate) fn calibration(&self) -> Option<&ImuCalibration> {
+        self.calibration.as_ref()
+    }
+
+    /// Sets the calibration and forgets the samples.
+    pub(crate) fn set_calibration(&mut self, calibration: ImuCalibration) {
+        self.calibration = Some(calibration);
+        self.clear();
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.head = 0;
+        self.len = 0;
+    }
+
+    fn latest_micros(&self) -> Option<i64> {
+        (self.len > 0)
+            .then(|| self.times[(self.head + GYRO_RING_CAPACITY - 1) % GYRO_RING_CAPACITY])
+    }
+
+    /// Takes one sample (the oldest goes when the ring is full).
+    pub(crate) fn push(&mut self, sample: &ImuSample) -> Result<(), ImuRejected> {
+        let Some(calibration) = self.calibration else {
+            return Err(ImuRejected::NoCalibration {
+                timestamp_micros: sample.timestamp_micros,
+            });
+        };
+        let t = sample
+            .timestamp_micros
+            .saturating_add(calibration.time_offset_micros);
+        if !sample.gyro_rad_per_sec.iter().all(|v| v.is_finite()) {
+            return Err(ImuRejected::NonFinite {
+                timestamp_micros: t,
+            });
+        }
+        if let Some(previous) = self.latest_micros()
+            && t <= previous
+        {
+            return Err(ImuRejected::OutOfOrder {
+                timestamp_micros: t,
+                previous_micros: previous,
+            });
+        }
+        self.times[self.head] = t;
+        self.rates[self.head] = calibration.camera_from_imu.apply(sample.gyro_rad_per_sec);
+        self.head = (self.head + 1) % GYRO_RING_CAPACITY;
+        self.len = (self.len + 1).min(GYRO_RING_CAPACITY);
+        Ok(())
+    }
+
+    /// The camera's mean angular rate over `[start, end]` (µs, events' clock), rad/s in the
+    /// camera frame: the mean of the samples inside, else the sample nearest the middle when it
+    /// is within `max_gap_micros` of it; `None` without one (a gap, or an IMU on another clock).
+    pub(crate) fn mean_rate(&self, start: i64, end: i64, max_gap_micros: i64) -> Option<[f32; 3]> {
+        let middle = start + (end - start) / 2;
+        let (mut sum, mut n) = ([0f32; 3], 0u32);
+        let mut nearest: Option<(i64, usize)> = None;
+        for k in 0..self.len {
+            let i = (self.head + GYRO_RING_CAPACITY - 1 - k) % GYRO_RING_CAPACITY;
+            let t = self.times[i];
+            if (start..=end).contains(&t) {
+                for (s, r) in sum.iter_mut().zip(self.rates[i]) {
+                    *s += r;
+                }
+                n += 1;
+            }
+            let distance = (t - middle).abs();
+            if nearest.is_none_or(|(d, _)| distance < d) {
+                nearest = Some((distance, i));
+            }
+            if t < start {
+                // Older samples are farther from the middle still.
+                break;
+            }
+        }
+        if n > 0 {
+            return Some(sum.map(|s| s / n as f32));
+        }
+        nearest
+            .filter(|&(d, _)| d <= max_gap_micros)
+            .map(|(_, i)| self.rates[i])
+    }
+}
+
+#[cfg(test)]
+mod ring_tests {
+    use super::*;
+    use crate::CameraIntrinsics;
+
+    fn sample(t: i64, gyro: [f32; 3]) -> ImuSample {
+        ImuSample {
+            timestamp_micros: t,
+            gyro_rad_per_sec: gyro,
+            accel_m_per_sec2: [0.0, 0.0, 9.81],
+        }
+    }
+
+    #[test]
+    fn the_ring_averages_the_packet_span_and_refuses_bad_samples() {
+        let mut ring = GyroRing::new();
+        assert!(matches!(
+            ring.push(&sample(0, [0.0; 3])),
+            Err(ImuRejected::NoCalibration { .. })
+        ));
+        let mut calibration = ImuCalibration::new(CameraIntrinsics::EVK4_HD_12MM);
+        calibration.camera_from_imu = CameraFromImu::IDENTITY;
+        calibration.time_offset_micros = 1_000;
+        ring.set_calibration(calibration);
+        // 200 Hz for 2 s: more than the ring holds.
+        for k in 0..400 {
+            ring.push(&sample(k * 5_000, [0.0, (k % 2) as f32, 0.0]))
+                .unwrap();
+        }
+        // Samples at 1_001_000, 1_006_000, 1_011_000, 1_016_000 (events' clock): 0, 1, 0, 1.
+        let rate = ring.mean_rate(1_000_000, 1_020_000, 20_000).unwrap();
+        assert!((rate[1] - 0.5).abs() < 1e-6, "{rate:?}");
+        // A short packet between two samples takes the nearest one.
+        assert!(ring.mean_rate(1_002_000, 1_003_000, 20_000).is_some());
+        // Long before the ring's span, or after it: nothing.
+        assert_eq!(ring.mean_rate(0, 10_000, 20_000), None);
+        assert_eq!(ring.mean_rate(5_000_000, 5_010_000, 20_000), None);
+        assert!(matches!(
+            ring.push(&sample(10, [0.0; 3])),
+            Err(ImuRejected::OutOfOrder { .. })
+        ));
+        assert!(matches!(
+            ring.push(&sample(3_000_000, [f32::NAN, 0.0, 0.0])),
+            Err(ImuRejected::NonFinite { .. })
+        ));
+    }
+}

@@ -117,7 +117,7 @@ pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
 pub use geometry::{BoundingBox, Point2, SensorGeometry, Velocity, iou_cxcywh};
-pub use imu::{CameraFromImu, ImuFrameError, ImuSample};
+pub use imu::{CameraFromImu, ImuCalibration, ImuFrameError, ImuRejected, ImuSample};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use region::PixelRegion;
 pub use slow_path::{Acquirer, ActivationStats, CorrectionDiagnostics, Detection};

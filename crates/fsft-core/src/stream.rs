@@ -266,6 +266,20 @@ impl StreamingTracker {
         &self.tracker
     }
 
+    /// See [`Tracker::set_imu_calibration`].
+    pub fn set_imu_calibration(&mut self, calibration: crate::ImuCalibration) {
+        self.tracker.set_imu_calibration(calibration);
+    }
+
+    /// One IMU sample (see [`Tracker::push_imu`]): push the samples up to a chunk's last event
+    /// before the chunk, so that the packets it closes see them. Allocates nothing.
+    ///
+    /// # Errors
+    /// As [`Tracker::push_imu`]; the sample is then not taken.
+    pub fn push_imu(&mut self, sample: &crate::ImuSample) -> Result<(), crate::ImuRejected> {
+        self.tracker.push_imu(sample)
+    }
+
     /// Events waiting in the open packet (at most `max_events_per_packet`).
     #[must_use]
     pub fn pending_events(&self) -> usize {

@@ -163,9 +163,13 @@ fn the_slow_pathway_corrects_a_wrong_initial_size() {
         h: truth.h * 1.45,
         ..truth
     };
-    let with = late_iou(TrackerConfig::default(), &scene, init, 800_000);
+    // Drift awareness sizes the box from the target's events too: off here, so the slow
+    // pathway is the only one that can correct the size (the next test checks the other).
+    let mut base = TrackerConfig::default();
+    base.ablation.drift_awareness = false;
+    let with = late_iou(base.clone(), &scene, init, 800_000);
     let without = late_iou(
-        TrackerConfig::variant(Variant::WithoutCorrection),
+        base.with_variant(Variant::WithoutCorrection),
         &scene,
         init,
         800_000,
@@ -175,6 +179,26 @@ fn the_slow_pathway_corrects_a_wrong_initial_size() {
     assert!(
         with > 0.65 && with > without + 0.15,
         "with {with}, without {without}"
+    );
+}
+
+#[test]
+fn drift_awareness_sizes_the_box_from_the_target_events() {
+    let scene = MovingSquare::default();
+    let truth = scene.truth_at(0);
+    let init = fsft_core::BoundingBox {
+        w: truth.w * 1.45,
+        h: truth.h * 1.45,
+        ..truth
+    };
+    // Without the slow pathway, the extent of the target's events alone brings the box to size.
+    let mut config = TrackerConfig::variant(Variant::WithoutCorrection);
+    let sized = late_iou(config.clone(), &scene, init, 800_000);
+    config.ablation.drift_awareness = false;
+    let fixed_size = late_iou(config, &scene, init, 800_000);
+    assert!(
+        sized > 0.65 && fixed_size < 0.5,
+        "with drift awareness {sized}, without {fixed_size}"
     );
 }
 

@@ -347,13 +347,15 @@ impl PyTracker {
     /// Tracks a whole recording cut into packets at `hz`: `track(x, y, t, p)` on four columns
     /// (borrowed), or `track(events)` on one structured array in any layout `pyfsft.columns`
     /// reads (copied once into columns). Returns an `(n, 6)` float64 array of `t_us, cx, cy, w,
-    /// h, confidence` and the list of statuses. Releases the GIL while tracking.
-    #[pyo3(signature = (*events, hz = 120.0))]
+    /// h, confidence` and the list of statuses. `imu = (t, gyro)` (as `push_imu` takes them,
+    /// after `set_imu`) feeds the samples ahead of each packet. Releases the GIL while tracking.
+    #[pyo3(signature = (*events, hz = 120.0, imu = None))]
     fn track<'py>(
         &mut self,
         py: Python<'py>,
         events: &Bound<'py, PyTuple>,
         hz: f64,
+        imu: Option<(PyReadonlyArray1<'py, i64>, PyReadonlyArray2<'py, f32>)>,
     ) -> PyResult<(Plane<'py, f64>, Vec<&'static str>)> {
         if !(hz.is_finite() && hz > 0.0) {
             return Err(value_error(format!("hz must be positive, not {hz}")));
@@ -376,9 +378,18 @@ impl PyTracker {
         if ys.len() != xs.len() || ts.len() != xs.len() {
             return Err(value_error("x, y and t differ in length"));
         }
+        let samples: Vec<fsft_core::ImuSample> = match &imu {
+            Some((t, gyro)) => {
+                if self.inner.imu_calibration().is_none() {
+                    return Err(value_error("track(imu=...) needs set_imu() first"));
+                }
+                imu_samples(t, gyro)?
+            }
+            None => Vec::new(),
+        };
         let tracker = &mut self.inner;
         let (rows, statuses) = with_polarity(&p, &mut self.polarity, xs.len(), |ps| {
-            let (rows, statuses) = py.detach(|| track_all(tracker, xs, ys, ts, ps, hz));
+            let (rows, statuses) = py.detach(|| track_all(tracker, xs, ys, ts, ps, hz, &samples));
             Ok((rows?, statuses))
         })?;
         let n = rows.len() / 6;
@@ -408,6 +419,104 @@ impl PyTracker {
             inner: self.inner.config().clone(),
         }
     }
+
+    /// Gives the tracker the observer's IMU: the focal length in px (default the EVK4 HD behind
+    /// a 12 mm lens, ≈2469), the camera-from-IMU rotation's rows (default a FLU body frame:
+    /// x forward along the optical axis, y left, z up) and the IMU clock minus the camera
+    /// clock, µs. Forgets the samples pushed before.
+    #[pyo3(signature = (*, focal_px = None, camera_from_imu = None, time_offset_us = 0))]
+    fn set_imu(
+        &mut self,
+        focal_px: Option<f64>,
+        camera_from_imu: Option<[[f32; 3]; 3]>,
+        time_offset_us: i64,
+    ) -> PyResult<()> {
+        let calibration = imu_calibration(
+            self.inner.sensor(),
+            focal_px,
+            camera_from_imu,
+            time_offset_us,
+        )?;
+        self.inner.set_imu_calibration(calibration);
+        Ok(())
+    }
+
+    /// Pushes IMU samples: `t` (`int64` µs, IMU clock, increasing) and `gyro` (`(n, 3)`
+    /// `float32` rad/s in the IMU's axes). Push the samples up to a packet's end before
+    /// `process` takes it; the tracker keeps the latest 256. Raises `ValueError` at the first
+    /// sample it refuses (before `set_imu`, a NaN, a time that does not move forward), after
+    /// taking the ones before it.
+    fn push_imu(
+        &mut self,
+        t: PyReadonlyArray1<'_, i64>,
+        gyro: PyReadonlyArray2<'_, f32>,
+    ) -> PyResult<()> {
+        for (i, sample) in imu_samples(&t, &gyro)?.iter().enumerate() {
+            self.inner
+                .push_imu(sample)
+                .map_err(|e| value_error(format!("IMU sample {i}: {e}")))?;
+        }
+        Ok(())
+    }
+}
+
+/// The calibration `set_imu` and `track(imu=...)` give the tracker.
+fn imu_calibration(
+    sensor: SensorGeometry,
+    focal_px: Option<f64>,
+    camera_from_imu: Option<[[f32; 3]; 3]>,
+    time_offset_us: i64,
+) -> PyResult<fsft_core::ImuCalibration> {
+    let focal_px = focal_px.unwrap_or(fsft_core::CameraIntrinsics::EVK4_HD_12MM.focal_px);
+    if !(focal_px.is_finite() && focal_px > 0.0) {
+        return Err(value_error(format!(
+            "focal_px must be a positive number of pixels, not {focal_px}"
+        )));
+    }
+    let camera_from_imu = match camera_from_imu {
+        Some(rows) => fsft_core::CameraFromImu::from_rows(rows).map_err(value_error)?,
+        None => fsft_core::CameraFromImu::FLU_BODY,
+    };
+    Ok(fsft_core::ImuCalibration {
+        camera: fsft_core::CameraIntrinsics {
+            sensor,
+            focal_px,
+            principal_px: (
+                f64::from(sensor.width) / 2.0,
+                f64::from(sensor.height) / 2.0,
+            ),
+        },
+        camera_from_imu,
+        time_offset_micros: time_offset_us
+            .checked_neg()
+            .ok_or_else(|| value_error(format!("time_offset_us {time_offset_us}")))?,
+    })
+}
+
+/// The samples of `t` and `gyro` (checked: one row of three per time).
+fn imu_samples(
+    t: &PyReadonlyArray1<'_, i64>,
+    gyro: &PyReadonlyArray2<'_, f32>,
+) -> PyResult<Vec<fsft_core::ImuSample>> {
+    let ts = contiguous(t, "t")?;
+    let g = gyro.as_array();
+    if g.ncols() != 3 || g.nrows() != ts.len() {
+        return Err(value_error(format!(
+            "gyro must be ({}, 3) for {} times, not {:?}",
+            ts.len(),
+            ts.len(),
+            g.shape()
+        )));
+    }
+    Ok(ts
+        .iter()
+        .zip(g.rows())
+        .map(|(&timestamp_micros, row)| fsft_core::ImuSample {
+            timestamp_micros,
+            gyro_rad_per_sec: [row[0], row[1], row[2]],
+            accel_m_per_sec2: [f32::NAN; 3],
+        })
+        .collect())
 }
 
 /// The packets of `[t0, t_last]` at `hz` through `tracker`: rows of six values and statuses.
@@ -418,6 +527,7 @@ fn track_all(
     ts: &[i64],
     ps: &[u8],
     hz: f64,
+    imu: &[fsft_core::ImuSample],
 ) -> (PyResult<Vec<f64>>, Vec<&'static str>) {
     let (Some(&t0), Some(&t1)) = (ts.first(), ts.last()) else {
         return (Ok(Vec::new()), Vec::new());
@@ -428,7 +538,23 @@ fn track_all(
     };
     let mut rows = Vec::new();
     let mut statuses = Vec::new();
+    let offset = tracker
+        .imu_calibration()
+        .map_or(0, |c| c.time_offset_micros);
+    let mut next_imu = 0;
     for packet in all.packets_at_rate(hz, t0, t1 + 1) {
+        while let Some(sample) = imu
+            .get(next_imu)
+            .filter(|s| s.timestamp_micros.saturating_add(offset) <= packet.end_micros())
+        {
+            if let Err(e) = tracker.push_imu(sample) {
+                return (
+                    Err(value_error(format!("IMU sample {next_imu}: {e}"))),
+                    statuses,
+                );
+            }
+            next_imu += 1;
+        }
         let e = tracker.process(&packet);
         let b = e.bbox;
         rows.extend([

@@ -1,13 +1,17 @@
 //! `aeuav-cli bench SUITE [--hz 30,60,120,200] [--ablations] -o report/`: run FSFT over a suite
 //! at each packet rate (and each ablation), timing the tracker alone (Test FPS) and the whole
 //! path from file bytes to boxes (Actual FPS), then score every run and write the paper's
-//! tables: temporal resolution, ablation, attributes.
+//! tables: temporal resolution, ablation, attributes; and `reliability.md`, whether `tracking`
+//! can be believed.
 
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use aeuav_eval::compare::{PairedComparison, compare, paired_table};
+use aeuav_eval::metrics::Rect;
+use aeuav_eval::reliability::{Claim, Reliability};
 use aeuav_eval::report::{attribute_table, overall_table};
 use aeuav_eval::suite::{self, SuiteSequence};
 use aeuav_eval::{Report, TrackerResult};
@@ -32,6 +36,7 @@ fn label(variant: Variant) -> &'static str {
         Variant::Origin => "Origin",
         Variant::WithoutEgoMotion => "FSFT w/o ego-motion",
         Variant::WithoutDriftAwareness => "FSFT w/o drift awareness",
+        Variant::Paper => "FSFT (paper)",
     }
 }
 
@@ -77,6 +82,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let base = super::track::read_config(args.config.as_deref())?;
     let pred_root = args.output.join("pred");
     let mut done: Vec<Config> = Vec::new();
+    let mut reliability: HashMap<String, Reliability> = HashMap::new();
     for &hz in &rates {
         let mut configs = Vec::new();
         if args.hz.iter().any(|&r| same_rate(r, hz)) || same_rate(hz, args.ablation_hz) {
@@ -95,8 +101,17 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         for sequence in &sequences {
             let events = events_of(&args.suite, &sequence.name)?;
-            let timing = run_sequence(&args.suite, &events, sequence, &configs, &base, &pred_root)
-                .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
+            let timing = run_sequence(
+                &args.suite,
+                &events,
+                sequence,
+                &configs,
+                &base,
+                &args.imu,
+                &pred_root,
+                &mut reliability,
+            )
+            .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
             eprintln!("{} at {hz} Hz: {timing}", sequence.name);
         }
         done.extend(configs);
@@ -111,7 +126,66 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         results.push((*config, result));
     }
     write_tables(args, &results)?;
+    write_reliability(&args.output, &done, &reliability)?;
     Ok(())
+}
+
+/// `reliability.md`: per configuration, the reliability table of its `tracking` estimates and
+/// the sequences that said `tracking` with IoU 0 for over half a second.
+fn write_reliability(
+    out: &Path,
+    done: &[Config],
+    tables: &HashMap<String, Reliability>,
+) -> anyhow::Result<()> {
+    let mut text = String::from(
+        "# Reliability of `tracking`
+
+Of the estimates that say `tracking` (and have a truth box), the fraction whose box overlaps the truth (IoU > 0), by confidence bin; then the sequences whose longest stretch of `tracking` with IoU 0 exceeds 0.5 s.
+",
+    );
+    for config in done {
+        let Some(table) = tables.get(&config.dir()) else {
+            continue;
+        };
+        let over = table.sequences_over(0.5);
+        let _ = write!(
+            text,
+            "
+## {}
+
+{:.1} % of `tracking` estimates overlap the truth.
+
+{}
+{} of {} sequences over 0.5 s of false tracking{}
+",
+            config.name(),
+            100.0 * table.overlap_fraction(),
+            table.to_markdown(),
+            over.len(),
+            table.false_tracking_secs.len(),
+            if over.is_empty() {
+                ".".to_string()
+            } else {
+                format!(
+                    ": {}.",
+                    over.iter()
+                        .map(|(name, secs)| format!("{name} ({secs:.2} s)"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
+        );
+        if config.variant == Variant::Full {
+            eprintln!(
+                "{}: {:.1} % of tracking estimates overlap the truth; {} sequences over 0.5 s of false tracking",
+                config.name(),
+                100.0 * table.overlap_fraction(),
+                over.len()
+            );
+        }
+    }
+    let path = out.join("reliability.md");
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
@@ -148,7 +222,9 @@ fn run_sequence(
     sequence: &SuiteSequence,
     configs: &[Config],
     base: &TrackerConfig,
+    imu_args: &crate::cli::ImuInputArgs,
     pred_root: &Path,
+    reliability: &mut HashMap<String, Reliability>,
 ) -> anyhow::Result<String> {
     let Some(&Config { hz, .. }) = configs.first() else {
         return Ok("nothing to run".into());
@@ -170,6 +246,12 @@ fn run_sequence(
         .iter()
         .map(|c| Tracker::new(base.clone().with_variant(c.variant), sensor, init))
         .collect::<Result<_, _>>()?;
+    let mut imu = crate::imu_feed::ImuFeed::open(events, sensor, imu_args)?;
+    if let Some(imu) = &imu {
+        for tracker in &mut trackers {
+            tracker.set_imu_calibration(imu.calibration());
+        }
+    }
     let mut estimates: Vec<Vec<Estimate>> = vec![Vec::new(); configs.len()];
     let mut latencies: Vec<Vec<u64>> = vec![Vec::new(); configs.len()];
     let mut io_ns = 0u128;
@@ -178,6 +260,11 @@ fn run_sequence(
         let packet = packets.next_packet()?;
         io_ns += t0.elapsed().as_nanos();
         let Some(packet) = packet else { break };
+        if let Some(imu) = &mut imu {
+            imu.feed_until(packet.end_micros(), |sample| {
+                trackers.iter_mut().try_for_each(|t| t.push_imu(sample))
+            })?;
+        }
         for (i, tracker) in trackers.iter_mut().enumerate() {
             let t0 = Instant::now();
             let estimate = tracker.process(&packet);
@@ -192,6 +279,24 @@ fn run_sequence(
         io_ns as f64 * 1e-9
     );
     for (i, config) in configs.iter().enumerate() {
+        let claims: Vec<Claim> = estimates[i]
+            .iter()
+            .map(|e| Claim {
+                t_micros: e.timestamp_micros,
+                rect: Rect::from_corner([
+                    f64::from(e.bbox.cx - e.bbox.w / 2.0),
+                    f64::from(e.bbox.cy - e.bbox.h / 2.0),
+                    f64::from(e.bbox.w),
+                    f64::from(e.bbox.h),
+                ]),
+                confidence: f64::from(e.confidence),
+                tracking: e.status == fsft_core::TrackStatus::Tracking,
+            })
+            .collect();
+        reliability
+            .entry(config.dir())
+            .or_default()
+            .add(&sequence.name, truth.as_ref(), &claims);
         let dir = pred_root.join(config.dir());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         super::track::write_track(

@@ -11,6 +11,7 @@ use fsft_core::PixelRegion;
 use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
 
 use crate::cli::TrackArgs;
+use crate::imu_feed::ImuFeed;
 
 /// The packetizer over the opened file.
 type FilePackets<'a> = Packetizer<&'a mut (dyn aeuav_io::EventSource + 'static)>;
@@ -36,6 +37,11 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
     let mut tracker = Tracker::new(config, sensor, init)
         .with_context(|| format!("starting the tracker on the {sensor} sensor"))?;
+    let mut imu = ImuFeed::open(&args.file, sensor, &args.imu)?;
+    if let Some(imu) = &imu {
+        tracker.set_imu_calibration(imu.calibration());
+    }
+    let mut packets_with_imu = 0;
     let mut estimates: Vec<Estimate> = Vec::new();
     let mut latencies_ns: Vec<u64> = Vec::new();
     let (mut events, mut busy_ns) = (0u64, 0u128);
@@ -60,9 +66,13 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         .next_packet()
         .with_context(|| format!("reading {}", args.file.display()))?
     {
+        if let Some(imu) = &mut imu {
+            imu.feed_until(packet.end_micros(), |s| tracker.push_imu(s))?;
+        }
         let t0 = Instant::now();
         let estimate = tracker.process(&packet);
         let dt = t0.elapsed().as_nanos();
+        packets_with_imu += usize::from(tracker.diagnostics().ego_motion.from_imu);
         busy_ns += dt;
         latencies_ns.push(dt as u64);
         events += packet.len() as u64;
@@ -108,6 +118,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     );
     if corrections.activations > 0 {
         eprintln!("{corrections}");
+    }
+    if let Some(imu) = &imu {
+        eprintln!("{}", imu.summary(packets_with_imu, estimates.len()));
     }
     Ok(())
 }
@@ -173,6 +186,10 @@ fn stream(
     };
     let mut stream = fsft_core::StreamingTracker::new(config, stream_config, sensor, init)
         .with_context(|| format!("starting the streaming tracker on the {sensor} sensor"))?;
+    let mut imu = ImuFeed::open(&args.file, sensor, &args.imu)?;
+    if let Some(imu) = &imu {
+        stream.set_imu_calibration(imu.calibration());
+    }
     let (mut estimates, mut emitted_ns) = (Vec::new(), Vec::new());
     let mut calls_ns: Vec<u64> = Vec::new();
     let started = Instant::now();
@@ -180,6 +197,9 @@ fn stream(
         .next_packet()
         .with_context(|| format!("reading {}", args.file.display()))?
     {
+        if let (Some(imu), Some(&last)) = (&mut imu, chunk.timestamp_micros().last()) {
+            imu.feed_until(last, |s| stream.push_imu(s))?;
+        }
         let t0 = Instant::now();
         stream.push(&chunk, |e| estimates.push(e.estimate));
         let ns = t0.elapsed().as_nanos() as u64;
@@ -416,4 +436,20 @@ pub fn write_track(
     out.flush()
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_paper_config_is_the_paper_variant() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.toml");
+        let shipped = read_config(Some(&path)).unwrap();
+        assert_eq!(shipped, TrackerConfig::paper());
+        assert_eq!(
+            TrackerConfig::default().with_variant(Variant::Paper),
+            shipped
+        );
+    }
 }

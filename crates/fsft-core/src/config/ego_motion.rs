@@ -73,6 +73,10 @@ pub struct EgoMotionConfig {
     /// target's relative to the background, and a coasting target keeps its place on the
     /// sensor). Default off (measured: docs/BENCHMARKS.md).
     pub compensate_prediction: bool,
+    /// How far from a packet's middle the nearest IMU sample may be when none falls inside the
+    /// packet, µs; beyond it the packet has no IMU rate (a gap, or another clock) and `auto`
+    /// falls back to the events. Default 20,000 (four periods at 200 Hz).
+    pub imu_max_gap_micros: i64,
 }
 
 impl Default for EgoMotionConfig {
@@ -91,6 +95,7 @@ impl Default for EgoMotionConfig {
             iterations: 4,
             max_speed_px_per_sec: 5000.0,
             compensate_prediction: false,
+            imu_max_gap_micros: 20_000,
         }
     }
 }
@@ -134,6 +139,12 @@ impl EgoMotionConfig {
             "ego_motion.max_gradient_age_micros",
             usize::try_from(self.max_gradient_age_micros).unwrap_or(0),
             100,
+            10_000_000,
+        )?;
+        count_in(
+            "ego_motion.imu_max_gap_micros",
+            usize::try_from(self.imu_max_gap_micros).unwrap_or(usize::MAX),
+            0,
             10_000_000,
         )?;
         positive("ego_motion.huber_threshold", self.huber_threshold)?;

@@ -118,11 +118,14 @@ pub enum Variant {
     WithoutEgoMotion,
     /// No drift awareness.
     WithoutDriftAwareness,
+    /// The paper's method as its text gives it: every departure of this project off (see
+    /// [`TrackerConfig::paper`]).
+    Paper,
 }
 
 impl Variant {
     /// Every variant: the paper's table order, then this project's components.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Full,
         Self::WithoutDirection,
         Self::WithoutKalman,
@@ -130,6 +133,7 @@ impl Variant {
         Self::Origin,
         Self::WithoutEgoMotion,
         Self::WithoutDriftAwareness,
+        Self::Paper,
     ];
 
     /// Kebab-case name.
@@ -143,6 +147,7 @@ impl Variant {
             Self::Origin => "origin",
             Self::WithoutEgoMotion => "without-ego-motion",
             Self::WithoutDriftAwareness => "without-drift-awareness",
+            Self::Paper => "paper",
         }
     }
 }
@@ -151,8 +156,27 @@ impl TrackerConfig {
     /// The defaults with the components of `variant` switched off.
     #[must_use]
     pub fn variant(variant: Variant) -> Self {
-        let mut config = Self::default();
-        let a = &mut config.ablation;
+        Self::default().with_variant(variant)
+    }
+
+    /// The paper's FSFT as its text describes it: the one-plane normal-flow direction, a cone
+    /// of half the disc (90° half-angle: "reduces the search area by approximately 50 %"), the
+    /// plain magnitude spectrum (no Hann window) and no mean-shift refinement; a valid
+    /// detection resets the Kalman state and sets the target's scale; no ego-motion stage and
+    /// no drift awareness. What stays of this project: the event filter (the paper's, after
+    /// eFFT), the adaptive search radius, and the detection mode chosen over the first two
+    /// activations (the paper chooses it "based on initial template characteristics" and does
+    /// not say how).
+    #[must_use]
+    pub fn paper() -> Self {
+        Self::default().with_variant(Variant::Paper)
+    }
+
+    /// This configuration with `variant` applied: its component switched off (the others
+    /// stay as they are), or for [`Variant::Paper`] every departure from the paper undone.
+    #[must_use]
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        let a = &mut self.ablation;
         match variant {
             Variant::Full => {}
             Variant::WithoutKalman => a.kalman = false,
@@ -161,15 +185,16 @@ impl TrackerConfig {
             Variant::Origin => (a.kalman, a.direction, a.correction) = (false, false, false),
             Variant::WithoutEgoMotion => a.ego_motion = false,
             Variant::WithoutDriftAwareness => a.drift_awareness = false,
-        }
-        config
-    }
-
-    /// This configuration with `variant`'s ablation switches (`Full` keeps this one's own).
-    #[must_use]
-    pub fn with_variant(mut self, variant: Variant) -> Self {
-        if variant != Variant::Full {
-            self.ablation = Self::variant(variant).ablation;
+            Variant::Paper => {
+                (a.ego_motion, a.drift_awareness) = (false, false);
+                let f = &mut self.fast_path;
+                f.direction_method = DirectionMethod::Plane;
+                f.cone_half_angle_deg = 90.0;
+                f.spectral_window = SpectralWindow::None;
+                f.refinement = Refinement::None;
+                self.slow_path.reset_velocity = true;
+                self.slow_path.scale_learning_rate = 1.0;
+            }
         }
         self
     }

@@ -106,6 +106,10 @@ pub struct SlowPathConfig {
     /// Whether a valid detection also rebuilds the fast path's template at the detected
     /// position (the drift the pathway corrects is the template's too). Default on.
     pub reseed_template: bool,
+    /// Whether a valid detection resets the Kalman filter's whole state (velocity to zero, the
+    /// initial uncertainties), as the paper says, instead of its position only (the velocity
+    /// the fast pathway measured is kept). Default off.
+    pub reset_velocity: bool,
     /// Feature set. Default auto.
     pub mode: DetectionMode,
     /// In auto mode, after this many activations in a row without an accepted detection the
@@ -145,6 +149,7 @@ impl Default for SlowPathConfig {
             scale_learning_rate: 0.15,
             max_jump_box_sides: 1.0,
             reseed_template: true,
+            reset_velocity: false,
             mode: DetectionMode::Auto,
             mode_recheck_after: 5,
         }

@@ -28,11 +28,12 @@
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
 use crate::config::{EgoMotionSource, TrackerConfig};
-use crate::ego_motion::EgoMotion;
+use crate::ego_motion::{EgoMotion, image_velocity};
 use crate::error::ConfigError;
 use crate::estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
 use crate::fast_path::{FastPath, LocateStats, Measurement, Prior};
 use crate::geometry::{BoundingBox, SensorGeometry, Velocity};
+use crate::imu::{GyroRing, ImuCalibration, ImuRejected, ImuSample};
 use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
 use crate::region::PixelRegion;
@@ -75,6 +76,8 @@ pub struct Tracker {
     fast: FastPath,
     slow: SlowPath,
     ego: EgoMotion,
+    /// The observer's gyro, when the caller gives it ([`Self::push_imu`]).
+    gyro: Box<GyroRing>,
     box_size: (f32, f32),
     position: (f32, f32),
     last_end_micros: Option<i64>,
@@ -122,6 +125,7 @@ impl Tracker {
             fast: FastPath::new(config.fast_path, config.ablation, sensor, init_box),
             slow: SlowPath::new(config.slow_path, config.ablation.correction, sensor),
             ego: EgoMotion::new(config.ego_motion, sensor),
+            gyro: Box::new(GyroRing::new()),
             box_size: (init_box.w, init_box.h),
             position: (init_box.cx, init_box.cy),
             last_end_micros: None,
@@ -167,6 +171,38 @@ impl Tracker {
         self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
+    }
+
+    /// Gives the tracker the observer's IMU: the camera its rotation is seen through, the
+    /// IMU's mounting and its clock offset. Forgets the samples pushed before. From then on,
+    /// unless `ego_motion.source` is `events`, a packet that [`Self::push_imu`]'s samples cover
+    /// takes the background's image motion from the gyro instead of the events.
+    pub fn set_imu_calibration(&mut self, calibration: ImuCalibration) {
+        self.gyro.set_calibration(calibration);
+    }
+
+    /// One IMU sample, in time order; push the samples up to a packet's end before
+    /// [`Self::process`] takes it. The tracker keeps the latest 256 in a fixed ring (no
+    /// allocation).
+    ///
+    /// # Errors
+    /// Without a calibration ([`Self::set_imu_calibration`]), for a NaN or infinite gyro value,
+    /// or a time (after the calibration's offset) that is not after the previous sample's; the
+    /// sample is then not taken and the tracker is unchanged.
+    pub fn push_imu(&mut self, sample: &ImuSample) -> Result<(), ImuRejected> {
+        self.gyro.push(sample)
+    }
+
+    /// The IMU calibration [`Self::set_imu_calibration`] gave, if any.
+    #[must_use]
+    pub fn imu_calibration(&self) -> Option<&ImuCalibration> {
+        self.gyro.calibration()
+    }
+
+    /// The sensor the tracker was made for.
+    #[must_use]
+    pub fn sensor(&self) -> SensorGeometry {
+        self.sensor
     }
 
     /// The configuration.
@@ -344,6 +380,7 @@ impl Tracker {
         prior: &Prior,
     ) -> Option<crate::fast_path::direction::PlaneFit> {
         let target = self.target_state();
+        let imu = self.imu_velocity(packet, prior.predicted);
         let initialized = self.fast.is_initialized();
         let mut slow = self
             .slow
@@ -359,7 +396,8 @@ impl Tracker {
                 self.sensor,
             );
             let secs = (packet.end_micros() - packet.start_micros()) as f32 * 1e-6;
-            self.ego.begin_scan(None, exclude, union, secs)
+            let use_events = self.config.ego_motion.source != EgoMotionSource::Imu;
+            self.ego.begin_scan(imu, use_events, exclude, union, secs)
         });
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
         let budget = self.config.fast_path.max_events_near_target;
@@ -417,8 +455,8 @@ impl Tracker {
     }
 
     /// Applies an accepted detection `d` of the activation due after the packet predicted at
-    /// `predicted`: box size EMA, Kalman position reset (velocity kept), the template rebuilt
-    /// there.
+    /// `predicted`: box size EMA, Kalman position reset (velocity kept, or the whole state with
+    /// `reset_velocity`), the template rebuilt there.
     fn correct(&mut self, d: BoundingBox, predicted: (f32, f32)) {
         let slow = &self.config.slow_path;
         let rate = slow.scale_learning_rate;
@@ -427,8 +465,13 @@ impl Tracker {
             (1.0 - rate) * self.box_size.1 + rate * d.h,
         );
         if self.config.ablation.kalman {
-            self.kalman
-                .reset_position((d.cx, d.cy), self.config.kalman.initial_position_std_px);
+            if slow.reset_velocity {
+                let k = &self.config.kalman;
+                self.kalman.reset((d.cx, d.cy), &k.initial_stds());
+            } else {
+                self.kalman
+                    .reset_position((d.cx, d.cy), self.config.kalman.initial_position_std_px);
+            }
         }
         self.position = (d.cx, d.cy);
         self.misses = 0;
@@ -454,14 +497,33 @@ impl Tracker {
         }
     }
 
-    /// The background's image velocity the prediction moves with, px/s, when the ego-motion
-    /// stage runs and `ego_motion.compensate_prediction` is on.
+    /// The background's image velocity the prediction moves with, px/s (the one the last
+    /// packet's ego-motion test used), when the ego-motion stage runs and
+    /// `ego_motion.compensate_prediction` is on.
     fn compensation(&self) -> Option<(f32, f32)> {
         let on = self.config.ablation.ego_motion && self.config.ego_motion.compensate_prediction;
-        if !on || self.config.ego_motion.source == EgoMotionSource::Imu {
+        on.then(|| self.ego.last_velocity()).flatten()
+    }
+
+    /// The image velocity the observer's rotation gives the background at `at` over the
+    /// packet, px/s, from the gyro samples that cover it (`None`: no IMU, a gap, or
+    /// `ego_motion.source = events`).
+    fn imu_velocity(&self, packet: &EventPacket<'_>, at: (f32, f32)) -> Option<(f32, f32)> {
+        if self.config.ego_motion.source == EgoMotionSource::Events {
             return None;
         }
-        self.ego.estimate()
+        let camera = self.gyro.calibration()?.camera;
+        let omega = self.gyro.mean_rate(
+            packet.start_micros(),
+            packet.end_micros(),
+            self.config.ego_motion.imu_max_gap_micros,
+        )?;
+        Some(image_velocity(
+            camera.focal_px as f32,
+            (camera.principal_px.0 as f32, camera.principal_px.1 as f32),
+            at,
+            omega,
+        ))
     }
 
     /// Drift awareness: keeps the measurement when its contrast reaches `min_contrast`; the box

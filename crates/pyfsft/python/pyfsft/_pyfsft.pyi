@@ -1,4 +1,4 @@
-from typing import Dict, Iterator, List, Optional, Tuple, Union, final, overload
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -137,9 +137,22 @@ class Tracker:
         end_us: Optional[int] = None,
     ) -> Estimate: ...
     def track(
-        self, *events: npt.ArrayLike, hz: float = 120.0
+        self,
+        *events: npt.ArrayLike,
+        hz: float = 120.0,
+        imu: Optional[Tuple[npt.NDArray[np.int64], npt.NDArray[np.float32]]] = None,
     ) -> Tuple[npt.NDArray[np.float64], List[str]]: ...
     def reset(self, init_box: Tuple[float, float, float, float]) -> None: ...
+    def set_imu(
+        self,
+        *,
+        focal_px: Optional[float] = None,
+        camera_from_imu: Optional[Sequence[Sequence[float]]] = None,
+        time_offset_us: int = 0,
+    ) -> None: ...
+    def push_imu(
+        self, t: npt.NDArray[np.int64], gyro: npt.NDArray[np.float32]
+    ) -> None: ...
     @property
     def core_seconds(self) -> float: ...
     @property
