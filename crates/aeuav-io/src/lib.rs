@@ -44,6 +44,7 @@ pub mod imu;
 pub mod libcaer_cmp;
 pub mod mcap;
 pub mod npy;
+pub mod output;
 pub mod packetizer;
 pub mod rosbag;
 pub mod source;
