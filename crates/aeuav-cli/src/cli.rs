@@ -6,12 +6,19 @@ use clap::{Args, Parser, Subcommand};
 
 /// Event-camera UAV tracking: the FSFT tracker and the AE-UAV benchmark tools.
 #[derive(Debug, Parser)]
-#[command(name = "aeuav-cli", version, about)]
+#[command(name = "aeuav-cli", version, about, after_help = OUTPUTS_HELP)]
 pub struct Cli {
     /// The command.
     #[command(subcommand)]
     pub command: Command,
 }
+
+/// How every command writes its files, shown under `--help`.
+pub const OUTPUTS_HELP: &str = "Outputs: every file is written beside its destination and renamed into place only when \
+complete and flushed to disk, so an error, a full disk or an interrupted run (Ctrl-C, a kill) \
+leaves the previous file (or nothing), never a torn one; a killed run may leave a hidden \
+`.NAME.PID.N.tmp` beside it. An output that is one of the inputs (the same file through any \
+link) is refused before anything is written.";
 
 /// The commands.
 #[derive(Debug, Subcommand)]
@@ -19,26 +26,34 @@ pub enum Command {
     /// Describe an event file: format, geometry, counts, times, rates, polarity, triggers, topics.
     Info(InfoArgs),
     /// Convert an event file to another format (evt3, mcap, csv, npy), streaming.
+    #[command(after_help = OUTPUTS_HELP)]
     Convert(ConvertArgs),
     /// Render the built-in synthetic scene, write it as EVT3 and MCAP, read both back and check
     /// them: the end-to-end job on an embedded default, no input needed.
+    #[command(after_help = OUTPUTS_HELP)]
     Demo(DemoArgs),
     /// Track a target through an event file: packetize, run FSFT, write one row per packet.
+    #[command(after_help = OUTPUTS_HELP)]
     Track(TrackArgs),
     /// Fit the continuous-time B-spline ground truth to sparse keyframe boxes: frame-level truth
     /// at any rate, per-event labels of a recording, comparison with dense truth.
+    #[command(after_help = OUTPUTS_HELP)]
     Annotate(AnnotateArgs),
     /// Score trackers' results against ground truth (SR-AUC, PR, NPR, FPS, ATQ): JSON, got10k
     /// performance.json, CSV, Markdown, success and precision plots.
+    #[command(after_help = OUTPUTS_HELP)]
     Eval(EvalArgs),
     /// Run FSFT over a synthetic suite at several packet rates and ablations, time it, score it
     /// and write the paper-shaped tables and plots.
+    #[command(after_help = OUTPUTS_HELP)]
     Bench(BenchArgs),
     /// Draw a recording with a track (and truth) on it: event frames or time surfaces, boxes in
     /// their status colours, an inset zoom; GIF, PNG frames, MP4 (ffmpeg) or a Foxglove MCAP.
+    #[command(after_help = OUTPUTS_HELP)]
     Render(RenderArgs),
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
+    #[command(after_help = OUTPUTS_HELP)]
     Sim(SimArgs),
 }
 
@@ -276,6 +291,7 @@ pub struct TrackArgs {
     pub variant: String,
     /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or
     /// `.mcap` (Foxglove-ready: the events, frames every 1/15 s with the boxes, the estimates).
+    /// Written beside and renamed into place when complete; the input itself is refused.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// How to read the input.
@@ -440,7 +456,9 @@ pub struct InfoArgs {
 pub struct ConvertArgs {
     /// The event file to read.
     pub input: PathBuf,
-    /// The file to write; its extension picks the format unless --format is given.
+    /// The file to write; its extension picks the format unless --format is given. Written
+    /// beside and renamed into place when complete: a failed or interrupted run leaves the
+    /// previous file. The input itself is refused.
     pub output: PathBuf,
     /// Output format (evt3, mcap, csv, npy, hdf5).
     #[arg(long, value_name = "FORMAT")]

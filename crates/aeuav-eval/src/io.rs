@@ -196,12 +196,14 @@ pub fn write_frame_indexed(path: &Path, rects: &[Rect]) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-    for r in rects {
-        let [x, y, w, h] = r.corner();
-        writeln!(out, "{x},{y},{w},{h}").map_err(io)?;
-    }
-    out.flush().map_err(io)
+    aeuav_io::output::write_with(path, |out| {
+        for r in rects {
+            let [x, y, w, h] = r.corner();
+            writeln!(out, "{x},{y},{w},{h}")?;
+        }
+        Ok(())
+    })
+    .map_err(io)
 }
 
 /// Ground truth as timed rows (dense truth every step, or frames at a rate): the annotator's

@@ -154,7 +154,7 @@ impl Report {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let put = |name: &str, text: String| {
             let path = dir.join(name);
-            std::fs::write(&path, text).map_err(io(&path))
+            aeuav_io::output::write_atomically(&path, text).map_err(io(&path))
         };
         put(
             "report.json",

@@ -2,7 +2,6 @@
 //! output file's extension.
 
 use std::fmt::Write as _;
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -16,6 +15,7 @@ use crate::hdf5::writer::Hdf5Writer;
 use crate::imu::ImuChannel;
 use crate::mcap::{DEFAULT_TOPIC, McapWriter};
 use crate::npy::NpyWriter;
+use crate::output::AtomicOutput;
 use crate::source::Trigger;
 
 /// How to write an event file.
@@ -90,7 +90,9 @@ pub trait EventSink {
     fn finish(self: Box<Self>) -> Result<WriteSummary>;
 }
 
-/// Creates `path` and a writer for it.
+/// Creates `path` and a writer for it. The file is written beside `path` and put in place by
+/// [`EventSink::finish`] (see [`crate::output`]): a writer dropped before it, or a failed write,
+/// leaves the previous file.
 ///
 /// # Errors
 /// A format that cannot be written (or no format and an unknown extension), I/O faults.
@@ -110,7 +112,7 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
         let detail = format!("{format} is read-only here; write evt3, mcap, csv, npy or hdf5");
         return Err(Error::bare(ErrorKind::UnknownFormat { detail }));
     }
-    let file = File::create(path).map_err(|e| Error::from(e).in_file(path))?;
+    let (output, file) = AtomicOutput::create(path).map_err(|e| Error::from(e).in_file(path))?;
     let sink = BufWriter::with_capacity(1 << 20, file);
     let inner: Box<dyn EventSink> = match format {
         Format::Evt3 => Box::new(RawEvt3Sink::new(sink, options.geometry)),
@@ -144,12 +146,15 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
     Ok(Box::new(NamedSink {
         inner,
         path: path.to_path_buf(),
+        output,
     }))
 }
 
+/// The writer of a named file: names it in errors, and puts it in place only when finished.
 struct NamedSink {
     inner: Box<dyn EventSink>,
     path: PathBuf,
+    output: AtomicOutput,
 }
 
 impl EventSink for NamedSink {
@@ -166,8 +171,14 @@ impl EventSink for NamedSink {
     }
 
     fn finish(self: Box<Self>) -> Result<WriteSummary> {
-        let path = self.path;
-        self.inner.finish().map_err(|e| e.in_file(path))
+        let Self {
+            inner,
+            path,
+            output,
+        } = *self;
+        let summary = inner.finish().map_err(|e| e.in_file(&path))?;
+        output.commit().map_err(|e| Error::from(e).in_file(path))?;
+        Ok(summary)
     }
 }
 

@@ -4,11 +4,11 @@
 //! scenario's attributes and challenge tags, and a preview image (drawn by
 //! `aeuav-viz`).
 
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use aeuav_io::imu::{CAMERA_FROM_IMU_METADATA_KEY, DEFAULT_IMU_FRAME_ID, ImuChannel, ImuCsvWriter};
+use aeuav_io::output::{AtomicOutput, OutputFile};
 use fsft_core::{BoundingBox, EventBuffer, ImuSample, SensorGeometry};
 use serde::Serialize;
 
@@ -239,13 +239,22 @@ pub struct ImuSummary {
 /// [`ImuSummary::model`].
 pub const IMU_MODEL: &str = "sample k at k/rate s (camera clock) + time offset; gyro = the camera's mean angular rate over the preceding period (small-angle yaw/pitch, the renderer's background shift), accel = gravity's reaction at the period's middle (the observer does not accelerate); both rotated by camera_from_imu transposed, plus turn-on bias, Gauss-Markov drift and white noise";
 
-fn create(path: &Path) -> Result<BufWriter<File>, SimError> {
-    File::create(path)
-        .map(|f| BufWriter::with_capacity(1 << 20, f))
-        .map_err(|source| SimError::File {
-            path: path.display().to_string(),
-            source,
-        })
+/// Creates `path` through an [`AtomicOutput`]: the file is put in place by [`commit`] only.
+fn create(path: &Path) -> Result<(AtomicOutput, BufWriter<OutputFile>), SimError> {
+    AtomicOutput::create(path)
+        .map(|(guard, f)| (guard, BufWriter::with_capacity(1 << 20, f)))
+        .map_err(io(path))
+}
+
+/// Flushes `out` and puts the file of `guard` in place.
+fn commit(
+    guard: AtomicOutput,
+    mut out: BufWriter<OutputFile>,
+    path: &Path,
+) -> Result<(), SimError> {
+    out.flush().map_err(io(path))?;
+    drop(out);
+    guard.commit().map_err(io(path))
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
@@ -375,12 +384,12 @@ impl Tally {
 
 /// Writes the scene's 15 Hz keyframes with annotator noise.
 fn write_keyframes(renderer: &SceneRenderer, path: &Path) -> Result<(), SimError> {
-    let mut csv = create(path)?;
+    let (guard, mut csv) = create(path)?;
     writeln!(csv, "t_us,cx,cy,w,h").map_err(io(path))?;
     for k in noisy_keyframes(renderer, KEYFRAME_HZ, ANNOTATOR_NOISE.0, ANNOTATOR_NOISE.1) {
         write_box_row(&mut csv, k.timestamp_micros, &k.bbox).map_err(io(path))?;
     }
-    csv.flush().map_err(io(path))
+    commit(guard, csv, path)
 }
 
 /// Removes a file an earlier render of the same name left, which the new sidecar would
@@ -396,7 +405,8 @@ fn remove_stale(path: &Path) -> Result<(), SimError> {
 /// event sink (MCAP stores them as `sensor_msgs/msg/Imu` between the event messages).
 struct SceneImu<'a> {
     model: ImuModel,
-    csv: ImuCsvWriter<BufWriter<File>>,
+    csv: ImuCsvWriter<BufWriter<OutputFile>>,
+    guard: AtomicOutput,
     path: &'a Path,
     batch: Vec<ImuSample>,
     channel: ImuChannel,
@@ -436,9 +446,11 @@ impl<'a> SceneImu<'a> {
             ],
             ..ImuChannel::default()
         };
+        let (guard, out) = create(path)?;
         Ok(Self {
             model,
-            csv: ImuCsvWriter::new(create(path)?)?,
+            csv: ImuCsvWriter::new(out)?,
+            guard,
             path,
             batch: Vec::new(),
             channel,
@@ -468,7 +480,8 @@ impl<'a> SceneImu<'a> {
     }
 
     fn finish(self, outputs: &SceneOutputs) -> Result<ImuSummary, SimError> {
-        self.csv.finish().map_err(|e| e.in_file(self.path))?;
+        let out = self.csv.finish().map_err(|e| e.in_file(self.path))?;
+        commit(self.guard, out, self.path)?;
         let name = |p: &Path| {
             p.file_name()
                 .map(|n| n.to_string_lossy().into_owned())
@@ -496,10 +509,13 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     let config = renderer.config().clone();
     let sensor = config.camera.sensor;
     let mut sink = aeuav_io::create(&outputs.events, &aeuav_io::WriteOptions::new(sensor))?;
-    let mut truth_csv = create(&outputs.truth)?;
+    let (truth_guard, mut truth_csv) = create(&outputs.truth)?;
     writeln!(truth_csv, "t_us,cx,cy,w,h").map_err(io(&outputs.truth))?;
     let mut labels = match &outputs.labels {
-        Some(path) => Some(aeuav_io::npy::NpyU8Writer::new(create(path)?)?),
+        Some(path) => {
+            let (guard, out) = create(path)?;
+            Some((guard, aeuav_io::npy::NpyU8Writer::new(out)?, path))
+        }
         None => None,
     };
     let mut distractors_csv = if renderer.distractors().is_empty() {
@@ -508,9 +524,9 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         remove_stale(&outputs.distractors)?;
         None
     } else {
-        let mut out = create(&outputs.distractors)?;
+        let (guard, mut out) = create(&outputs.distractors)?;
         writeln!(out, "t_us,id,kind,cx,cy,w,h").map_err(io(&outputs.distractors))?;
-        Some(out)
+        Some((guard, out))
     };
     let mut imu = SceneImu::open(config.imu.as_ref(), config.seed, &outputs.imu)?;
     let mut boxes = Vec::new();
@@ -525,7 +541,7 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         };
         write_box_row(&mut truth_csv, truth.timestamp_micros, &truth.bbox)
             .map_err(io(&outputs.truth))?;
-        if let Some(out) = &mut distractors_csv {
+        if let Some((_, out)) = &mut distractors_csv {
             renderer.distractor_boxes(truth.timestamp_micros, &mut boxes);
             for (id, kind, b) in &boxes {
                 write!(out, "{},{id},{},", truth.timestamp_micros, kind.name())
@@ -552,7 +568,7 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
             if let Some(imu) = &mut imu {
                 imu.flush_into(sink.as_mut())?;
             }
-            if let Some(writer) = &mut labels {
+            if let Some((_, writer, _)) = &mut labels {
                 writer.write(&step_labels)?;
             }
             tally.events += events.len() as u64;
@@ -565,12 +581,12 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
         Some(imu) => Some(imu.finish(outputs)?),
         None => None,
     };
-    truth_csv.flush().map_err(io(&outputs.truth))?;
-    if let Some(mut out) = distractors_csv {
-        out.flush().map_err(io(&outputs.distractors))?;
+    commit(truth_guard, truth_csv, &outputs.truth)?;
+    if let Some((guard, out)) = distractors_csv {
+        commit(guard, out, &outputs.distractors)?;
     }
-    if let Some(writer) = labels {
-        writer.finish()?;
+    if let Some((guard, writer, path)) = labels {
+        commit(guard, writer.finish()?, path)?;
     }
     write_keyframes(&renderer, &outputs.keyframes)?;
     if let Some(path) = &outputs.preview {
@@ -578,11 +594,7 @@ pub fn write_scene(config: SceneConfig, outputs: &SceneOutputs) -> Result<SceneS
     }
     let summary = tally.summary(&config, outputs, renderer.distractors(), imu_summary);
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    let mut sidecar = create(&outputs.sidecar)?;
-    sidecar
-        .write_all(json.as_bytes())
-        .and_then(|()| sidecar.flush())
-        .map_err(io(&outputs.sidecar))?;
+    aeuav_io::output::write_atomically(&outputs.sidecar, json).map_err(io(&outputs.sidecar))?;
     Ok(summary)
 }
 

@@ -312,7 +312,7 @@ pub fn write_suite(dir: &Path, options: &SuiteOptions) -> Result<Manifest, SimEr
     };
     let path = dir.join(MANIFEST);
     let json = serde_json::to_string_pretty(&manifest).unwrap_or_default();
-    std::fs::write(&path, json).map_err(|source| SimError::File {
+    aeuav_io::output::write_atomically(&path, json).map_err(|source| SimError::File {
         path: path.display().to_string(),
         source,
     })?;

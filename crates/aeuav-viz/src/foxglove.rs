@@ -8,10 +8,10 @@
 //! Annotation coordinates are pixels of the scaled image. The JSON schemas name only the fields
 //! written.
 
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use aeuav_io::output::{AtomicOutput, OutputFile};
 use base64::Engine as _;
 use fsft_core::{BoundingBox, Estimate, EventPacket, SensorGeometry};
 use serde_json::{Value, json};
@@ -54,7 +54,10 @@ const ESTIMATE: usize = 2;
 /// The Foxglove MCAP writer (see the [module docs](self)).
 pub struct FoxgloveMcap {
     path: PathBuf,
-    writer: aeuav_io::mcap::McapWriter<BufWriter<File>>,
+    writer: aeuav_io::mcap::McapWriter<BufWriter<OutputFile>>,
+    /// Puts the file in place at [`FoxgloveMcap::finish`] (dropped before it: the previous file
+    /// stays).
+    output: AtomicOutput,
     channels: [u16; 3],
     sequence: [u32; 3],
     renderer: FrameRenderer,
@@ -98,7 +101,7 @@ impl FoxgloveMcap {
             path: path.to_path_buf(),
             source: Box::new(source),
         };
-        let file = File::create(path).map_err(VizError::io("creating", path))?;
+        let (output, file) = AtomicOutput::create(path).map_err(VizError::io("creating", path))?;
         let mut writer = aeuav_io::mcap::McapWriter::new(
             BufWriter::new(file),
             sensor,
@@ -128,6 +131,7 @@ impl FoxgloveMcap {
         Ok(Self {
             path: path.to_path_buf(),
             writer,
+            output,
             channels,
             sequence: [0; 3],
             renderer: FrameRenderer::new(sensor, FrameStyle::Events)?,
@@ -256,9 +260,12 @@ impl FoxgloveMcap {
     pub fn finish(self) -> Result<McapCounts> {
         let counts = self.counts;
         self.writer.finish().map_err(|source| VizError::Mcap {
-            path: self.path,
+            path: self.path.clone(),
             source: Box::new(source),
         })?;
+        self.output
+            .commit()
+            .map_err(VizError::io("writing", self.path))?;
         Ok(counts)
     }
 }

@@ -5,11 +5,11 @@
 //! The kind follows the path: `.gif`, `.mp4`, `.mcap` ([`OutputKind::of`]); anything else is a
 //! directory of PNG frames.
 
-use std::fs::File;
 use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
+use aeuav_io::output::{AtomicOutput, OutputFile};
 use image::RgbImage;
 use image::codecs::gif::{GifEncoder, Repeat};
 
@@ -69,7 +69,9 @@ impl OutputKind {
 }
 
 enum Target {
-    Gif(GifEncoder<BufWriter<File>>, u32),
+    /// The encoder, the frame delay (ms), and the guard that puts the file in place at
+    /// [`FrameSink::finish`].
+    Gif(GifEncoder<BufWriter<OutputFile>>, u32, AtomicOutput),
     Pngs(usize),
     Mp4(Child),
 }
@@ -90,12 +92,14 @@ impl FrameSink {
     pub fn create(path: &Path, hz: f64, size: (u32, u32)) -> Result<Self> {
         let target = match OutputKind::of(path) {
             OutputKind::Gif => {
-                let file = File::create(path).map_err(VizError::io("creating", path))?;
+                let (output, file) =
+                    AtomicOutput::create(path).map_err(VizError::io("creating", path))?;
                 let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file), GIF_SPEED);
                 encoder
                     .set_repeat(Repeat::Infinite)
                     .map_err(VizError::image(path))?;
-                Target::Gif(encoder, (1000.0 / hz).round().max(GIF_MIN_DELAY_MS) as u32)
+                let delay_ms = (1000.0 / hz).round().max(GIF_MIN_DELAY_MS) as u32;
+                Target::Gif(encoder, delay_ms, output)
             }
             OutputKind::Mp4 => Target::Mp4(spawn_ffmpeg(path, hz, size)?),
             OutputKind::Mcap | OutputKind::PngFrames => {
@@ -115,7 +119,7 @@ impl FrameSink {
     /// Encoding or writing fails (the PNG file is named).
     pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
         match &mut self.target {
-            Target::Gif(encoder, delay_ms) => {
+            Target::Gif(encoder, delay_ms, _) => {
                 let rgba: image::RgbaImage = image::buffer::ConvertBuffer::convert(frame);
                 let delay = image::Delay::from_numer_denom_ms(*delay_ms, 1);
                 encoder
@@ -147,7 +151,13 @@ impl FrameSink {
     /// `ffmpeg` fails.
     pub fn finish(self) -> Result<()> {
         match self.target {
-            Target::Gif(encoder, _) => drop(encoder),
+            Target::Gif(encoder, _, output) => {
+                // The trailer is written on drop; a failed write there blocks the commit.
+                drop(encoder);
+                output
+                    .commit()
+                    .map_err(VizError::io("writing", &self.path))?;
+            }
             Target::Pngs(_) => {}
             Target::Mp4(mut child) => {
                 drop(child.stdin.take());

@@ -18,6 +18,15 @@ use crate::cli::AnnotateArgs;
 
 /// Runs `annotate`.
 pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
+    let inputs = [
+        Some(&args.keyframes),
+        args.events.as_ref(),
+        args.truth.as_ref(),
+    ];
+    let inputs: Vec<_> = inputs.into_iter().flatten().collect();
+    for output in [&args.output, &args.labels].into_iter().flatten() {
+        aeuav_io::output::ensure_not_input(&inputs, output)?;
+    }
     let keyframes = read_keyframes(args)?;
     let extrapolation = if args.clamp {
         Extrapolation::Clamp
@@ -50,10 +59,10 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
         let rows = frames::frames(trajectory, hz)?;
         match &args.output {
             Some(path) => {
-                let file =
-                    File::create(path).with_context(|| format!("creating {}", path.display()))?;
-                frames::write_frames_csv(BufWriter::new(file), &rows)
-                    .with_context(|| format!("writing {}", path.display()))?;
+                aeuav_io::output::write_with(path, |out| {
+                    frames::write_frames_csv(out, &rows).map_err(anyhow::Error::from)
+                })
+                .with_context(|| format!("writing {}", path.display()))?;
                 eprintln!("{} frames at {hz} Hz → {}", rows.len(), path.display());
             }
             None => frames::write_frames_csv(std::io::stdout().lock(), &rows)
@@ -142,8 +151,8 @@ fn label(
 ) -> anyhow::Result<()> {
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(events_path, &options)?;
-    let file =
-        File::create(labels_path).with_context(|| format!("creating {}", labels_path.display()))?;
+    let (output, file) = aeuav_io::output::AtomicOutput::create(labels_path)
+        .with_context(|| format!("creating {}", labels_path.display()))?;
     let mut writer = aeuav_io::npy::NpyU8Writer::new(BufWriter::new(file))?;
     let labeller = Labeller::new(trajectory);
     let (mut events, mut triggers, mut labels) = (EventBuffer::default(), Vec::new(), Vec::new());
@@ -168,6 +177,10 @@ fn label(
     }
     let mut out = writer.finish()?;
     out.flush()
+        .with_context(|| format!("writing {}", labels_path.display()))?;
+    drop(out);
+    output
+        .commit()
         .with_context(|| format!("writing {}", labels_path.display()))?;
     let rate = |s: f64| counts.events as f64 / s.max(1e-9) * 1e-6;
     eprintln!(

@@ -207,7 +207,7 @@ fn run_sequence(
             "packets": estimates[i].len(),
         });
         let path = dir.join(format!("{}.speed.json", sequence.name));
-        std::fs::write(&path, speed.to_string())
+        aeuav_io::output::write_atomically(&path, speed.to_string())
             .with_context(|| format!("writing {}", path.display()))?;
         let _ = write!(
             summary,
@@ -313,7 +313,7 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
         ));
         let paired = paired_ablation(&at_ref);
         let path = args.output.join("ablation").join("paired.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&paired)?)
+        aeuav_io::output::write_atomically(&path, serde_json::to_string_pretty(&paired)?)
             .with_context(|| format!("writing {}", path.display()))?;
         md.push_str(
             "\n### Paired by sequence (SR-AUC, points)\n\nThe full tracker against each variant, then the paper's order pair by pair. A gap is resolved when its 95 % paired-bootstrap interval excludes zero; the sign test counts sequences, so a few large losses cannot outweigh many small wins as they can in a mean.\n\n",
@@ -330,7 +330,8 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
     ));
     md.push_str("\nReports and plots: `resolution/` (FSFT at each rate), `ablation/` (the variants); every run's boxes and speed: `pred/`.\n");
     let path = args.output.join("tables.md");
-    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    aeuav_io::output::write_atomically(&path, &md)
+        .with_context(|| format!("writing {}", path.display()))?;
     print!("{md}");
     Ok(())
 }

@@ -7,6 +7,7 @@ use crate::cli::ConvertArgs;
 
 /// Runs `convert`.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
+    aeuav_io::output::ensure_not_input(&[&args.input], &args.output)?;
     let options = super::open_options(&args.input_args)?;
     let mut source = aeuav_io::open(&args.input, &options)?;
     let geometry = if let Some(g) = source.info().geometry {

@@ -130,7 +130,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             .filter_map(|other| aeuav_eval::compare(first, other))
             .collect();
         let path = args.output.join("paired.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&paired)?)
+        aeuav_io::output::write_atomically(&path, serde_json::to_string_pretty(&paired)?)
             .with_context(|| format!("writing {}", path.display()))?;
         print!("\n{}", aeuav_eval::compare::paired_table(&paired));
     }

@@ -91,6 +91,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         .map(aeuav_eval::TruthTable::read_csv)
         .transpose()?;
     let truth_at = |t: i64| truth.as_ref().and_then(|g| g.at(t)).map(BoundingBox::from);
+    let inputs = [Some(&args.file), args.track.as_ref(), args.gt.as_ref()];
+    aeuav_io::output::ensure_not_input(
+        &inputs.into_iter().flatten().collect::<Vec<_>>(),
+        &args.output,
+    )?;
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);

@@ -1,6 +1,5 @@
 //! `aeuav-cli track FILE --init cx,cy,w,h`: packetize any event file and run FSFT on it.
 
-use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -22,6 +21,17 @@ const MCAP_IMAGE_SCALE: f32 = 0.5;
 
 /// Runs `track`.
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    if let Some(output) = &args.output {
+        let inputs = [
+            Some(&args.file),
+            args.config.as_ref(),
+            args.init_from.as_ref(),
+        ];
+        aeuav_io::output::ensure_not_input(
+            &inputs.into_iter().flatten().collect::<Vec<_>>(),
+            output,
+        )?;
+    }
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
@@ -390,11 +400,20 @@ pub fn write_track(
     estimates: &[Estimate],
     latencies_ns: &[u64],
 ) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
+    aeuav_io::output::write_with(path, |out| {
+        write_track_rows(out, path, estimates, latencies_ns)
+    })
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_track_rows(
+    out: &mut impl std::io::Write,
+    path: &Path,
+    estimates: &[Estimate],
+    latencies_ns: &[u64],
+) -> anyhow::Result<()> {
     if path.extension().is_some_and(|e| e == "json") {
-        serde_json::to_writer_pretty(&mut out, estimates)?;
+        serde_json::to_writer_pretty(&mut *out, estimates)?;
     } else {
         writeln!(out, "t_us,cx,cy,w,h,confidence,status,latency_us")?;
         for (e, ns) in estimates.iter().zip(latencies_ns) {
@@ -413,7 +432,5 @@ pub fn write_track(
             )?;
         }
     }
-    out.flush()
-        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

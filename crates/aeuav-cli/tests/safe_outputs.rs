@@ -1,0 +1,190 @@
+//! Outputs that never lose data (issue 23): an output that is the input is refused, a full
+//! device or a read-only directory is a clear error, and a failed or killed run leaves the
+//! previous file at the destination.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn cli(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A failure that is an error message, not a panic.
+fn assert_clean_failure(out: &Output, what: &str) {
+    assert!(!out.status.success(), "{what}: succeeded");
+    assert_eq!(out.status.code(), Some(1), "{what}: {}", stderr(out));
+    assert!(!stderr(out).contains("panicked"), "{what}: {}", stderr(out));
+}
+
+fn temp_files(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "tmp"))
+        .collect()
+}
+
+/// A short simulated scene in `dir`: (events, keyframes).
+fn scene(dir: &Path, duration: &str) -> (String, String) {
+    let raw = dir.join("scene.raw").display().to_string();
+    let out = cli(&["sim", "--duration", duration, "--seed", "7", "-o", &raw]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let keyframes = dir.join("scene.keyframes.csv").display().to_string();
+    (raw, keyframes)
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, keyframes) = scene(dir.path(), "0.1");
+    let before = std::fs::read(&raw).unwrap();
+    let link = dir.path().join("link.raw");
+    std::os::unix::fs::symlink(&raw, &link).unwrap();
+    let link = link.display().to_string();
+    let dotted = dir.path().join(".").join("scene.raw").display().to_string();
+    for output in [&raw, &link, &dotted] {
+        let out = cli(&["convert", &raw, output]);
+        assert_clean_failure(&out, "convert onto its input");
+        let text = stderr(&out);
+        assert!(
+            text.contains("refusing to write") && text.contains(output.as_str()),
+            "{text}"
+        );
+        let track = cli(&["track", &raw, "--init-from", &keyframes, "-o", output]);
+        assert_clean_failure(&track, "track onto its input");
+        assert!(
+            stderr(&track).contains("it is the input"),
+            "{}",
+            stderr(&track)
+        );
+    }
+    let render = cli(&["render", &raw, "-o", &link]);
+    assert_clean_failure(&render, "render onto its input");
+    let annotate = cli(&["annotate", &keyframes, "--frames", "30", "-o", &keyframes]);
+    assert_clean_failure(&annotate, "annotate onto its keyframes");
+    assert_eq!(std::fs::read(&raw).unwrap(), before, "the input is intact");
+    assert!(
+        std::fs::read_to_string(&keyframes)
+            .unwrap()
+            .starts_with("t_us")
+    );
+}
+
+#[test]
+fn a_full_device_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, keyframes) = scene(dir.path(), "0.5");
+    let runs: [&[&str]; 5] = [
+        &["convert", &raw, "/dev/full", "--format", "evt3"],
+        &["convert", &raw, "/dev/full", "--format", "mcap"],
+        &["convert", &raw, "/dev/full", "--format", "csv"],
+        &["track", &raw, "--init-from", &keyframes, "-o", "/dev/full"],
+        &["annotate", &keyframes, "--frames", "30", "-o", "/dev/full"],
+    ];
+    for args in runs {
+        let out = cli(args);
+        assert_clean_failure(&out, &format!("{args:?}"));
+        assert!(
+            stderr(&out).contains("No space left on device"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+    }
+}
+
+#[test]
+fn a_read_only_directory_is_a_clear_error() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, _) = scene(dir.path(), "0.1");
+    let locked = dir.path().join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+    // Root ignores the mode bits; /sys refuses new files to everyone.
+    let read_only = if std::fs::write(locked.join("probe"), "").is_err() {
+        locked.clone()
+    } else {
+        PathBuf::from("/sys")
+    };
+    let output = read_only.join("out.raw").display().to_string();
+    let out = cli(&["convert", &raw, &output]);
+    assert_clean_failure(&out, "convert into a read-only directory");
+    let text = stderr(&out);
+    assert!(
+        text.contains("cannot create a temporary file in") && text.contains(&output),
+        "{text}"
+    );
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+#[test]
+fn a_failing_convert_leaves_the_previous_file_and_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("events.csv");
+    let mut text = String::from("t,x,y,p\n");
+    for i in 0..200_000 {
+        text.push_str(&format!("{i},{},{},1\n", i % 640, i % 480));
+    }
+    text.push_str("oops,1,2,3\n");
+    std::fs::write(&input, text).unwrap();
+    let output = dir.path().join("out.raw");
+    std::fs::write(&output, "previous").unwrap();
+    let out = cli(&[
+        "convert",
+        &input.display().to_string(),
+        &output.display().to_string(),
+        "--geometry",
+        "640x480",
+    ]);
+    assert_clean_failure(&out, "convert of a corrupt input");
+    assert_eq!(std::fs::read_to_string(&output).unwrap(), "previous");
+    assert!(
+        temp_files(dir.path()).is_empty(),
+        "{:?}",
+        temp_files(dir.path())
+    );
+}
+
+#[test]
+fn a_killed_convert_leaves_the_previous_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, _) = scene(dir.path(), "1.0");
+    let output = dir.path().join("out.csv");
+    std::fs::write(&output, "previous").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
+        .args(["convert", &raw, &output.display().to_string()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once the temporary file holds data: mid-write.
+    let started = Instant::now();
+    let killed_mid_write = loop {
+        let written = temp_files(dir.path())
+            .iter()
+            .any(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
+        if written {
+            child.kill().unwrap();
+            break true;
+        }
+        if child.try_wait().unwrap().is_some() || started.elapsed() > Duration::from_secs(60) {
+            break false;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    };
+    let _ = child.wait();
+    assert!(
+        killed_mid_write,
+        "convert finished before it could be killed"
+    );
+    assert_eq!(std::fs::read_to_string(&output).unwrap(), "previous");
+}
