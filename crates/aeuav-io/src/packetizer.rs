@@ -8,6 +8,12 @@
 //! do not divide a second (120 Hz) do not drift. Windows with no events are still emitted (time
 //! passes for the tracker's filter). An event that arrives after a later one (EVT 3.0's small
 //! TIME_LOW steps back) joins the packet being cut, never an earlier one.
+//!
+//! Gaps are bounded work: after [`MAX_EMPTY_PACKETS_PER_GAP`] empty windows in a row the
+//! packetizer jumps, in one step, to the window holding the next event, so a timestamp that
+//! leaps by hours or years (a corrupt file) costs no more than a short gap. The windows skipped
+//! are counted ([`Packetizer::skipped_packets`]); the next packet starts where its window does,
+//! so the tracker sees the time pass as after any real gap.
 
 use fsft_core::{EventBuffer, EventPacket};
 
@@ -15,6 +21,12 @@ use crate::error::{Error, ErrorKind, Result};
 use std::ops::DerefMut;
 
 use crate::source::{EventSource, Trigger};
+
+/// Empty rate packets emitted for one gap before the packetizer jumps to the next event's
+/// window. Well above the tracker's default `fast_path.lost_after_packets` (60), so a long gap
+/// still takes the tracker through coasting to lost as a real one does; small enough that a
+/// corrupt time costs microseconds.
+pub const MAX_EMPTY_PACKETS_PER_GAP: u64 = 256;
 
 /// How packets are cut.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,6 +82,10 @@ where
     index: u64,
     origin_micros: Option<i64>,
     exhausted: bool,
+    /// Empty rate packets emitted in a row.
+    empty_run: u64,
+    /// Rate windows skipped over gaps.
+    skipped: u64,
 }
 
 impl<S> Packetizer<S>
@@ -97,6 +113,8 @@ where
             index: 0,
             origin_micros,
             exhausted: false,
+            empty_run: 0,
+            skipped: 0,
         })
     }
 
@@ -104,6 +122,12 @@ where
     #[must_use]
     pub fn trigger_count(&self) -> u64 {
         self.trigger_count
+    }
+
+    /// Empty rate windows skipped, not emitted, over long gaps (see [`MAX_EMPTY_PACKETS_PER_GAP`]).
+    #[must_use]
+    pub fn skipped_packets(&self) -> u64 {
+        self.skipped
     }
 
     /// The source being read.
@@ -163,7 +187,7 @@ where
                     }
                 }
                 let origin = self.origin_micros.unwrap_or_default();
-                let (start, end) = fsft_core::packet::rate_window(origin, hz, self.index);
+                let (mut start, mut end) = fsft_core::packet::rate_window(origin, hz, self.index);
                 // Make sure the staging buffer reaches past the window end (or the stream ends).
                 while self
                     .staging
@@ -176,6 +200,19 @@ where
                 if tail.is_empty() && self.exhausted {
                     return Ok(None);
                 }
+                match tail.first() {
+                    Some(&next) if next >= end => {
+                        self.empty_run += 1;
+                        if self.empty_run > MAX_EMPTY_PACKETS_PER_GAP {
+                            let k = window_of(origin, hz, next).max(self.index);
+                            self.skipped += k - self.index;
+                            self.index = k;
+                            self.empty_run = 0;
+                            (start, end) = fsft_core::packet::rate_window(origin, hz, k);
+                        }
+                    }
+                    _ => self.empty_run = 0,
+                }
                 let count = tail.iter().position(|&t| t >= end).unwrap_or(tail.len());
                 let range = self.consumed..self.consumed + count;
                 self.consumed = range.end;
@@ -184,6 +221,19 @@ where
             }
         }
     }
+}
+
+/// The index of the rate window holding `t_micros` (at or after `origin_micros`), in O(1).
+fn window_of(origin_micros: i64, hz: f64, t_micros: i64) -> u64 {
+    let mut k = ((t_micros - origin_micros).max(0) as f64 * hz * 1e-6).floor() as u64;
+    // The float estimate can be one off either way of the floored boundaries.
+    while k > 0 && fsft_core::packet::rate_window(origin_micros, hz, k).0 > t_micros {
+        k -= 1;
+    }
+    while fsft_core::packet::rate_window(origin_micros, hz, k).1 <= t_micros {
+        k += 1;
+    }
+    k
 }
 
 #[cfg(test)]
@@ -257,6 +307,46 @@ mod tests {
             assert_eq!(windows[1], (8433, 16766, 1));
             assert_eq!(windows[2].2, 0, "an empty window is still a packet");
             assert_eq!(windows.len(), 5);
+        }
+    }
+
+    #[test]
+    fn a_gap_of_years_costs_a_bounded_number_of_empty_packets() {
+        let year_micros = 365 * 24 * 3_600 * 1_000_000_i64;
+        let times: Vec<i64> = vec![0, 10, year_micros, year_micros + 5, 3 * year_micros];
+        let mut source = Chunks {
+            events: scene(&times),
+            chunk: 2,
+            at: 0,
+            info: StreamInfo::new(Format::Csv),
+        };
+        let mut packets = Packetizer::new(&mut source, PacketSpan::rate(1000.0)).unwrap();
+        let (mut seen, mut empty, mut last_end) = (Vec::new(), 0u64, i64::MIN);
+        while let Some(p) = packets.next_packet().unwrap() {
+            assert!(p.start_micros() >= last_end, "windows stay in order");
+            last_end = p.end_micros();
+            seen.extend_from_slice(p.timestamp_micros());
+            empty += u64::from(p.is_empty());
+            assert!(
+                p.timestamp_micros()
+                    .iter()
+                    .all(|&t| t >= p.start_micros() && t < p.end_micros())
+            );
+        }
+        assert_eq!(seen, times);
+        assert_eq!(empty, 2 * MAX_EMPTY_PACKETS_PER_GAP, "two gaps");
+        let windows = 3 * year_micros as u64 / 1000 + 1;
+        assert_eq!(packets.skipped_packets() + empty + 3, windows);
+    }
+
+    #[test]
+    fn window_of_agrees_with_rate_window() {
+        for hz in [120.0, 1000.0, 7.0, 333.3] {
+            for t in [0, 1, 8333, 8334, 999_999, 10_000_000_007] {
+                let k = window_of(5, hz, t + 5);
+                let (start, end) = fsft_core::packet::rate_window(5, hz, k);
+                assert!(start <= t + 5 && t + 5 < end, "hz {hz} t {t}");
+            }
         }
     }
 
