@@ -51,6 +51,14 @@ pub enum EvalError {
         #[from]
         source: aeuav_viz::VizError,
     },
+    /// An evaluation rate that is not in `(0, MAX_EVAL_HZ]`.
+    #[error("evaluation rate {hz} Hz is not in (0, {max}] Hz")]
+    RateOutOfRange {
+        /// The rate asked for.
+        hz: f64,
+        /// [`crate::suite::MAX_EVAL_HZ`].
+        max: f64,
+    },
     /// Keyframes the annotator cannot fit, or truth rows out of time order.
     #[error("the ground truth of {}", path.display())]
     Annotate {

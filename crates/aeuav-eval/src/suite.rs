@@ -181,6 +181,11 @@ pub fn load_truth(sequence: &SuiteSequence, hz: f64, fit: &FitOptions) -> Result
     })
 }
 
+/// Highest evaluation frame rate, Hz. The frame grid holds one time per frame (an hour at this
+/// rate is 36 million frames, 288 MB), and no event camera tracker is scored finer than its
+/// packets, which the packetizer caps at 10⁶ Hz but the paper runs at 30 to 500 Hz.
+pub const MAX_EVAL_HZ: f64 = 10_000.0;
+
 /// How to score a suite.
 #[derive(Clone, Copy, Debug)]
 pub struct EvalOptions {
@@ -269,6 +274,12 @@ pub fn evaluate(
     options: &EvalOptions,
     mut run: impl FnMut(&SuiteSequence) -> Result<Option<Run>>,
 ) -> Result<TrackerResult> {
+    if !(options.hz.is_finite() && options.hz > 0.0 && options.hz <= MAX_EVAL_HZ) {
+        return Err(EvalError::RateOutOfRange {
+            hz: options.hz,
+            max: MAX_EVAL_HZ,
+        });
+    }
     let mut results = Vec::with_capacity(sequences.len());
     for sequence in sequences {
         let truth = load_truth(sequence, options.hz, &options.fit)?;

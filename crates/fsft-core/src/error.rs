@@ -54,4 +54,7 @@ pub enum ConfigError {
     /// The initial box.
     #[error("initial box: {0}")]
     InitialBox(#[from] GeometryError),
+    /// The sensor geometry (too large for the tracker's planes).
+    #[error("sensor: {0}")]
+    Sensor(GeometryError),
 }

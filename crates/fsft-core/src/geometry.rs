@@ -4,6 +4,13 @@
 //! at the top-left corner of the top-left pixel. Boxes are given by their centre and size in
 //! pixels (`cx, cy, w, h`), the convention of the AE-UAV annotations.
 
+/// Largest sensor side the tracker accepts, px. The tracker keeps planes over the whole sensor
+/// (last event time and packet stamp, 8 bytes a pixel each, plus the slow pathway's), so its
+/// memory follows the geometry a file's header claims: 8192 × 8192 is about 1 GB of planes,
+/// six times the side of today's largest event sensors (1280 × 720 IMX636, 2048 × 1536 at most),
+/// while `% geometry 65535x65535` would ask for 34 GB and abort the process.
+pub const MAX_SENSOR_SIDE_PX: u16 = 8192;
+
 /// The pixel array of an event camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -30,6 +37,22 @@ impl SensorGeometry {
             return Err(GeometryError::Empty { width, height });
         }
         Ok(Self { width, height })
+    }
+
+    /// Checks that the tracker can hold planes over this sensor: each side at most
+    /// [`MAX_SENSOR_SIDE_PX`].
+    ///
+    /// # Errors
+    /// [`GeometryError::TooLarge`].
+    pub const fn validate_for_tracking(&self) -> Result<(), GeometryError> {
+        if self.width > MAX_SENSOR_SIDE_PX || self.height > MAX_SENSOR_SIDE_PX {
+            return Err(GeometryError::TooLarge {
+                width: self.width,
+                height: self.height,
+                max: MAX_SENSOR_SIDE_PX,
+            });
+        }
+        Ok(())
     }
 
     /// Whether pixel `(x, y)` lies on the sensor.
@@ -273,6 +296,18 @@ pub enum GeometryError {
         width: u16,
         /// Height given.
         height: u16,
+    },
+    /// A sensor larger than the tracker holds planes for ([`MAX_SENSOR_SIDE_PX`]).
+    #[error(
+        "sensor geometry {width}x{height} exceeds the tracker's limit of {max}x{max} (MAX_SENSOR_SIDE_PX); pass the real geometry (--geometry WxH)"
+    )]
+    TooLarge {
+        /// Width given.
+        width: u16,
+        /// Height given.
+        height: u16,
+        /// [`MAX_SENSOR_SIDE_PX`].
+        max: u16,
     },
     /// Not of the form `WIDTHxHEIGHT`.
     #[error("cannot read {text:?} as a sensor geometry WIDTHxHEIGHT (e.g. 1280x720)")]

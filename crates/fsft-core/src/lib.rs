@@ -116,7 +116,7 @@ pub use error::{ConfigError, GeometryError, PacketError};
 pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
-pub use geometry::{BoundingBox, Point2, SensorGeometry, Velocity, iou_cxcywh};
+pub use geometry::{BoundingBox, MAX_SENSOR_SIDE_PX, Point2, SensorGeometry, Velocity, iou_cxcywh};
 pub use imu::{CameraFromImu, ImuFrameError, ImuSample};
 pub use packet::{EventBuffer, EventPacket, RatePackets};
 pub use region::PixelRegion;

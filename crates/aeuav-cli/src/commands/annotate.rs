@@ -44,7 +44,7 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
     let fit_ms = started.elapsed().as_secs_f64() * 1e3;
     let baseline = PiecewiseConstant::new(&keyframes)?.with_extrapolation(extrapolation);
     let (start, end) = spline.span_micros();
-    eprintln!(
+    crate::note!(
         "{} keyframes over [{start}, {end}] µs; cubic B-spline, λ = {} s³, {} control points, fitted in {fit_ms:.3} ms",
         keyframes.len(),
         args.lambda,
@@ -63,7 +63,7 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
                     frames::write_frames_csv(out, &rows).map_err(anyhow::Error::from)
                 })
                 .with_context(|| format!("writing {}", path.display()))?;
-                eprintln!("{} frames at {hz} Hz → {}", rows.len(), path.display());
+                crate::note!("{} frames at {hz} Hz → {}", rows.len(), path.display());
             }
             None => frames::write_frames_csv(std::io::stdout().lock(), &rows)
                 .context("writing the frames to stdout")?,
@@ -83,7 +83,7 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
                     None => "no frames in common".to_owned(),
                 })
             };
-            eprintln!(
+            crate::note!(
                 "mean IoU against {} at {hz} Hz: B-spline {}, piecewise-constant {}",
                 path.display(),
                 mean(&spline)?,
@@ -183,7 +183,7 @@ fn label(
         .commit()
         .with_context(|| format!("writing {}", labels_path.display()))?;
     let rate = |s: f64| counts.events as f64 / s.max(1e-9) * 1e-6;
-    eprintln!(
+    crate::note!(
         "{} events labelled → {}: {} on the target ({:.3} %), {} outside the annotated span, {} decided at their own time; decoding {decode_s:.2} s ({:.1} Mev/s), labelling {labelling_s:.3} s ({:.0} Mev/s)",
         counts.events,
         labels_path.display(),

@@ -97,7 +97,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             let events = events_of(&args.suite, &sequence.name)?;
             let timing = run_sequence(&args.suite, &events, sequence, &configs, &base, &pred_root)
                 .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
-            eprintln!("{} at {hz} Hz: {timing}", sequence.name);
+            crate::note!("{} at {hz} Hz: {timing}", sequence.name);
         }
         done.extend(configs);
     }

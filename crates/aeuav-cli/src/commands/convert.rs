@@ -16,7 +16,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         // Files without a stated geometry (headerless DAT, CSV): one streaming pass finds
         // the smallest sensor holding every event.
         let g = scan_geometry(&args.input, &options)?;
-        eprintln!(
+        crate::note!(
             "note: {} states no geometry; writing {g} (the extent of its events)",
             args.input.display()
         );
@@ -68,14 +68,14 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     let summary = sink.finish()?;
-    eprintln!(
+    crate::note!(
         "wrote {} events and {} triggers to {}",
         summary.events,
         summary.triggers,
         args.output.display()
     );
     if summary.triggers_dropped > 0 {
-        eprintln!(
+        crate::note!(
             "warning: {} trigger edges not written: the output format cannot store triggers",
             summary.triggers_dropped
         );

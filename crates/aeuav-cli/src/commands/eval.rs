@@ -11,8 +11,9 @@ use crate::cli::{EvalArgs, ScoringArgs};
 
 /// The evaluation options from the command line (`hz` decided by the caller).
 pub fn options(scoring: &ScoringArgs, hz: f64) -> anyhow::Result<EvalOptions> {
-    if !(hz.is_finite() && hz > 0.0) {
-        bail!("the evaluation rate must be positive Hz, not {hz}");
+    let max = aeuav_eval::suite::MAX_EVAL_HZ;
+    if !(hz.is_finite() && hz > 0.0 && hz <= max) {
+        bail!("the evaluation rate (--hz) must be in (0, {max}] Hz, not {hz}");
     }
     let compat: Compat = scoring
         .compat
@@ -103,7 +104,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         })
         .with_context(|| format!("scoring {name} ({})", dir.display()))?;
         if !missing.is_empty() {
-            eprintln!(
+            crate::note!(
                 "{name}: no results for {} sequence(s), scored as failures: {}",
                 missing.len(),
                 missing.join(", ")
@@ -134,7 +135,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
         print!("\n{}", aeuav_eval::compare::paired_table(&paired));
     }
-    eprintln!(
+    crate::note!(
         "{} sequences at {hz} Hz, {} conventions → {}",
         sequences.len(),
         options.protocol.compat.name(),

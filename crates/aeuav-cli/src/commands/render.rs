@@ -123,7 +123,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         VideoSummary {
             frames,
             mcap: Some(counts),
-        } => eprintln!(
+        } => crate::note!(
             "{frames} packets → {}: {} images, {} annotation messages, {} estimates, and the events",
             args.output.display(),
             counts.images,
@@ -133,7 +133,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         VideoSummary { frames: 0, .. } => {
             bail!("no packets in the chosen span of {}", args.file.display())
         }
-        VideoSummary { frames, .. } => eprintln!(
+        VideoSummary { frames, .. } => crate::note!(
             "{frames} frames at {} Hz → {}",
             args.hz,
             args.output.display()

@@ -57,7 +57,7 @@ fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let summary = aeuav_sim::write_scene(config, &outputs)
         .with_context(|| format!("rendering {}", output.display()))?;
-    eprintln!(
+    crate::note!(
         "{}: {} events ({:.2} Mev/s of sensor time, {} on the target), box {:.1} → {:.1} px, range {:.0}–{:.0} m, in {:.1} s",
         output.display(),
         summary.events,
@@ -94,7 +94,7 @@ fn run_suite(args: &SuiteArgs) -> anyhow::Result<()> {
     let manifest = aeuav_sim::suite::write_suite(&args.output, &options)
         .with_context(|| format!("writing the suite into {}", args.output.display()))?;
     let events: u64 = manifest.sequences.iter().map(|s| s.summary.events).sum();
-    eprintln!(
+    crate::note!(
         "{} {} sequences of {} s, {} events, written to {} in {:.1} s",
         manifest.sequences.len(),
         manifest.family.name(),

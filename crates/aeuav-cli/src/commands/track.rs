@@ -35,6 +35,9 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
+    sensor
+        .validate_for_tracking()
+        .with_context(|| format!("tracking {}", args.file.display()))?;
     let config = load_config(args)?;
     let span = packet_span(args)?;
     let total_bytes = source.info().total_bytes;
@@ -90,7 +93,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     match (foxglove, &args.output) {
         (Some(foxglove), Some(path)) => {
             let images = foxglove.finish()?.images;
-            eprintln!(
+            crate::note!(
                 "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
                 path.display(),
                 estimates.len()
@@ -106,7 +109,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         .iter()
         .filter(|e| e.status == fsft_core::TrackStatus::Tracking)
         .count();
-    eprintln!(
+    crate::note!(
         "{} packets ({tracking_packets} tracking), {events} events; tracker {:.0} packets/s, {:.2} Mev/s; latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         estimates.len(),
         estimates.len() as f64 / busy.max(1e-9),
@@ -117,7 +120,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         wall
     );
     if corrections.activations > 0 {
-        eprintln!("{corrections}");
+        crate::note!("{corrections}");
     }
     Ok(())
 }
@@ -213,7 +216,7 @@ fn stream(
     let stats = stream.stats();
     calls_ns.sort_unstable();
     let percentile = |q: f64| percentile_us(&calls_ns, q);
-    eprintln!(
+    crate::note!(
         "{} push calls of {} µs, {} packets, {} estimates ({} corrections), {} events ({} dropped on overflow); push p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         calls_ns.len(),
         args.stream_chunk_us.unwrap_or_default(),
@@ -293,7 +296,7 @@ fn acquire(
         let t0 = *start.get_or_insert(packet.start_micros());
         if let Some(found) = acquirer.acquire(&packet) {
             let b = found.bbox;
-            eprintln!(
+            crate::note!(
                 "acquired a target at {:.3} s: box {:.1},{:.1},{:.1},{:.1}",
                 packet.end_micros() as f64 * 1e-6,
                 b.cx,
@@ -374,14 +377,35 @@ fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
     Ok(config)
 }
 
+/// Largest configuration file read, bytes. The full default configuration is about 4 KB of
+/// TOML; anything past 1 MiB is not a configuration (`--config /dev/zero` would otherwise read
+/// until memory runs out).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// The text of `path`, refused past `max_bytes` (read at most one byte more).
+fn read_bounded(path: &Path, max_bytes: u64) -> anyhow::Result<String> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut bytes = Vec::new();
+    file.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("reading {}", path.display()))?;
+    if bytes.len() as u64 > max_bytes {
+        bail!(
+            "{} is larger than the {max_bytes}-byte limit of a configuration file",
+            path.display()
+        );
+    }
+    String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
+}
+
 /// The tracker configuration in `path` (TOML, or JSON by extension; missing fields take their
 /// defaults), validated; the defaults without a path.
 pub fn read_config(path: Option<&Path>) -> anyhow::Result<TrackerConfig> {
     let Some(path) = path else {
         return Ok(TrackerConfig::default());
     };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = read_bounded(path, MAX_CONFIG_BYTES)?;
     let config: TrackerConfig = if path.extension().is_some_and(|e| e == "json") {
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
     } else {

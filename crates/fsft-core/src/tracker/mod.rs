@@ -115,6 +115,9 @@ impl Tracker {
         init_box: BoundingBox,
     ) -> Result<Self, ConfigError> {
         config.validate()?;
+        sensor
+            .validate_for_tracking()
+            .map_err(ConfigError::Sensor)?;
         init_box.validate_in(sensor)?;
         Ok(Self {
             kalman: config.kalman.filter((init_box.cx, init_box.cy)),
