@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+use std::fmt::Write as _;
+
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -37,12 +39,12 @@ fn a_time_jump_of_years_is_crossed_in_bounded_work() {
     let events = dir.path().join("jump.csv");
     let mut text = String::from("t,x@640,y@480,p\n");
     for i in 0..2000 {
-        text.push_str(&format!("{},{},{},1\n", i * 50, 300 + i % 20, 200 + i % 20));
+        let _ = writeln!(text, "{},{},{},1", i * 50, 300 + i % 20, 200 + i % 20);
     }
     // Ten years later (a corrupt time), a few more events.
     let later = 10 * 365 * 24 * 3_600 * 1_000_000_i64;
     for i in 0..100 {
-        text.push_str(&format!("{},{},{},1\n", later + i * 50, 310, 210));
+        let _ = writeln!(text, "{},{},{},1", later + i * 50, 310, 210);
     }
     std::fs::write(&events, text).unwrap();
     let track = dir.path().join("track.csv");

@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used)]
 
+use std::fmt::Write as _;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -133,7 +135,7 @@ fn a_failing_convert_leaves_the_previous_file_and_no_temporary() {
     let input = dir.path().join("events.csv");
     let mut text = String::from("t,x,y,p\n");
     for i in 0..200_000 {
-        text.push_str(&format!("{i},{},{},1\n", i % 640, i % 480));
+        let _ = writeln!(text, "{i},{},{},1", i % 640, i % 480);
     }
     text.push_str("oops,1,2,3\n");
     std::fs::write(&input, text).unwrap();

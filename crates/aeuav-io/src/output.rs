@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+/// Numbers the temporary files of this process.
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
 /// Faults of the output guard. Each names the destination.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -171,9 +174,8 @@ impl AtomicOutput {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
         let (temp, file) = loop {
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
             let temp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
             match fs::OpenOptions::new()
                 .write(true)

@@ -11,16 +11,8 @@ use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, V
 
 use crate::cli::TrackArgs;
 
-/// The packetizer over the opened file.
-type FilePackets<'a> = Packetizer<&'a mut (dyn aeuav_io::EventSource + 'static)>;
-
-/// Rate of the rendered frames in a `-o x.mcap` output, Hz.
-const MCAP_IMAGE_HZ: f64 = 15.0;
-/// Scale of those frames (half size keeps the file small).
-const MCAP_IMAGE_SCALE: f32 = 0.5;
-
-/// Runs `track`.
-pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+/// Refuses `-o` when it names one of the inputs, before anything is written.
+fn refuse_an_input_as_output(args: &TrackArgs) -> anyhow::Result<()> {
     if let Some(output) = &args.output {
         let inputs = [
             Some(&args.file),
@@ -32,6 +24,20 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
             output,
         )?;
     }
+    Ok(())
+}
+
+/// The packetizer over the opened file.
+type FilePackets<'a> = Packetizer<&'a mut (dyn aeuav_io::EventSource + 'static)>;
+
+/// Rate of the rendered frames in a `-o x.mcap` output, Hz.
+const MCAP_IMAGE_HZ: f64 = 15.0;
+/// Scale of those frames (half size keeps the file small).
+const MCAP_IMAGE_SCALE: f32 = 0.5;
+
+/// Runs `track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    refuse_an_input_as_output(args)?;
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
