@@ -51,6 +51,14 @@ pub enum EvalError {
         #[from]
         source: aeuav_viz::VizError,
     },
+    /// An evaluation rate that is not in `(0, MAX_EVAL_HZ]`.
+    #[error("evaluation rate {hz} Hz is not in (0, {max}] Hz")]
+    RateOutOfRange {
+        /// The rate asked for.
+        hz: f64,
+        /// [`crate::suite::MAX_EVAL_HZ`].
+        max: f64,
+    },
     /// Keyframes the annotator cannot fit, or truth rows out of time order.
     #[error("the ground truth of {}", path.display())]
     Annotate {
@@ -196,12 +204,14 @@ pub fn write_frame_indexed(path: &Path, rects: &[Rect]) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-    for r in rects {
-        let [x, y, w, h] = r.corner();
-        writeln!(out, "{x},{y},{w},{h}").map_err(io)?;
-    }
-    out.flush().map_err(io)
+    aeuav_io::output::write_with(path, |out| {
+        for r in rects {
+            let [x, y, w, h] = r.corner();
+            writeln!(out, "{x},{y},{w},{h}")?;
+        }
+        Ok(())
+    })
+    .map_err(io)
 }
 
 /// Ground truth as timed rows (dense truth every step, or frames at a rate): the annotator's

@@ -112,7 +112,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 &mut reliability,
             )
             .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
-            eprintln!("{} at {hz} Hz: {timing}", sequence.name);
+            crate::note!("{} at {hz} Hz: {timing}", sequence.name);
         }
         done.extend(configs);
     }
@@ -176,7 +176,7 @@ Of the estimates that say `tracking` (and have a truth box), the fraction whose 
             }
         );
         if config.variant == Variant::Full {
-            eprintln!(
+            crate::note!(
                 "{}: {:.1} % of tracking estimates overlap the truth; {} sequences over 0.5 s of false tracking",
                 config.name(),
                 100.0 * table.overlap_fraction(),
@@ -185,7 +185,8 @@ Of the estimates that say `tracking` (and have a truth box), the fraction whose 
         }
     }
     let path = out.join("reliability.md");
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    aeuav_io::output::write_atomically(&path, text)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
@@ -312,7 +313,7 @@ fn run_sequence(
             "packets": estimates[i].len(),
         });
         let path = dir.join(format!("{}.speed.json", sequence.name));
-        std::fs::write(&path, speed.to_string())
+        aeuav_io::output::write_atomically(&path, speed.to_string())
             .with_context(|| format!("writing {}", path.display()))?;
         let _ = write!(
             summary,
@@ -418,7 +419,7 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
         ));
         let paired = paired_ablation(&at_ref);
         let path = args.output.join("ablation").join("paired.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&paired)?)
+        aeuav_io::output::write_atomically(&path, serde_json::to_string_pretty(&paired)?)
             .with_context(|| format!("writing {}", path.display()))?;
         md.push_str(
             "\n### Paired by sequence (SR-AUC, points)\n\nThe full tracker against each variant, then the paper's order pair by pair. A gap is resolved when its 95 % paired-bootstrap interval excludes zero; the sign test counts sequences, so a few large losses cannot outweigh many small wins as they can in a mean.\n\n",
@@ -435,7 +436,8 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
     ));
     md.push_str("\nReports and plots: `resolution/` (FSFT at each rate), `ablation/` (the variants); every run's boxes and speed: `pred/`.\n");
     let path = args.output.join("tables.md");
-    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    aeuav_io::output::write_atomically(&path, &md)
+        .with_context(|| format!("writing {}", path.display()))?;
     print!("{md}");
     Ok(())
 }

@@ -1,6 +1,5 @@
 //! `aeuav-cli track FILE --init cx,cy,w,h`: packetize any event file and run FSFT on it.
 
-use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -13,6 +12,22 @@ use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, V
 use crate::cli::TrackArgs;
 use crate::imu_feed::ImuFeed;
 
+/// Refuses `-o` when it names one of the inputs, before anything is written.
+fn refuse_an_input_as_output(args: &TrackArgs) -> anyhow::Result<()> {
+    if let Some(output) = &args.output {
+        let inputs = [
+            Some(&args.file),
+            args.config.as_ref(),
+            args.init_from.as_ref(),
+        ];
+        aeuav_io::output::ensure_not_input(
+            &inputs.into_iter().flatten().collect::<Vec<_>>(),
+            output,
+        )?;
+    }
+    Ok(())
+}
+
 /// The packetizer over the opened file.
 type FilePackets<'a> = Packetizer<&'a mut (dyn aeuav_io::EventSource + 'static)>;
 
@@ -23,9 +38,13 @@ const MCAP_IMAGE_SCALE: f32 = 0.5;
 
 /// Runs `track`.
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    refuse_an_input_as_output(args)?;
     let options = super::open_options(&args.input)?;
     let mut source = aeuav_io::open(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
+    sensor
+        .validate_for_tracking()
+        .with_context(|| format!("tracking {}", args.file.display()))?;
     let config = load_config(args)?;
     let span = packet_span(args)?;
     let total_bytes = source.info().total_bytes;
@@ -90,7 +109,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     match (foxglove, &args.output) {
         (Some(foxglove), Some(path)) => {
             let images = foxglove.finish()?.images;
-            eprintln!(
+            crate::note!(
                 "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
                 path.display(),
                 estimates.len()
@@ -106,7 +125,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         .iter()
         .filter(|e| e.status == fsft_core::TrackStatus::Tracking)
         .count();
-    eprintln!(
+    crate::note!(
         "{} packets ({tracking_packets} tracking), {events} events; tracker {:.0} packets/s, {:.2} Mev/s; latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         estimates.len(),
         estimates.len() as f64 / busy.max(1e-9),
@@ -117,10 +136,10 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         wall
     );
     if corrections.activations > 0 {
-        eprintln!("{corrections}");
+        crate::note!("{corrections}");
     }
     if let Some(imu) = &imu {
-        eprintln!("{}", imu.summary(packets_with_imu, estimates.len()));
+        crate::note!("{}", imu.summary(packets_with_imu, estimates.len()));
     }
     Ok(())
 }
@@ -223,7 +242,7 @@ fn stream(
     let stats = stream.stats();
     calls_ns.sort_unstable();
     let percentile = |q: f64| percentile_us(&calls_ns, q);
-    eprintln!(
+    crate::note!(
         "{} push calls of {} µs, {} packets, {} estimates ({} corrections), {} events ({} dropped on overflow); push p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         calls_ns.len(),
         args.stream_chunk_us.unwrap_or_default(),
@@ -303,7 +322,7 @@ fn acquire(
         let t0 = *start.get_or_insert(packet.start_micros());
         if let Some(found) = acquirer.acquire(&packet) {
             let b = found.bbox;
-            eprintln!(
+            crate::note!(
                 "acquired a target at {:.3} s: box {:.1},{:.1},{:.1},{:.1}",
                 packet.end_micros() as f64 * 1e-6,
                 b.cx,
@@ -384,14 +403,35 @@ fn load_config(args: &TrackArgs) -> anyhow::Result<TrackerConfig> {
     Ok(config)
 }
 
+/// Largest configuration file read, bytes. The full default configuration is about 4 KB of
+/// TOML; anything past 1 MiB is not a configuration (`--config /dev/zero` would otherwise read
+/// until memory runs out).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// The text of `path`, refused past `max_bytes` (read at most one byte more).
+fn read_bounded(path: &Path, max_bytes: u64) -> anyhow::Result<String> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut bytes = Vec::new();
+    file.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("reading {}", path.display()))?;
+    if bytes.len() as u64 > max_bytes {
+        bail!(
+            "{} is larger than the {max_bytes}-byte limit of a configuration file",
+            path.display()
+        );
+    }
+    String::from_utf8(bytes).with_context(|| format!("{} is not UTF-8 text", path.display()))
+}
+
 /// The tracker configuration in `path` (TOML, or JSON by extension; missing fields take their
 /// defaults), validated; the defaults without a path.
 pub fn read_config(path: Option<&Path>) -> anyhow::Result<TrackerConfig> {
     let Some(path) = path else {
         return Ok(TrackerConfig::default());
     };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = read_bounded(path, MAX_CONFIG_BYTES)?;
     let config: TrackerConfig = if path.extension().is_some_and(|e| e == "json") {
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
     } else {
@@ -410,11 +450,20 @@ pub fn write_track(
     estimates: &[Estimate],
     latencies_ns: &[u64],
 ) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
+    aeuav_io::output::write_with(path, |out| {
+        write_track_rows(out, path, estimates, latencies_ns)
+    })
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_track_rows(
+    out: &mut impl std::io::Write,
+    path: &Path,
+    estimates: &[Estimate],
+    latencies_ns: &[u64],
+) -> anyhow::Result<()> {
     if path.extension().is_some_and(|e| e == "json") {
-        serde_json::to_writer_pretty(&mut out, estimates)?;
+        serde_json::to_writer_pretty(&mut *out, estimates)?;
     } else {
         writeln!(out, "t_us,cx,cy,w,h,confidence,status,latency_us")?;
         for (e, ns) in estimates.iter().zip(latencies_ns) {
@@ -433,8 +482,6 @@ pub fn write_track(
             )?;
         }
     }
-    out.flush()
-        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
