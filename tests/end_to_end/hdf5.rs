@@ -5,8 +5,11 @@
 use std::path::PathBuf;
 
 use aeuav_io::ecf::{self, EcfEncoder};
-use aeuav_io::hdf5::writer::Compression;
-use aeuav_io::hdf5::{Hdf5Options, Hdf5Reader, PROPHESEE_EVENTS, StoredChunks};
+use aeuav_io::hdf5::labels::LabelReader;
+use aeuav_io::hdf5::writer::{Compression, Hdf5Writer};
+use aeuav_io::hdf5::{
+    Hdf5Layout, Hdf5Options, Hdf5Reader, PROPHESEE_EVENTS, PROPHESEE_LABELS, StoredChunks,
+};
 use aeuav_io::{EventSource, OpenOptions, WriteOptions};
 use aeuav_tests::{read_all, real_data_dir};
 use serde_json::Value;
@@ -77,27 +80,45 @@ fn every_fixture_decodes_to_its_readme_values() {
 
 #[test]
 fn seek_tables_match_and_seeking_reaches_the_first_later_event() {
-    for e in expected()
-        .into_iter()
-        .filter(|e| e["layout"] == "prophesee" && e["mode"] == "ecf")
-    {
+    for e in expected() {
         let name = e["file"].as_str().unwrap();
         let path = hdf5_dir().join(name);
         let (all, _) = read_all(&path, &OpenOptions::default()).unwrap();
         let mut reader = Hdf5Reader::open(&path, &Hdf5Options::default()).unwrap();
-        let entries = int(&e["indexes"], "entries") as usize;
-        // Entry 0 (ts -1) is not a seek point.
-        assert_eq!(reader.seek_table().len(), entries - 1, "{name}");
         let t_first = all.timestamp_micros[0];
-        let first = &e["indexes"]["first"][1];
-        assert_eq!(
-            reader.seek_table()[0],
-            (
-                first[0].as_u64().unwrap(),
-                first[1].as_i64().unwrap() + t_first
-            )
-        );
+        if e["layout"] == "dsec" {
+            // ms_to_idx: entry k is the first event at or after k ms of the relative time.
+            let table = reader.seek_table();
+            assert_eq!(table.len() as i128, int(&e, "ms_to_idx_len"), "{name}");
+            let t_offset = e["t_offset"].as_i64().unwrap();
+            let head: Vec<u64> = e["ms_to_idx_head"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap())
+                .collect();
+            for (k, &index) in head.iter().enumerate() {
+                assert_eq!(table[k], (index, k as i64 * 1000 + t_offset), "{name}");
+            }
+        } else {
+            // Entry 0 of /CD/indexes (ts -1) is not a seek point.
+            let entries = int(&e["indexes"], "entries") as usize;
+            assert_eq!(reader.seek_table().len(), entries - 1, "{name}");
+            let first = &e["indexes"]["first"][1];
+            assert_eq!(
+                reader.seek_table()[0],
+                (
+                    first[0].as_u64().unwrap(),
+                    first[1].as_i64().unwrap() + t_first
+                )
+            );
+        }
         let last_t = *all.timestamp_micros.last().unwrap();
+        assert_eq!(
+            reader.time_span().unwrap(),
+            Some((t_first, last_t)),
+            "{name} span"
+        );
         for target in [
             t_first - 10,
             t_first,
@@ -107,7 +128,7 @@ fn seek_tables_match_and_seeking_reaches_the_first_later_event() {
             last_t,
             last_t + 1,
         ] {
-            reader.seek_micros(target).unwrap();
+            assert!(EventSource::seek_micros(&mut reader, target).unwrap());
             let mut events = fsft_core::EventBuffer::default();
             let mut triggers = Vec::new();
             let got = reader.read_chunk(&mut events, &mut triggers).unwrap();
@@ -127,8 +148,77 @@ fn seek_tables_match_and_seeking_reaches_the_first_later_event() {
                 &all.x[want..want + n],
                 "{name} seek {target}"
             );
+            // The span is read without moving the reader.
+            let at = reader.time_span().unwrap();
+            assert_eq!(at, Some((t_first, last_t)));
+            let mut next = fsft_core::EventBuffer::default();
+            if reader.read_chunk(&mut next, &mut triggers).unwrap() && want + n < all.len() {
+                assert_eq!(next.timestamp_micros[0], all.timestamp_micros[want + n]);
+            }
         }
     }
+}
+
+#[test]
+fn labels_round_trip_through_cd_labels_and_explicit_layouts() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = hdf5_dir().join("evk4_ecf.hdf5");
+    let (events, _) = read_all(&path, &OpenOptions::default()).unwrap();
+    // A label pattern no chunking can hide: 1 on every third event of the right half.
+    let labels: Vec<u8> = (0..events.len())
+        .map(|i| u8::from(i % 3 == 0 && events.x[i] >= 640))
+        .collect();
+    for compression in [Compression::Ecf, Compression::Gzip] {
+        let out = dir.path().join(format!("labelled-{compression:?}.hdf5"));
+        let file = std::fs::File::create(&out).unwrap();
+        let mut writer = Hdf5Writer::new(
+            std::io::BufWriter::new(file),
+            fsft_core::SensorGeometry::EVK4_HD,
+            compression,
+            &[],
+        )
+        .unwrap()
+        .with_labels();
+        for (start, n) in [(0usize, 5usize), (5, 20_000), (20_005, 279_995)] {
+            let packet = events.packet(start..start + n, 0, 1);
+            writer.write(&packet, &[]).unwrap();
+            writer.write_labels(&labels[start..start + n]).unwrap();
+        }
+        writer.finish().unwrap();
+        let (back, _) = read_all(&out, &OpenOptions::default()).unwrap();
+        assert_eq!(back, events);
+        let mut reader = LabelReader::open(&out, None).unwrap().expect("has labels");
+        assert_eq!(reader.dataset(), PROPHESEE_LABELS);
+        assert_eq!(reader.len(), events.len() as u64);
+        let mut got = Vec::new();
+        while reader.read(&mut got).unwrap() {}
+        assert_eq!(got, labels);
+        // Named explicitly, and absent from a file without them.
+        let layout: Hdf5Layout = "events=/CD/events,labels=/CD/labels".parse().unwrap();
+        assert!(LabelReader::open(&out, Some(&layout)).unwrap().is_some());
+    }
+    assert!(LabelReader::open(&path, None).unwrap().is_none());
+    // Labels must cover every event.
+    let out = dir.path().join("short.hdf5");
+    let file = std::fs::File::create(&out).unwrap();
+    let mut writer = Hdf5Writer::new(
+        file,
+        fsft_core::SensorGeometry::EVK4_HD,
+        Compression::Gzip,
+        &[],
+    )
+    .unwrap()
+    .with_labels();
+    writer.write(&events.packet(0..10, 0, 1), &[]).unwrap();
+    writer.write_labels(&labels[..9]).unwrap();
+    let error = writer.finish().expect_err("a label short").to_string();
+    assert!(error.contains("9 labels for 10 events"), "{error}");
+    // A labels dataset of another length than the events is refused at open.
+    let layout: Hdf5Layout = "events=/CD/events,labels=/CD/indexes".parse().unwrap();
+    let error = LabelReader::open(&path, Some(&layout))
+        .expect_err("wrong length")
+        .to_string();
+    assert!(error.contains("labels for the 300000 events"), "{error}");
 }
 
 #[test]

@@ -182,6 +182,14 @@ impl EventSource for FileSource {
     fn bytes_read(&self) -> u64 {
         self.inner.bytes_read()
     }
+
+    fn seek_micros(&mut self, t_micros: i64) -> Result<bool> {
+        let path = self.info.path.as_deref();
+        self.inner.seek_micros(t_micros).map_err(|e| match path {
+            Some(p) => e.in_file(p),
+            None => e,
+        })
+    }
 }
 
 fn open_word_stream<R: BufRead + Send + 'static>(

@@ -87,6 +87,17 @@ pub trait EventSource: Send {
 
     /// Input bytes consumed so far (for progress bars).
     fn bytes_read(&self) -> u64;
+
+    /// Moves the stream so that the next event returned is the first with `t ≥ t_micros`, when
+    /// the format has a way to skip (HDF5: `/CD/indexes`, `ms_to_idx`); returns `Ok(false)`,
+    /// having moved nothing, when it has not (the caller then reads from where it is).
+    ///
+    /// # Errors
+    /// A fault of the input met while seeking.
+    fn seek_micros(&mut self, t_micros: i64) -> Result<bool> {
+        let _ = t_micros;
+        Ok(false)
+    }
 }
 
 /// The pixel limits a decoder enforces: the declared geometry, or none (every 16-bit coordinate

@@ -14,6 +14,7 @@
 //! `offset` attribute, a missing one read as 0), which [`Hdf5Reader::seek_micros`] uses.
 
 pub mod filters;
+pub mod labels;
 pub mod stored;
 pub mod writer;
 
@@ -94,6 +95,8 @@ pub enum Hdf5Layout {
         events: String,
         /// The unit of `t`.
         time_unit: TimeUnit,
+        /// Per-event labels (one integer per event, 1 on the target), if the file carries them.
+        labels: Option<String>,
     },
     /// One dataset per column (DSEC: `/events/{x,y,t,p}` and `/t_offset`).
     Columns(ColumnPaths),
@@ -124,6 +127,11 @@ pub const PROPHESEE_EVENTS: &str = "/CD/events";
 pub const PROPHESEE_INDEXES: &str = "/CD/indexes";
 /// OpenEB's trigger dataset.
 pub const PROPHESEE_TRIGGERS: &str = "/EXT_TRIGGER/events";
+/// Per-event labels beside OpenEB's events (this workspace's addition; OpenEB writes none): `u8`,
+/// one per event of `/CD/events`, 1 on the target, as `aeuav-cli annotate` writes labels.
+pub const PROPHESEE_LABELS: &str = "/CD/labels";
+/// DSEC's seek table: entry k is the first event with `t ≥ k` ms (before `t_offset`).
+pub const DSEC_MS_TO_IDX: &str = "/ms_to_idx";
 
 impl Hdf5Layout {
     /// OpenEB's layout.
@@ -132,6 +140,7 @@ impl Hdf5Layout {
         Self::Compound {
             events: PROPHESEE_EVENTS.into(),
             time_unit: TimeUnit::Micros,
+            labels: None,
         }
     }
 
@@ -164,7 +173,7 @@ impl Hdf5Layout {
 impl std::str::FromStr for Hdf5Layout {
     type Err = String;
 
-    /// `prophesee`, `dsec`, `events=/PATH[,unit=us]` (a compound dataset), or
+    /// `prophesee`, `dsec`, `events=/PATH[,labels=/PATH][,unit=us]` (a compound dataset), or
     /// `x=/PATH,y=/PATH,t=/PATH,p=/PATH[,labels=/PATH][,t_offset=/PATH][,unit=us|ns|ms|s]`.
     fn from_str(text: &str) -> std::result::Result<Self, String> {
         match text {
@@ -185,12 +194,14 @@ impl std::str::FromStr for Hdf5Layout {
             .transpose()?
             .unwrap_or_default();
         if let Some(events) = keys.remove("events") {
+            let labels = keys.remove("labels");
             if let Some(k) = keys.keys().next() {
                 return Err(format!("{k:?} does not go with events="));
             }
             return Ok(Self::Compound {
                 events,
                 time_unit: unit,
+                labels,
             });
         }
         let mut take = |k: &str| {
@@ -371,7 +382,11 @@ fn attribute_text(map: std::collections::HashMap<String, AttrValue>) -> Vec<(Str
 pub fn guess_layout(objects: &[ObjectInfo]) -> Option<Hdf5Layout> {
     let has = |p: &str| objects.iter().any(|o| o.path == p && o.dataset.is_some());
     if has(PROPHESEE_EVENTS) {
-        return Some(Hdf5Layout::prophesee());
+        return Some(Hdf5Layout::Compound {
+            events: PROPHESEE_EVENTS.into(),
+            time_unit: TimeUnit::Micros,
+            labels: has(PROPHESEE_LABELS).then(|| PROPHESEE_LABELS.to_owned()),
+        });
     }
     for o in objects.iter().filter(|o| o.dataset.is_none()) {
         let at = |n: &str| join(&o.path, n);
@@ -408,6 +423,7 @@ pub fn guess_layout(objects: &[ObjectInfo]) -> Option<Hdf5Layout> {
         is_events.then(|| Hdf5Layout::Compound {
             events: o.path.clone(),
             time_unit: TimeUnit::Micros,
+            labels: None,
         })
     })
 }
@@ -475,6 +491,8 @@ struct ColumnCursor {
     /// Elements of `decoded` inside the extent, and how many were taken.
     valid: usize,
     taken: usize,
+    /// Elements to pass over in the next chunk loaded (after [`Self::position`]).
+    skip_next: usize,
 }
 
 impl ColumnCursor {
@@ -510,7 +528,27 @@ impl ColumnCursor {
             scratch: Vec::new(),
             valid: 0,
             taken: 0,
+            skip_next: 0,
         })
+    }
+
+    /// Places the cursor before element `index` (the chunk holding it is read by the next
+    /// [`Self::fill`]).
+    fn position(&mut self, index: u64) {
+        let index = index.min(self.stored.len);
+        self.next_chunk = index / self.stored.chunk_len;
+        self.skip_next = (index % self.stored.chunk_len) as usize;
+        self.valid = 0;
+        self.taken = 0;
+    }
+
+    /// The index of the next element.
+    fn index(&self) -> u64 {
+        if self.valid > 0 {
+            (self.next_chunk - 1) * self.stored.chunk_len + self.taken as u64
+        } else {
+            self.next_chunk * self.stored.chunk_len + self.skip_next as u64
+        }
     }
 
     /// Loads the next chunk once the current one is used up; `false` at the end.
@@ -525,9 +563,10 @@ impl ColumnCursor {
         self.stored
             .read_decoded(file, k, &mut self.scratch, &mut self.decoded)?;
         self.valid = self.stored.elements_in(k);
-        self.taken = 0;
+        self.taken = self.skip_next.min(self.valid);
+        self.skip_next = 0;
         self.next_chunk += 1;
-        Ok(true)
+        Ok(self.taken < self.valid || self.fill(file)?)
     }
 
     fn record(&self, i: usize) -> &[u8] {
@@ -663,7 +702,9 @@ impl Hdf5Reader {
             }))
         };
         let body = match &layout {
-            Hdf5Layout::Compound { events, time_unit } => {
+            Hdf5Layout::Compound {
+                events, time_unit, ..
+            } => {
                 let stored = open(events)?;
                 if stored.is_ecf() {
                     if stored.element_bytes != ecf::RECORD_BYTES || stored.filters.len() != 1 {
@@ -775,6 +816,17 @@ impl Hdf5Reader {
         };
         if is_prophesee && objects.iter().any(|o| o.path == PROPHESEE_INDEXES) {
             reader.seek_table = reader.read_seek_table(container, file_len).map_err(named)?;
+        } else if let Hdf5Layout::Columns(paths) = &layout
+            && paths.time_unit == TimeUnit::Micros
+        {
+            let parent = paths.t.rsplit_once('/').map_or("", |(p, _)| p);
+            let candidates = [DSEC_MS_TO_IDX.to_owned(), format!("{parent}/ms_to_idx")];
+            if let Some(path) = candidates
+                .iter()
+                .find(|p| objects.iter().any(|o| &o.path == *p && o.dataset.is_some()))
+            {
+                reader.seek_table = reader.read_ms_to_idx(container, path, file_len)?;
+            }
         }
         Ok(reader)
     }
@@ -826,72 +878,138 @@ impl Hdf5Reader {
         Ok(table)
     }
 
-    /// The seek table: `(first event index, absolute µs)` per 2 ms bin, from `/CD/indexes`.
+    /// DSEC's `ms_to_idx` as a seek table: entry k is `(ms_to_idx[k], k · 1000 + t_offset)`.
+    fn read_ms_to_idx(
+        &mut self,
+        container: &hdf5_pure::File,
+        path: &str,
+        file_len: u64,
+    ) -> Result<Vec<(u64, i64)>> {
+        let t_offset = match &self.body {
+            Body::Columns { t_offset, .. } => *t_offset,
+            _ => 0,
+        };
+        let stored = Stored::open(container, path, file_len).map_err(|e| stored_error(e, 0))?;
+        let mut cursor = ColumnCursor::new(stored, None).map_err(|e| stored_error(e, 0))?;
+        let mut table = Vec::new();
+        while cursor
+            .fill(self.file.as_mut())
+            .map_err(|e| stored_error(e, 0))?
+        {
+            for i in cursor.taken..cursor.valid {
+                let ms = table.len() as i64;
+                let index = cursor.scalar.read_i64(cursor.record(i));
+                table.push((index.max(0) as u64, ms * 1000 + t_offset));
+            }
+            cursor.taken = cursor.valid;
+        }
+        Ok(table)
+    }
+
+    /// The seek table: `(first event index, µs)`, from `/CD/indexes` (one entry per 2 ms bin)
+    /// or DSEC's `ms_to_idx` (one per ms); times in the file's base, before `time_shift`.
     #[must_use]
     pub fn seek_table(&self) -> &[(u64, i64)] {
         &self.seek_table
     }
 
-    /// Positions the reader so that the next event returned is the first with `t ≥ t_micros`,
-    /// using `/CD/indexes` to skip whole chunks (and scanning from the nearest earlier entry).
+    /// Positions the reader so that the next event returned is the first with `t ≥ t_micros`
+    /// (and the next trigger the first at or after it), starting from the last seek-table entry
+    /// at or before the time (`/CD/indexes`, or DSEC's `ms_to_idx`) and scanning forward from
+    /// there; without a table the scan starts at the first event.
     ///
     /// # Errors
-    /// A file without a seek table, or a fault of a chunk read to find the event.
+    /// A fault of a chunk read to find the event.
     pub fn seek_micros(&mut self, t_micros: i64) -> Result<()> {
-        let Body::Ecf {
-            stored, next_chunk, ..
-        } = &mut self.body
-        else {
-            return Err(Error::bare(ErrorKind::Hdf5 {
-                dataset: PROPHESEE_EVENTS.into(),
-                detail: "seeking needs the Prophesee layout's ECF /CD/events".into(),
-            }));
-        };
-        if self.seek_table.is_empty() {
-            return Err(Error::bare(ErrorKind::Hdf5 {
-                dataset: PROPHESEE_INDEXES.into(),
-                detail: "no seek table".into(),
-            }));
-        }
-        // The last entry at or before the time starts the scan; every event before it is
-        // earlier than the time.
+        // Table times are in the file's time base, before `time_shift` is taken off.
         let k = self
             .seek_table
-            .partition_point(|&(_, ts)| ts <= t_micros + self.time_shift);
-        let start = self.seek_table[k.saturating_sub(1)].0.min(stored.len);
-        let chunk = start / stored.chunk_len;
-        *next_chunk = chunk;
-        self.skip = (start - chunk * stored.chunk_len) as usize;
-        self.events_total = chunk * stored.chunk_len;
-        // Scan forward: read and drop events before the time.
+            .partition_point(|&(_, ts)| ts <= t_micros.saturating_add(self.time_shift));
+        let start = k.checked_sub(1).map_or(0, |k| self.seek_table[k].0);
+        self.position_at(start.min(self.event_count()));
         let mut events = EventBuffer::default();
         let mut triggers = Vec::new();
-        while let Body::Ecf { next_chunk, .. } = &self.body {
-            let chunk_before = *next_chunk;
-            let skip_before = self.skip;
+        loop {
+            let at = self.events_total;
             events.clear();
             if !self.read_chunk(&mut events, &mut triggers)? {
-                return Ok(());
+                break;
             }
             let first_late = events.timestamp_micros.partition_point(|&t| t < t_micros);
             if first_late < events.len() {
-                if let Body::Ecf { next_chunk, .. } = &mut self.body {
-                    *next_chunk = chunk_before;
-                }
-                self.skip = skip_before + first_late;
-                self.events_total = chunk_before * self.chunk_len() + self.skip as u64;
-                return Ok(());
+                self.position_at(at + first_late as u64);
+                break;
             }
         }
-        Ok(())
+        self.position_triggers(t_micros)
     }
 
-    fn chunk_len(&self) -> u64 {
-        match &self.body {
-            Body::Ecf { stored, .. } => stored.chunk_len,
-            Body::Compound { cursor, .. } => cursor.stored.chunk_len,
-            Body::Columns { columns, .. } => columns[0].stored.chunk_len,
+    /// Places the reader before event `index` (the chunk holding it is read by the next call).
+    fn position_at(&mut self, index: u64) {
+        match &mut self.body {
+            Body::Ecf {
+                stored, next_chunk, ..
+            } => {
+                let index = index.min(stored.len);
+                *next_chunk = index / stored.chunk_len;
+                self.skip = (index % stored.chunk_len) as usize;
+            }
+            Body::Compound { cursor, .. } => cursor.position(index),
+            Body::Columns { columns, .. } => {
+                for c in columns.iter_mut() {
+                    c.position(index);
+                }
+            }
         }
+        self.events_total = index;
+    }
+
+    /// Places the trigger cursor before the first trigger at or after `t_micros`.
+    fn position_triggers(&mut self, t_micros: i64) -> Result<()> {
+        if let Some(tc) = &mut self.triggers {
+            tc.cursor.position(0);
+        }
+        let mut dropped = Vec::new();
+        self.read_triggers(Some(t_micros - 1), &mut dropped)
+    }
+
+    /// Events in the file (the event dataset's extent).
+    #[must_use]
+    pub fn event_count(&self) -> u64 {
+        match &self.body {
+            Body::Ecf { stored, .. } => stored.len,
+            Body::Compound { cursor, .. } => cursor.stored.len,
+            Body::Columns { columns, .. } => columns[0].stored.len,
+        }
+    }
+
+    /// The first and last event times, from the first and the last chunk only (the reader's
+    /// position is kept); `None` for a file without events.
+    ///
+    /// # Errors
+    /// A fault of either chunk.
+    pub fn time_span(&mut self) -> Result<Option<(i64, i64)>> {
+        let n = self.event_count();
+        if n == 0 {
+            return Ok(None);
+        }
+        let here = self.events_total;
+        let triggers_here = self.triggers.as_ref().map(|tc| tc.cursor.index());
+        let mut events = EventBuffer::default();
+        let mut triggers = Vec::new();
+        let mut time_at = |reader: &mut Self, index: u64| -> Result<Option<i64>> {
+            reader.position_at(index);
+            events.clear();
+            reader.read_chunk(&mut events, &mut triggers)?;
+            Ok(events.timestamp_micros.first().copied())
+        };
+        let first = time_at(self, 0)?;
+        let last = time_at(self, n - 1)?;
+        self.position_at(here);
+        if let (Some(tc), Some(index)) = (&mut self.triggers, triggers_here) {
+            tc.cursor.position(index);
+        }
+        Ok(first.zip(last))
     }
 
     fn push_events(&mut self, events: &mut EventBuffer, before: usize) -> Result<()> {
@@ -1174,6 +1292,10 @@ impl EventSource for Hdf5Reader {
 
     fn bytes_read(&self) -> u64 {
         self.bytes_read
+    }
+
+    fn seek_micros(&mut self, t_micros: i64) -> Result<bool> {
+        Hdf5Reader::seek_micros(self, t_micros).map(|()| true)
     }
 }
 

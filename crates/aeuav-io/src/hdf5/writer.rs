@@ -9,6 +9,8 @@
 //! /CD/indexes       id u64, ts i64; one entry per 2 ms bin (see below); attribute offset
 //! /EXT_TRIGGER/events   p i16 @0, t i64 @8, id i16 @16 (24 bytes)
 //! /EXT_TRIGGER/indexes  as /CD/indexes
+//! /CD/labels        u8 per event, 1 on the target; deflate 4 (only with [`Hdf5Writer::with_labels`];
+//!                   this workspace's addition, which OpenEB tools ignore)
 //! ```
 //!
 //! Chunks are written as they fill (ECF chunks raw, as OpenEB's `H5Dwrite_chunk` does; the last
@@ -160,6 +162,8 @@ pub struct Hdf5Writer<W: Write + Seek> {
     last_time: i64,
     /// Attributes of the root group, beyond `version` and `geometry`.
     attributes: Vec<(String, String)>,
+    /// `/CD/labels`, when asked for.
+    labels: Option<ChunkedDataset>,
 }
 
 const SUPERBLOCK_BYTES: u64 = 96;
@@ -197,7 +201,63 @@ impl<W: Write + Seek> Hdf5Writer<W> {
             packed: Vec::new(),
             last_time: i64::MIN,
             attributes: attributes.to_vec(),
+            labels: None,
         })
+    }
+
+    /// Also writes `/CD/labels`: one `u8` per event ([`Self::write_labels`]), 1 on the target.
+    #[must_use]
+    pub fn with_labels(mut self) -> Self {
+        self.labels = Some(ChunkedDataset::new(1, Compression::Gzip));
+        self
+    }
+
+    /// Appends per-event labels (in event order; by [`Self::finish`] there must be one per
+    /// event).
+    ///
+    /// # Errors
+    /// A writer made without [`Self::with_labels`], I/O faults.
+    pub fn write_labels(&mut self, labels: &[u8]) -> Result<()> {
+        if self.labels.is_none() {
+            let detail = "labels given to a writer made without labels".into();
+            return Err(Error::new(
+                ErrorKind::Unencodable { detail },
+                Location::Unknown,
+                self.events.len,
+            ));
+        }
+        let mut rest = labels;
+        while let Some(ds) = &mut self.labels
+            && !rest.is_empty()
+        {
+            let room = CHUNK_EVENTS - ds.pending.len();
+            let (now, later) = rest.split_at(room.min(rest.len()));
+            ds.pending.extend_from_slice(now);
+            ds.len += now.len() as u64;
+            rest = later;
+            if ds.pending.len() == CHUNK_EVENTS {
+                self.flush_labels()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn flush_labels(&mut self) -> Result<()> {
+        let written = self.events.len;
+        let Some(ds) = &mut self.labels else {
+            return Ok(());
+        };
+        if ds.pending.is_empty() {
+            return Ok(());
+        }
+        self.packed = deflate_full_chunk(&mut ds.pending, 1, std::mem::take(&mut self.packed))
+            .map_err(|e| io(e, written))?;
+        ds.pending.clear();
+        let record = self.append_bytes_packed(written)?;
+        if let Some(ds) = &mut self.labels {
+            ds.chunks.push(record);
+        }
+        Ok(())
     }
 
     /// Appends events (in time order) and trigger edges.
@@ -297,15 +357,12 @@ impl<W: Write + Seek> Hdf5Writer<W> {
                     })?;
             }
             Compression::Gzip => {
-                // Through the normal pipeline the last chunk is whole, its tail zero.
-                self.events.pending.resize(CHUNK_EVENTS * 16, 0);
-                let mut z = flate2::write::ZlibEncoder::new(
+                self.packed = deflate_full_chunk(
+                    &mut self.events.pending,
+                    16,
                     std::mem::take(&mut self.packed),
-                    flate2::Compression::new(DEFLATE_LEVEL),
-                );
-                z.write_all(&self.events.pending)
-                    .map_err(|e| io(e, written))?;
-                self.packed = z.finish().map_err(|e| io(e, written))?;
+                )
+                .map_err(|e| io(e, written))?;
             }
             Compression::None => {
                 self.events.pending.resize(CHUNK_EVENTS * 16, 0);
@@ -379,6 +436,17 @@ impl<W: Write + Seek> Hdf5Writer<W> {
         self.trigger_index
             .finish(|id, ts| push_index(indexes, id, ts));
         self.flush_events()?;
+        if let Some(ds) = &self.labels
+            && ds.len != written
+        {
+            let detail = format!("{} labels for {written} events", ds.len);
+            return Err(Error::new(
+                ErrorKind::Unencodable { detail },
+                Location::Unknown,
+                written,
+            ));
+        }
+        self.flush_labels()?;
         for which in [Which::Indexes, Which::TriggerEvents, Which::TriggerIndexes] {
             self.flush_plain(which, true)?;
         }
@@ -443,13 +511,15 @@ impl<W: Write + Seek> Hdf5Writer<W> {
             Compression::None,
             &trigger_index_attrs,
         );
-        let cd = meta.group(
-            &[
-                ("events", Child::Dataset(events)),
-                ("indexes", Child::Dataset(cd_indexes)),
-            ],
-            &[],
-        );
+        let mut cd_children = vec![
+            ("events", Child::Dataset(events)),
+            ("indexes", Child::Dataset(cd_indexes)),
+        ];
+        if let Some(ds) = &self.labels {
+            let labels = meta.dataset(ds, &integer(1, false), Compression::Gzip, &[]);
+            cd_children.push(("labels", Child::Dataset(labels)));
+        }
+        let cd = meta.group(&cd_children, &[]);
         let ext = meta.group(
             &[
                 ("events", Child::Dataset(trigger_events)),
@@ -473,6 +543,20 @@ impl<W: Write + Seek> Hdf5Writer<W> {
             .map_err(|e| io(e, written))?;
         Ok(self.sink)
     }
+}
+
+/// Deflates one chunk of `record_bytes`-byte records into `out` (cleared first): through the
+/// normal pipeline the last chunk is whole, its tail zero.
+fn deflate_full_chunk(
+    pending: &mut Vec<u8>,
+    record_bytes: usize,
+    mut out: Vec<u8>,
+) -> std::io::Result<Vec<u8>> {
+    pending.resize(CHUNK_EVENTS * record_bytes, 0);
+    out.clear();
+    let mut z = flate2::write::ZlibEncoder::new(out, flate2::Compression::new(DEFLATE_LEVEL));
+    z.write_all(pending)?;
+    z.finish()
 }
 
 #[derive(Clone, Copy)]
