@@ -40,6 +40,101 @@ pub enum Command {
     /// Render a synthetic air-to-air scene (a quadcopter seen from a UAV) with exact ground truth;
     /// `sim suite` renders the standard benchmark suite.
     Sim(SimArgs),
+    /// The AE-UAV dataset on disk: `dataset info DIR` describes a tree and checks the
+    /// assumptions its unpublished details force; `dataset miniature` renders a small one.
+    Dataset(DatasetArgs),
+}
+
+/// Arguments of `dataset`.
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: DatasetCommand,
+}
+
+/// Subcommands of `dataset`.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Describe an AE-UAV tree (`<flight>/<record>/<record>.{h5,txt}` and split lists): records,
+    /// duration, events, keyframes, splits, attributes, and warnings where the assumptions look
+    /// wrong for a record.
+    Info(DatasetInfoArgs),
+    /// Render a miniature AE-UAV tree from the simulator, in the published layout (HDF5
+    /// events with labels, `.txt` keyframes, split lists).
+    Miniature(MiniatureArgs),
+}
+
+/// Arguments of `dataset info`.
+#[derive(Debug, Args)]
+pub struct DatasetInfoArgs {
+    /// The dataset folder.
+    pub dir: PathBuf,
+    /// Also compare each record's per-event labels (when its file has them) with those the
+    /// annotator derives from its keyframes: decodes every event.
+    #[arg(long)]
+    pub labels: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// How to read the tree.
+    #[command(flatten)]
+    pub layout: DatasetLayoutArgs,
+}
+
+/// Arguments of `dataset miniature`.
+#[derive(Debug, Args)]
+pub struct MiniatureArgs {
+    /// Folder for the tree (created).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Flight folders.
+    #[arg(long, default_value_t = 2)]
+    pub flights: usize,
+    /// Records per flight.
+    #[arg(long, default_value_t = 2)]
+    pub records: usize,
+    /// Length of each record, whole seconds.
+    #[arg(long, default_value_t = 2)]
+    pub duration: u32,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// `/CD/events` compression: ecf, gzip or none.
+    #[arg(long, default_value = "ecf", value_name = "CODEC")]
+    pub hdf5_compression: String,
+}
+
+/// How to read an AE-UAV tree. Its files' internals are not published: each default below is
+/// an assumption, and `dataset info` warns where one looks wrong.
+#[derive(Debug, Args)]
+pub struct DatasetLayoutArgs {
+    /// Only the records of this split: `train`, `val`, `test` (`DIR/<split>_dataset.txt`), or
+    /// the path of a list file (one record per line, then its description).
+    #[arg(long, value_name = "SPLIT|FILE")]
+    pub split: Option<String>,
+    /// Columns of `<record>.txt`, in order (frame, x, y, cx, cy, w, h, skip).
+    #[arg(long, value_name = "LIST", default_value = "frame,x,y,w,h")]
+    pub keyframe_columns: String,
+    /// Annotation frame rate of `<record>.txt`, frames/s.
+    #[arg(long, value_name = "FPS", default_value_t = 15.0)]
+    pub keyframe_fps: f64,
+    /// What the frame indices count from: `segment` (the segment start; the name's
+    /// `(Fstart-Fend)` brackets them) or `annotated` (the name's `Fstart` is frame 0).
+    #[arg(long, value_name = "segment|annotated", default_value = "segment")]
+    pub keyframe_frames: String,
+    /// Where frame 0 lies on the events' clock: `first-event`, `segment-start` (the name's
+    /// `Sstart` seconds), or a time in µs.
+    #[arg(
+        long,
+        value_name = "first-event|segment-start|US",
+        default_value = "first-event"
+    )]
+    pub time_origin: String,
+    /// Where each `.h5` keeps its events, when not guessed (as `--hdf5-layout` elsewhere:
+    /// `events=/PATH[,labels=/PATH]` or `x=/P,y=/P,t=/P,p=/P[,labels=/P][,unit=us]`).
+    #[arg(long, value_name = "LAYOUT")]
+    pub hdf5_layout: Option<String>,
 }
 
 /// Arguments of `annotate`.
@@ -137,8 +232,15 @@ pub struct ScoringArgs {
 pub struct EvalArgs {
     /// Ground truth: `<seq>.gt.csv` (dense `t_us,cx,cy,w,h`), `<seq>.keyframes.csv` (fitted by
     /// the annotator) or `<seq>/groundtruth.txt` (frame-indexed `x,y,w,h`).
-    #[arg(long, value_name = "DIR")]
-    pub gt: std::path::PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "dataset")]
+    pub gt: Option<std::path::PathBuf>,
+    /// An AE-UAV tree instead of `--gt`: each record's truth is the annotator's B-spline of its
+    /// `<record>.txt` keyframes; results are `<record>.csv`.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["gt", "manifest"])]
+    pub dataset: Option<std::path::PathBuf>,
+    /// How to read `--dataset`.
+    #[command(flatten)]
+    pub dataset_layout: DatasetLayoutArgs,
     /// Results: `<seq>.csv` (our track output, or any CSV naming `t_us`) or `<seq>.txt`
     /// (frame-indexed `x,y,w,h`); a directory of such directories holds several trackers. With
     /// several, the first is also compared with each other one, paired by sequence
@@ -168,7 +270,15 @@ pub struct EvalArgs {
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// A suite directory written by `aeuav-cli sim suite` (with `manifest.json`).
-    pub suite: std::path::PathBuf,
+    #[arg(required_unless_present = "dataset")]
+    pub suite: Option<std::path::PathBuf>,
+    /// An AE-UAV tree instead of a suite: every record (or `--split`'s) from its `.h5`, truth
+    /// from its `.txt` keyframes through the annotator.
+    #[arg(long, value_name = "DIR", conflicts_with = "suite")]
+    pub dataset: Option<std::path::PathBuf>,
+    /// How to read `--dataset`.
+    #[command(flatten)]
+    pub dataset_layout: DatasetLayoutArgs,
     /// Packet rates, Hz (the temporal-resolution table).
     #[arg(long, value_delimiter = ',', default_value = "30,60,120,200")]
     pub hz: Vec<f64>,

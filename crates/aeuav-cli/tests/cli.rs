@@ -880,3 +880,140 @@ fn hdf5_info_convert_and_track_end_to_end() {
         "{stdout}"
     );
 }
+
+#[test]
+fn dataset_runner_on_a_miniature_aeuav_tree() {
+    let dir = tempfile::tempdir().unwrap();
+    let tree = dir.path().join("AE-UAV").display().to_string();
+    cli_ok(&["dataset", "miniature", "-o", &tree, "--duration", "1"]);
+    let report = dataset_info_checks_the_tree(&tree);
+    dataset_bench_and_eval_agree(&tree, &report, dir.path());
+}
+
+/// `dataset info` on the miniature tree: every record found, its labels agreeing with the
+/// annotator's, and a wrong time origin caught. Returns the JSON report.
+fn dataset_info_checks_the_tree(tree: &str) -> serde_json::Value {
+    let out = cli_ok(&["dataset", "info", tree, "--labels"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("4 records in 2 flights") && text.contains("splits: test 1, train 2, val 1"),
+        "{text}"
+    );
+    assert!(!text.contains("warnings"), "{text}");
+    let out = cli_ok(&["dataset", "info", tree, "--json", "--labels"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let records = report["records"].as_array().unwrap();
+    assert_eq!(records.len(), 4);
+    for r in records {
+        assert_eq!(r["keyframes"], 12, "{r}");
+        assert_eq!(r["layout"], "prophesee");
+        assert_eq!(r["labels"], "/CD/labels");
+        let iou = r["label_agreement"]["iou"].as_f64().unwrap();
+        assert!(iou > 0.8, "{r}");
+    }
+    // A wrong time origin is caught by the checks.
+    let out = cli_ok(&["dataset", "info", tree, "--time-origin", "0"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("check --time-origin").count(), 4, "{text}");
+    let out = cli(&["dataset", "info", tree, "--split", "holdout"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("no split \"holdout\""),
+        "{stderr}"
+    );
+    report
+}
+
+/// `bench --dataset --split test`, then `eval --dataset` on its results: the same scores.
+fn dataset_bench_and_eval_agree(tree: &str, report: &serde_json::Value, dir: &std::path::Path) {
+    let report_dir = dir.join("bench").display().to_string();
+    cli_ok(&[
+        "bench",
+        "--dataset",
+        tree,
+        "--split",
+        "test",
+        "--hz",
+        "60",
+        "-o",
+        &report_dir,
+    ]);
+    let tables = std::fs::read_to_string(dir.join("bench/tables.md")).unwrap();
+    assert!(
+        tables.contains("AE-UAV tree (test records)") && tables.contains("| FSFT @ 60 Hz |"),
+        "{tables}"
+    );
+    let test_record = report["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["splits"][0] == "test")
+        .unwrap()["name"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let pred = dir.join("bench/pred/full-60hz");
+    let track = std::fs::read_to_string(pred.join(format!("{test_record}.csv"))).unwrap();
+    // The packets start at the first keyframe (frame 2 of 15 fps), not at the segment start.
+    let first_t: i64 = track
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let start = &report["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == test_record.as_str())
+        .unwrap()["keyframe_span_us"][0];
+    let truth_start = start.as_i64().unwrap();
+    assert!(
+        first_t > truth_start && first_t <= truth_start + 16_667,
+        "{first_t} {truth_start}"
+    );
+
+    let eval_dir = dir.join("eval").display().to_string();
+    let out = cli_ok(&[
+        "eval",
+        "--dataset",
+        tree,
+        "--split",
+        "test",
+        "--pred",
+        &pred.display().to_string(),
+        "-o",
+        &eval_dir,
+    ]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    let bench_row = tables
+        .lines()
+        .find(|l| l.starts_with("| FSFT @ 60 Hz |"))
+        .unwrap();
+    let eval_row = table
+        .lines()
+        .find(|l| l.starts_with("| full-60hz |"))
+        .unwrap();
+    // The same scores from bench and from eval over the same tree.
+    assert_eq!(
+        bench_row.split('|').skip(2).take(5).collect::<Vec<_>>(),
+        eval_row.split('|').skip(2).take(5).collect::<Vec<_>>()
+    );
+
+    // Clear failures: a suite option on a tree, a folder that is not a tree.
+    let out = cli(&[
+        "bench",
+        "--dataset",
+        tree,
+        "--truth",
+        "dense",
+        "-o",
+        &report_dir,
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("truth is its keyframes"));
+    let out = cli(&["dataset", "info", &dir.join("bench").display().to_string()]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no records"));
+}

@@ -276,24 +276,37 @@ impl SplineTruth {
     /// Fits the keyframes of `path` (CSV `t_us,cx,cy,w,h`, or an AE-UAV `.txt` in its default
     /// layout) with `options`.
     pub fn read(path: &Path, options: &FitOptions) -> Result<Self> {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("txt"))
+        {
+            return Self::read_aeuav(path, &aeuav_annotate::AeuavLayout::default(), options);
+        }
         let annotate = |source| EvalError::Annotate {
             path: path.to_path_buf(),
             source,
         };
-        let keyframes = if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("txt"))
-        {
-            aeuav_annotate::keyframes::read_aeuav_txt(
-                open(path)?,
-                path,
-                &aeuav_annotate::AeuavLayout::default(),
-            )
-            .map_err(annotate)?
-        } else {
+        let keyframes =
             aeuav_annotate::keyframes::read_csv_file(path, aeuav_annotate::BoxConvention::Center)
-                .map_err(annotate)?
+                .map_err(annotate)?;
+        aeuav_annotate::fit(&keyframes, options)
+            .map(Self)
+            .map_err(annotate)
+    }
+
+    /// Fits the keyframes of an AE-UAV `<record>.txt` read with `layout` (columns, rate, time of
+    /// frame 0).
+    pub fn read_aeuav(
+        path: &Path,
+        layout: &aeuav_annotate::AeuavLayout,
+        options: &FitOptions,
+    ) -> Result<Self> {
+        let annotate = |source| EvalError::Annotate {
+            path: path.to_path_buf(),
+            source,
         };
+        let keyframes = aeuav_annotate::keyframes::read_aeuav_txt(open(path)?, path, layout)
+            .map_err(annotate)?;
         aeuav_annotate::fit(&keyframes, options)
             .map(Self)
             .map_err(annotate)

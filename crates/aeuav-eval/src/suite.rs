@@ -11,12 +11,20 @@ use crate::report::{SequenceResult, Speed, TrackerResult};
 use crate::sequence::{Matching, Predictions, Truth, frame_grid, score_sequence};
 
 /// Where a sequence's ground truth is.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum TruthSource {
     /// A table of timed boxes, `t_us,cx,cy,w,h` (dense truth, or frames at a rate).
     Table(PathBuf),
     /// Keyframes, fitted by the B-spline annotator (the AE-UAV protocol).
     Keyframes(PathBuf),
+    /// An AE-UAV `<record>.txt` read with an explicit layout (column order, rate, time of
+    /// frame 0: the details the dataset does not publish), fitted by the annotator.
+    AeuavKeyframes {
+        /// The keyframe file.
+        path: PathBuf,
+        /// How to read it.
+        layout: aeuav_annotate::AeuavLayout,
+    },
     /// Frame-indexed `x,y,w,h` rows (`groundtruth.txt`) on the evaluation grid.
     FrameIndexed(PathBuf),
 }
@@ -34,7 +42,7 @@ pub enum TruthChoice {
 }
 
 /// One sequence of a suite.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SuiteSequence {
     /// Its name (results are `<name>.csv` or `<name>.txt`).
     pub name: String,
@@ -177,6 +185,9 @@ pub fn load_truth(sequence: &SuiteSequence, hz: f64, fit: &FitOptions) -> Result
     Ok(match &sequence.truth {
         TruthSource::Table(path) => Box::new(TruthTable::read_csv(path)?),
         TruthSource::Keyframes(path) => Box::new(SplineTruth::read(path, fit)?),
+        TruthSource::AeuavKeyframes { path, layout } => {
+            Box::new(SplineTruth::read_aeuav(path, layout, fit)?)
+        }
         TruthSource::FrameIndexed(path) => Box::new(TruthTable::read_frame_indexed(path, hz)?),
     })
 }

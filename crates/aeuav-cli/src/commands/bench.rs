@@ -50,24 +50,74 @@ impl Config {
     }
 }
 
-/// Runs `bench`.
-pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
-    let manifest = args.suite.join(aeuav_sim::suite::MANIFEST);
+/// One sequence to run: its truth, its events, how to open them, and where its first box is.
+pub struct BenchInput {
+    /// The sequence (name, attributes, truth).
+    pub sequence: SuiteSequence,
+    /// Its event file.
+    pub events: PathBuf,
+    /// How to open it.
+    pub open: aeuav_io::OpenOptions,
+    /// A keyframe CSV whose first row starts the tracker; `None`: the truth at its start.
+    pub keyframes: Option<PathBuf>,
+}
+
+/// What `bench` runs over: a suite or a dataset tree, its sequences, and the title of its tables.
+pub struct BenchSet {
+    /// The folder.
+    pub root: PathBuf,
+    /// The heading of `tables.md`.
+    pub title: String,
+    /// The sequences.
+    pub inputs: Vec<BenchInput>,
+}
+
+fn suite_set(args: &BenchArgs, dir: &Path) -> anyhow::Result<BenchSet> {
+    if args.dataset_layout.split.is_some() {
+        bail!("--split selects records of a --dataset tree; a suite has none");
+    }
+    let manifest = dir.join(aeuav_sim::suite::MANIFEST);
     if !manifest.is_file() {
         bail!(
             "{} has no {} (write a suite with `aeuav-cli sim suite -o DIR`)",
-            args.suite.display(),
+            dir.display(),
             aeuav_sim::suite::MANIFEST
         );
     }
     let choice = super::eval::truth_choice(&args.scoring.truth)?;
-    let mut sequences = suite::discover(&args.suite, Some(&manifest), choice)?;
+    let mut sequences = suite::discover(dir, Some(&manifest), choice)?;
     if !args.only.is_empty() {
         sequences.retain(|s| args.only.contains(&s.name));
         if sequences.is_empty() {
             bail!("--only {:?} matches no sequence of the suite", args.only);
         }
     }
+    let inputs = sequences
+        .into_iter()
+        .map(|sequence| {
+            let keyframes = dir.join(format!("{}.keyframes.csv", sequence.name));
+            Ok(BenchInput {
+                events: events_of(dir, &sequence.name)?,
+                open: aeuav_io::OpenOptions::default(),
+                keyframes: keyframes.is_file().then_some(keyframes),
+                sequence,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    Ok(BenchSet {
+        root: dir.to_path_buf(),
+        title: "FSFT on the synthetic suite".into(),
+        inputs,
+    })
+}
+
+/// Runs `bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let set = match (&args.dataset, &args.suite) {
+        (Some(dir), _) => super::dataset::bench_set(dir, &args.dataset_layout, args)?,
+        (None, Some(suite)) => suite_set(args, suite)?,
+        (None, None) => bail!("give a suite folder or --dataset DIR"),
+    };
     let mut rates: Vec<f64> = args.hz.clone();
     if args.ablations && !rates.iter().any(|&r| same_rate(r, args.ablation_hz)) {
         rates.push(args.ablation_hz);
@@ -91,14 +141,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     .map(|variant| Config { variant, hz }),
             );
         }
-        for sequence in &sequences {
-            let events = events_of(&args.suite, &sequence.name)?;
-            let timing = run_sequence(&args.suite, &events, sequence, &configs, &base, &pred_root)
-                .with_context(|| format!("{} at {hz} Hz", sequence.name))?;
-            eprintln!("{} at {hz} Hz: {timing}", sequence.name);
+        for input in &set.inputs {
+            let name = &input.sequence.name;
+            let timing = run_sequence(input, &configs, &base, &pred_root)
+                .with_context(|| format!("{name} at {hz} Hz"))?;
+            eprintln!("{name} at {hz} Hz: {timing}");
         }
         done.extend(configs);
     }
+    let sequences: Vec<SuiteSequence> = set.inputs.iter().map(|i| i.sequence.clone()).collect();
     let mut results: Vec<(Config, TrackerResult)> = Vec::new();
     for config in &done {
         let options = super::eval::options(&args.scoring, config.hz)?;
@@ -108,7 +159,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         })?;
         results.push((*config, result));
     }
-    write_tables(args, &results)?;
+    write_tables(args, &set, &results)?;
     Ok(())
 }
 
@@ -122,14 +173,9 @@ fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
 
 /// The initial box: the first keyframe (what a user gives the tracker), else the truth at its
 /// start.
-fn init_box(
-    suite: &Path,
-    sequence: &SuiteSequence,
-    truth: &dyn aeuav_eval::Truth,
-) -> anyhow::Result<BoundingBox> {
-    let keyframes = suite.join(format!("{}.keyframes.csv", sequence.name));
-    if keyframes.is_file() {
-        return super::track::first_keyframe(&keyframes);
+fn init_box(input: &BenchInput, truth: &dyn aeuav_eval::Truth) -> anyhow::Result<BoundingBox> {
+    if let Some(keyframes) = &input.keyframes {
+        return super::track::first_keyframe(keyframes);
     }
     let (start, _) = truth.span_micros();
     truth
@@ -141,9 +187,7 @@ fn init_box(
 /// Decodes and packetizes the sequence once, feeding every configuration's tracker each packet;
 /// writes each one's track and speed.
 fn run_sequence(
-    suite: &Path,
-    events: &Path,
-    sequence: &SuiteSequence,
+    input: &BenchInput,
     configs: &[Config],
     base: &TrackerConfig,
     pred_root: &Path,
@@ -151,12 +195,16 @@ fn run_sequence(
     let Some(&Config { hz, .. }) = configs.first() else {
         return Ok("nothing to run".into());
     };
+    let sequence = &input.sequence;
     let truth = suite::load_truth(sequence, hz, &aeuav_annotate::FitOptions::default())?;
-    let init = init_box(suite, sequence, truth.as_ref())?;
+    let init = init_box(input, truth.as_ref())?;
     let started = Instant::now();
-    let mut source = aeuav_io::open(events, &aeuav_io::OpenOptions::default())?;
+    let mut source = aeuav_io::open(&input.events, &input.open)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
     let (start, _) = truth.span_micros();
+    // Files with a seek table (HDF5) skip what comes before the truth; others are read from
+    // their start (the first packet then holds the events before it too).
+    source.seek_micros(start)?;
     let mut packets = Packetizer::new(
         source.as_mut(),
         PacketSpan::Rate {
@@ -236,7 +284,11 @@ fn paired_ablation(at_ref: &[&(Config, TrackerResult)]) -> Vec<PairedComparison>
         .collect()
 }
 
-fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow::Result<()> {
+fn write_tables(
+    args: &BenchArgs,
+    set: &BenchSet,
+    results: &[(Config, TrackerResult)],
+) -> anyhow::Result<()> {
     let protocol = super::eval::options(&args.scoring, args.ablation_hz)?;
     let full: Vec<&(Config, TrackerResult)> = results
         .iter()
@@ -265,12 +317,12 @@ fn write_tables(args: &BenchArgs, results: &[(Config, TrackerResult)]) -> anyhow
             &args.output.join("ablation"),
         )?;
     }
-    let mut md = String::from("# FSFT on the synthetic suite\n\n");
+    let mut md = format!("# {}\n\n", set.title);
     let sequences = results.first().map_or(0, |(_, r)| r.sequences.len());
     let _ = writeln!(
         md,
         "{sequences} sequences from `{}`; `{}` conventions; the truth of each sequence at each packet rate. Scores in %. Test FPS: tracker only; Actual FPS: file bytes to boxes (decoding and packetizing included); ATQ = SR-AUC × log₃₀(Actual FPS).\n",
-        args.suite.display(),
+        set.root.display(),
         protocol.protocol.compat.name()
     );
     let _ = writeln!(

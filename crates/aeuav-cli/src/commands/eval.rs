@@ -76,15 +76,20 @@ fn trackers(dirs: &[PathBuf]) -> anyhow::Result<Vec<(String, PathBuf)>> {
 
 /// Runs `eval`.
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    let manifest = args
-        .manifest
-        .clone()
-        .or_else(|| Some(args.gt.join("manifest.json")).filter(|p| p.is_file()));
-    let sequences = suite::discover(
-        &args.gt,
-        manifest.as_deref(),
-        truth_choice(&args.scoring.truth)?,
-    )?;
+    let sequences = match (&args.dataset, &args.gt) {
+        (Some(dir), _) => super::dataset::sequences(dir, &args.dataset_layout, &args.scoring)?,
+        (None, Some(gt)) => {
+            if args.dataset_layout.split.is_some() {
+                bail!("--split selects records of a --dataset tree");
+            }
+            let manifest = args
+                .manifest
+                .clone()
+                .or_else(|| Some(gt.join("manifest.json")).filter(|p| p.is_file()));
+            suite::discover(gt, manifest.as_deref(), truth_choice(&args.scoring.truth)?)?
+        }
+        (None, None) => bail!("give --gt DIR or --dataset DIR"),
+    };
     let trackers = trackers(&args.pred)?;
     let hz = match args.hz {
         Some(hz) => hz,

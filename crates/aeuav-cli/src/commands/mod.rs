@@ -3,6 +3,7 @@
 mod annotate;
 mod bench;
 mod convert;
+mod dataset;
 mod demo;
 mod eval;
 mod info;
@@ -21,6 +22,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Annotate(args) => annotate::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Dataset(args) => dataset::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Render(args) => render::run(args),

@@ -242,6 +242,42 @@ impl<W: Write + Seek> Hdf5Writer<W> {
         Ok(())
     }
 
+    /// `version`, `geometry`, `format` and the caller's attributes, sorted by name.
+    fn root_attributes(&self) -> Vec<(String, String)> {
+        let g = self.geometry;
+        let mut root_attributes = vec![
+            ("version".to_owned(), "1.0".to_owned()),
+            ("geometry".to_owned(), format!("{}x{}", g.width, g.height)),
+            (
+                "format".to_owned(),
+                format!("EVT3;height={};width={}", g.height, g.width),
+            ),
+        ];
+        for (k, v) in &self.attributes {
+            if !root_attributes.iter().any(|(n, _)| n == k) {
+                root_attributes.push((k.clone(), v.clone()));
+            }
+        }
+        root_attributes.sort();
+        root_attributes
+    }
+
+    /// Checks there is one label per event and writes the last label chunk.
+    fn finish_labels(&mut self) -> Result<()> {
+        let written = self.events.len;
+        if let Some(ds) = &self.labels
+            && ds.len != written
+        {
+            let detail = format!("{} labels for {written} events", ds.len);
+            return Err(Error::new(
+                ErrorKind::Unencodable { detail },
+                Location::Unknown,
+                written,
+            ));
+        }
+        self.flush_labels()
+    }
+
     fn flush_labels(&mut self) -> Result<()> {
         let written = self.events.len;
         let Some(ds) = &mut self.labels else {
@@ -436,17 +472,7 @@ impl<W: Write + Seek> Hdf5Writer<W> {
         self.trigger_index
             .finish(|id, ts| push_index(indexes, id, ts));
         self.flush_events()?;
-        if let Some(ds) = &self.labels
-            && ds.len != written
-        {
-            let detail = format!("{} labels for {written} events", ds.len);
-            return Err(Error::new(
-                ErrorKind::Unencodable { detail },
-                Location::Unknown,
-                written,
-            ));
-        }
-        self.flush_labels()?;
+        self.finish_labels()?;
         for which in [Which::Indexes, Which::TriggerEvents, Which::TriggerIndexes] {
             self.flush_plain(which, true)?;
         }
@@ -456,21 +482,7 @@ impl<W: Write + Seek> Hdf5Writer<W> {
         };
         let offset = self.index.t_first.map(|t| (-t).to_string());
         let trigger_offset = self.trigger_index.t_first.map(|t| (-t).to_string());
-        let g = self.geometry;
-        let mut root_attributes = vec![
-            ("version".to_owned(), "1.0".to_owned()),
-            ("geometry".to_owned(), format!("{}x{}", g.width, g.height)),
-            (
-                "format".to_owned(),
-                format!("EVT3;height={};width={}", g.height, g.width),
-            ),
-        ];
-        for (k, v) in &self.attributes {
-            if !root_attributes.iter().any(|(n, _)| n == k) {
-                root_attributes.push((k.clone(), v.clone()));
-            }
-        }
-        root_attributes.sort();
+        let root_attributes = self.root_attributes();
         // One global heap collection holds every string attribute.
         let mut strings: Vec<&str> = root_attributes.iter().map(|(_, v)| v.as_str()).collect();
         strings.extend(offset.as_deref());

@@ -1,0 +1,437 @@
+//! `aeuav-cli dataset info DIR` and `dataset miniature -o DIR`; the AE-UAV tree as `bench
+//! --dataset` and `eval --dataset` read it (`aeuav_dataset` does the reading).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use aeuav_annotate::{AeuavLayout, FitOptions};
+use aeuav_dataset::{Assumptions, Dataset, Record, RecordFacts, Selection};
+use aeuav_eval::suite::SuiteSequence;
+use anyhow::{Context, bail};
+
+use super::bench::{BenchInput, BenchSet};
+use crate::cli::{
+    BenchArgs, DatasetArgs, DatasetCommand, DatasetInfoArgs, DatasetLayoutArgs, MiniatureArgs,
+    ScoringArgs,
+};
+
+/// Runs `dataset`.
+pub fn run(args: &DatasetArgs) -> anyhow::Result<()> {
+    match &args.command {
+        DatasetCommand::Info(args) => info(args),
+        DatasetCommand::Miniature(args) => miniature(args),
+    }
+}
+
+/// The assumptions from the command line.
+fn assumptions(args: &DatasetLayoutArgs) -> anyhow::Result<Assumptions> {
+    let columns = AeuavLayout::parse_columns(&args.keyframe_columns)
+        .map_err(anyhow::Error::msg)
+        .context("--keyframe-columns")?;
+    if !(args.keyframe_fps.is_finite() && args.keyframe_fps > 0.0) {
+        bail!(
+            "--keyframe-fps must be a positive rate, not {}",
+            args.keyframe_fps
+        );
+    }
+    Ok(Assumptions {
+        keyframes: AeuavLayout {
+            fps: args.keyframe_fps,
+            columns,
+            origin_micros: 0,
+        },
+        time_origin: args
+            .time_origin
+            .parse()
+            .map_err(anyhow::Error::msg)
+            .context("--time-origin")?,
+        frame_base: args
+            .keyframe_frames
+            .parse()
+            .map_err(anyhow::Error::msg)
+            .context("--keyframe-frames")?,
+        hdf5_layout: args
+            .hdf5_layout
+            .as_deref()
+            .map(str::parse)
+            .transpose()
+            .map_err(anyhow::Error::msg)
+            .context("--hdf5-layout")?,
+    })
+}
+
+/// The assumptions in a sentence.
+fn describe(args: &DatasetLayoutArgs) -> String {
+    let origin = match args.time_origin.as_str() {
+        "first-event" => "the record's first event".to_owned(),
+        "segment-start" => "the name's segment start".to_owned(),
+        us => format!("{us} µs"),
+    };
+    format!(
+        "events {}; keyframes {} at {} fps, frames counted from the {} start; frame 0 at {origin}",
+        args.hdf5_layout
+            .as_deref()
+            .map_or_else(|| "in the guessed layout".to_owned(), |l| format!("at {l}")),
+        args.keyframe_columns,
+        args.keyframe_fps,
+        args.keyframe_frames,
+    )
+}
+
+/// The split's records, saying on stderr which listed ones the tree lacks.
+fn select<'a>(dataset: &'a Dataset, args: &DatasetLayoutArgs) -> anyhow::Result<Selection<'a>> {
+    let selection = dataset.select(args.split.as_deref())?;
+    if !selection.missing.is_empty() {
+        eprintln!(
+            "split {}: {} listed record(s) not in the tree, left out: {}",
+            selection.split,
+            selection.missing.len(),
+            selection.missing.join(", ")
+        );
+    }
+    Ok(selection)
+}
+
+fn keyframe_truth_only(scoring: &ScoringArgs) -> anyhow::Result<()> {
+    match scoring.truth.as_str() {
+        "auto" | "keyframes" => Ok(()),
+        other => bail!(
+            "--truth {other}: an AE-UAV tree's truth is its keyframes (through the annotator)"
+        ),
+    }
+}
+
+/// The records of `--split` as the evaluator's sequences (`eval --dataset`).
+pub fn sequences(
+    dir: &Path,
+    args: &DatasetLayoutArgs,
+    scoring: &ScoringArgs,
+) -> anyhow::Result<Vec<SuiteSequence>> {
+    keyframe_truth_only(scoring)?;
+    let assumptions = assumptions(args)?;
+    let dataset = Dataset::open(dir)?;
+    select(&dataset, args)?
+        .records
+        .iter()
+        .map(|r| r.sequence(&assumptions).map_err(Into::into))
+        .collect()
+}
+
+/// The records of `--split` (and `--only`) for `bench --dataset`.
+pub fn bench_set(
+    dir: &Path,
+    args: &DatasetLayoutArgs,
+    bench: &BenchArgs,
+) -> anyhow::Result<BenchSet> {
+    keyframe_truth_only(&bench.scoring)?;
+    let assumptions = assumptions(args)?;
+    let dataset = Dataset::open(dir)?;
+    let selection = select(&dataset, args)?;
+    let mut records: Vec<&Record> = selection.records.clone();
+    if !bench.only.is_empty() {
+        records.retain(|r| bench.only.contains(&r.name));
+        if records.is_empty() {
+            bail!("--only {:?} matches no record of the selection", bench.only);
+        }
+    }
+    let inputs = records
+        .into_iter()
+        .map(|r| {
+            Ok(BenchInput {
+                sequence: r.sequence(&assumptions)?,
+                events: r.events.clone(),
+                open: assumptions.open_options(),
+                keyframes: None,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    Ok(BenchSet {
+        root: dir.to_path_buf(),
+        title: format!("FSFT on the AE-UAV tree ({} records)", selection.split),
+        inputs,
+    })
+}
+
+/// `dataset miniature`.
+fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
+    let options = aeuav_dataset::MiniatureOptions {
+        flights: args.flights,
+        records_per_flight: args.records,
+        duration_secs: args.duration,
+        seed: args.seed,
+        compression: args
+            .hdf5_compression
+            .parse()
+            .map_err(anyhow::Error::msg)
+            .context("--hdf5-compression")?,
+    };
+    if options.flights == 0 || options.records_per_flight == 0 || options.duration_secs == 0 {
+        bail!("--flights, --records and --duration must be at least 1");
+    }
+    let records = aeuav_dataset::write_miniature(&args.output, &options)?;
+    for r in &records {
+        eprintln!(
+            "{}/{} ({}): {} events, {} on the target, {} keyframes",
+            r.flight, r.name, r.split, r.events, r.target_events, r.keyframes
+        );
+    }
+    eprintln!("{} records → {}", records.len(), args.output.display());
+    Ok(())
+}
+
+fn secs(micros: i64) -> f64 {
+    micros as f64 * 1e-6
+}
+
+/// `dataset info`.
+fn info(args: &DatasetInfoArgs) -> anyhow::Result<()> {
+    let assumptions = assumptions(&args.layout)?;
+    let dataset = Dataset::open(&args.dir)?;
+    let selection = select(&dataset, &args.layout)?;
+    let fit = FitOptions::default();
+    let mut rows = Vec::new();
+    for record in &selection.records {
+        let facts = record
+            .facts(&assumptions)
+            .with_context(|| format!("record {}", record.name))?;
+        let agreement = if args.labels && facts.labels.is_some() && record.keyframes.is_some() {
+            record
+                .label_agreement(&assumptions, &fit)
+                .with_context(|| format!("labels of {}", record.name))?
+        } else {
+            None
+        };
+        rows.push((*record, facts, agreement));
+    }
+    let out = if args.json {
+        let value = json(&dataset, &selection, &rows, &args.layout);
+        format!("{}\n", serde_json::to_string_pretty(&value)?)
+    } else {
+        text(&dataset, &selection, &rows, &args.layout)
+    };
+    std::io::stdout()
+        .lock()
+        .write_all(out.as_bytes())
+        .context("writing to stdout")?;
+    Ok(())
+}
+
+type Row<'a> = (
+    &'a Record,
+    RecordFacts,
+    Option<aeuav_dataset::LabelAgreement>,
+);
+
+fn duration_s(facts: &RecordFacts) -> f64 {
+    facts.span_micros.map_or(0.0, |(a, b)| secs(b - a))
+}
+
+fn text(
+    dataset: &Dataset,
+    selection: &Selection<'_>,
+    rows: &[Row<'_>],
+    layout: &DatasetLayoutArgs,
+) -> String {
+    let mut out = String::new();
+    let flights: std::collections::BTreeSet<&str> =
+        rows.iter().map(|(r, _, _)| r.flight.as_str()).collect();
+    let events: u64 = rows.iter().map(|(_, f, _)| f.events).sum();
+    let keyframes: usize = rows.iter().map(|(_, f, _)| f.keyframes).sum();
+    let duration: f64 = rows.iter().map(|(_, f, _)| duration_s(f)).sum();
+    let _ = writeln!(
+        out,
+        "AE-UAV tree {} ({}): {} records in {} flights, {duration:.1} s, {events} events, {keyframes} keyframes",
+        dataset.root.display(),
+        selection.split,
+        rows.len(),
+        flights.len(),
+    );
+    let _ = writeln!(out, "splits: {}", split_summary(dataset));
+    let _ = writeln!(out, "assumed: {}", describe(layout));
+    let _ = writeln!(
+        out,
+        "\n| record | flight | split | events | duration s | layout | keyframes | frames | truth s | labels | spline .pkl | attributes |"
+    );
+    out.push_str("|---|---|---|---:|---:|---|---:|---|---|---|---|---|\n");
+    for (record, facts, agreement) in rows {
+        out.push_str(&record_row(record, facts, agreement.as_ref()));
+    }
+    let warnings: Vec<String> = rows
+        .iter()
+        .flat_map(|(r, f, _)| f.warnings.iter().map(move |w| format!("{}: {w}", r.name)))
+        .collect();
+    if !warnings.is_empty() {
+        let _ = writeln!(out, "\nwarnings:");
+        for w in warnings {
+            let _ = writeln!(out, "- {w}");
+        }
+    }
+    if rows.iter().any(|(r, _, _)| r.spline_pickle.is_some()) {
+        out.push_str("\nThe .pkl splines are Python pickles and are never opened (unpickling runs code): the truth is the annotator's fit of the .txt keyframes; pyfsft.annotate.load_pickle(path, trust_pickle=True) compares one with it.\n");
+    }
+    out
+}
+
+/// `test 1, train 2, val 1` (and what is missing or unlisted).
+fn split_summary(dataset: &Dataset) -> String {
+    let splits: Vec<String> = dataset
+        .splits
+        .iter()
+        .map(|s| {
+            let found = s
+                .entries
+                .iter()
+                .filter(|(n, _)| dataset.records.iter().any(|r| r.name == *n))
+                .count();
+            if found == s.entries.len() {
+                format!("{} {}", s.name, found)
+            } else {
+                format!("{} {found} of {} listed", s.name, s.entries.len())
+            }
+        })
+        .collect();
+    let unlisted = dataset
+        .records
+        .iter()
+        .filter(|r| r.splits.is_empty())
+        .count();
+    format!(
+        "{}{}",
+        if splits.is_empty() {
+            "none (no <split>_dataset.txt)".to_owned()
+        } else {
+            splits.join(", ")
+        },
+        if unlisted > 0 {
+            format!("; {unlisted} records in no split")
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// One record's line of the table.
+fn record_row(
+    record: &Record,
+    facts: &RecordFacts,
+    agreement: Option<&aeuav_dataset::LabelAgreement>,
+) -> String {
+    let frames = facts
+        .keyframe_frames
+        .map_or_else(|| "–".to_owned(), |(a, b)| format!("{a:.0}–{b:.0}"));
+    let truth = facts.keyframe_span_micros.map_or_else(
+        || "–".to_owned(),
+        |(a, b)| {
+            let o = facts.origin_micros;
+            format!("{:.3}–{:.3}", secs(a - o), secs(b - o))
+        },
+    );
+    let labels = match (&facts.labels, agreement) {
+        (None, _) => "none".to_owned(),
+        (Some(d), None) => d.clone(),
+        (Some(d), Some(a)) => format!(
+            "{d}: {} target in span, ours {}, IoU {}",
+            a.file_target,
+            a.ours_target,
+            a.iou().map_or_else(
+                || "– (no event in the keyframe span)".to_owned(),
+                |v| format!("{v:.3}")
+            )
+        ),
+    };
+    format!(
+        "| {} | {} | {} | {} | {:.3} | {} | {} | {frames} | {truth} | {labels} | {} | {} |\n",
+        record.name,
+        record.flight,
+        if record.splits.is_empty() {
+            "–".to_owned()
+        } else {
+            record.splits.join(",")
+        },
+        facts.events,
+        duration_s(facts),
+        facts.layout,
+        facts.keyframes,
+        if record.spline_pickle.is_some() {
+            "present (not read)"
+        } else {
+            "–"
+        },
+        record.attributes.join(", "),
+    )
+}
+
+fn json(
+    dataset: &Dataset,
+    selection: &Selection<'_>,
+    rows: &[Row<'_>],
+    layout: &DatasetLayoutArgs,
+) -> serde_json::Value {
+    let records: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|(r, f, a)| {
+            serde_json::json!({
+                "name": r.name,
+                "flight": r.flight,
+                "events_file": r.events,
+                "splits": r.splits,
+                "description": r.description,
+                "attributes": r.attributes,
+                "events": f.events,
+                "span_us": f.span_micros,
+                "duration_s": duration_s(f),
+                "geometry": f.geometry.map(|g| format!("{}x{}", g.width, g.height)),
+                "layout": f.layout,
+                "labels": f.labels,
+                "origin_us": f.origin_micros,
+                "keyframes": f.keyframes,
+                "keyframe_span_us": f.keyframe_span_micros,
+                "keyframe_frames": f.keyframe_frames,
+                "name_frames": r.parsed.as_ref().map(|n| n.frames),
+                "segment_s": r.parsed.as_ref().map(|n| n.segment_secs),
+                "spline_pickle": r.spline_pickle,
+                "warnings": f.warnings,
+                "label_agreement": a.map(|a| serde_json::json!({
+                    "events_in_span": a.events,
+                    "events_outside_span": a.outside_span,
+                    "file_target": a.file_target,
+                    "file_target_outside_span": a.file_target_outside_span,
+                    "ours_target": a.ours_target,
+                    "both": a.both,
+                    "iou": a.iou(),
+                })),
+            })
+        })
+        .collect();
+    let splits: serde_json::Map<String, serde_json::Value> = dataset
+        .splits
+        .iter()
+        .map(|s| {
+            let missing: Vec<&str> = s
+                .entries
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .filter(|n| !dataset.records.iter().any(|r| r.name == *n))
+                .collect();
+            (
+                s.name.clone(),
+                serde_json::json!({"file": s.path, "listed": s.entries.len(), "missing": missing}),
+            )
+        })
+        .collect();
+    serde_json::json!({
+        "root": dataset.root,
+        "selection": selection.split,
+        "assumptions": {
+            "summary": describe(layout),
+            "hdf5_layout": layout.hdf5_layout,
+            "keyframe_columns": layout.keyframe_columns,
+            "keyframe_fps": layout.keyframe_fps,
+            "keyframe_frames": layout.keyframe_frames,
+            "time_origin": layout.time_origin,
+        },
+        "splits": splits,
+        "records": records,
+    })
+}
