@@ -6,5 +6,6 @@
 mod annotate;
 mod bad_input;
 mod hdf5;
+mod imu;
 mod real_data;
 mod round_trip;

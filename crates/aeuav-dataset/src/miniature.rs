@@ -20,11 +20,10 @@ use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
 use aeuav_io::hdf5::writer::{Compression, Hdf5Writer};
-use aeuav_sim::camera::Camera;
 use aeuav_sim::output::{ANNOTATOR_NOISE, KEYFRAME_HZ};
 use aeuav_sim::render::noisy_keyframes;
 use aeuav_sim::{Background, SceneConfig, SceneRenderer, Trajectory};
-use fsft_core::{BoundingBox, EventBuffer, SensorGeometry};
+use fsft_core::{BoundingBox, CameraIntrinsics, EventBuffer, SensorGeometry};
 use rayon::prelude::*;
 
 use crate::error::{Result, io};
@@ -89,13 +88,13 @@ fn split_of(i: usize) -> &'static str {
 }
 
 /// The EVK4 HD camera at half resolution (same field of view).
-fn half_evk4() -> Camera {
-    let full = Camera::evk4_12mm();
+fn half_evk4() -> CameraIntrinsics {
+    let full = CameraIntrinsics::EVK4_HD_12MM;
     let sensor = SensorGeometry {
         width: full.sensor.width / 2,
         height: full.sensor.height / 2,
     };
-    Camera {
+    CameraIntrinsics {
         sensor,
         focal_px: full.focal_px / 2.0,
         principal_px: (full.principal_px.0 / 2.0, full.principal_px.1 / 2.0),

@@ -11,7 +11,7 @@
 //! time; frame-indexed `x,y,w,h` results (pytracking, got10k) are read row `k` = frame `k` of
 //! the grid. A latency-aware mode scores, at each frame time, the last box the tracker had
 //! emitted by then. [`report`] writes JSON, got10k's `performance.json`, CSV, Markdown and the
-//! plots ([`plot`]).
+//! plots (drawn by `aeuav_viz::plot`).
 //!
 //! Boxes are centre and size in sensor pixels, continuous coordinates (no "+1" pixel
 //! convention). An invalid prediction (non-finite, zero or negative size) is a failure under the
@@ -22,7 +22,6 @@
 pub mod compare;
 pub mod io;
 pub mod metrics;
-pub mod plot;
 pub mod protocol;
 pub mod report;
 pub mod sequence;
@@ -37,16 +36,6 @@ pub use report::{Report, SequenceResult, Speed, TrackerResult};
 pub use sequence::{
     Matching, Overall, Prediction, Predictions, SequenceScores, Truth, frame_grid, score_sequence,
 };
-
-/// Intersection over union of two boxes, in `[0, 1]`; 0 when either is invalid.
-#[must_use]
-pub fn iou(a: &BoundingBox, b: &BoundingBox) -> f64 {
-    let (a, b) = (Rect::from(*a), Rect::from(*b));
-    if !a.is_valid() || !b.is_valid() {
-        return 0.0;
-    }
-    a.iou(&b)
-}
 
 /// Distance between box centres, pixels; infinite when either box is invalid.
 #[must_use]
@@ -92,16 +81,11 @@ mod tests {
 
     #[test]
     fn iou_of_known_overlaps() {
-        assert!((iou(&b(5.0, 5.0, 10.0, 10.0), &b(5.0, 5.0, 10.0, 10.0)) - 1.0).abs() < 1e-12);
-        assert!(
-            (iou(&b(5.0, 5.0, 10.0, 10.0), &b(10.0, 5.0, 10.0, 10.0)) - 1.0 / 3.0).abs() < 1e-9
-        );
-        assert_eq!(iou(&b(0.0, 0.0, 2.0, 2.0), &b(10.0, 10.0, 2.0, 2.0)), 0.0);
-        assert_eq!(
-            iou(&b(f32::NAN, 0.0, 2.0, 2.0), &b(0.0, 0.0, 2.0, 2.0)),
-            0.0
-        );
-        assert_eq!(iou(&b(0.0, 0.0, 0.0, 2.0), &b(0.0, 0.0, 2.0, 2.0)), 0.0);
+        assert!((b(5.0, 5.0, 10.0, 10.0).iou(&b(5.0, 5.0, 10.0, 10.0)) - 1.0).abs() < 1e-12);
+        assert!((b(5.0, 5.0, 10.0, 10.0).iou(&b(10.0, 5.0, 10.0, 10.0)) - 1.0 / 3.0).abs() < 1e-9);
+        assert_eq!(b(0.0, 0.0, 2.0, 2.0).iou(&b(10.0, 10.0, 2.0, 2.0)), 0.0);
+        assert_eq!(b(f32::NAN, 0.0, 2.0, 2.0).iou(&b(0.0, 0.0, 2.0, 2.0)), 0.0);
+        assert_eq!(b(0.0, 0.0, 0.0, 2.0).iou(&b(0.0, 0.0, 2.0, 2.0)), 0.0);
     }
 
     #[test]

@@ -11,12 +11,13 @@
 //! | module | what |
 //! |---|---|
 //! | [`scenario`] | the factors: geometry, illumination, background, trajectory, size |
-//! | [`camera`] | pinhole projection |
+//! | `fsft_core::CameraIntrinsics` | pinhole projection (the workspace's one camera) |
 //! | [`motion`] | target range and direction, camera rotation |
 //! | [`target`] | the silhouette, its coverage of a pixel, its exact box |
 //! | [`distractor`] | other drones, birds and strobes passing near the target |
 //! | [`background`] | log-intensity panoramas |
 //! | [`dvs`] | the event pixel |
+//! | [`imu`] | the observer's IMU: gyro and accelerometer with bias and noise |
 //! | [`render`] | one scene, step by step |
 //! | [`output`] | events, dense truth, keyframes, labels, sidecar, preview |
 //! | [`suite`] | the standard benchmark suite |
@@ -24,10 +25,10 @@
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
 pub mod background;
-pub mod camera;
 pub mod distractor;
 pub mod dvs;
 pub mod error;
+pub mod imu;
 pub mod motion;
 pub mod output;
 pub mod render;
@@ -37,6 +38,7 @@ pub mod suite;
 pub mod target;
 
 pub use error::SimError;
+pub use imu::{ImuConfig, ImuModel};
 pub use output::{SceneOutputs, SceneSummary, write_scene};
 pub use render::{SceneConfig, SceneRenderer, StepTruth};
 pub use scenario::{Background, Illumination, MotionGeometry, Scenario, SizeClass, Trajectory};

@@ -3,36 +3,15 @@
 //! controller needs (box, velocity, uncertainty, status, and the target's bearing in the camera
 //! frame).
 //!
-//! # Real-time contract
-//! - [`StreamingTracker::new`] allocates everything (the tracker's buffers and one packet of
-//!   [`StreamConfig::max_events_per_packet`] events); [`push`](StreamingTracker::push),
-//!   [`poll`](StreamingTracker::poll) and [`reset`](StreamingTracker::reset) never allocate and
-//!   never panic, whatever the input.
-//! - Events must come in time order. An event earlier than the last accepted one is dropped and
-//!   counted ([`StreamStats::out_of_order`]); so is one earlier than the open packet (after a
-//!   `poll` closed it: [`StreamStats::too_old`]) and one outside the sensor
-//!   ([`StreamStats::outside_sensor`]).
-//! - A packet holds at most `max_events_per_packet` events; beyond that [`Overflow`] says what
-//!   is dropped (counted in [`StreamStats::overflow_dropped`]). The tracker's work per packet is
-//!   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
-//!   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
-//!   empty periods in between, each cheap).
-//! - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
-//!   calls after the one that closed its packet, half in each
-//!   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
-//!   step or half an activation, rather than both; a packet that closes first runs what is
-//!   left. When the activation corrects the state it emits that packet's estimate again,
-//!   corrected, at the same time; the state the next packet starts from is the one
-//!   [`Tracker::process`] leaves.
-//! - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
-//!   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
-//!   depend on how the events were chunked.
+//! The real-time contract is on [`StreamingTracker`].
 
+use crate::camera::CameraIntrinsics;
 use crate::config::TrackerConfig;
 use crate::error::ConfigError;
+use crate::estimate::Estimate;
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::{EventPacket, rate_window};
-use crate::tracker::{Estimate, Tracker};
+use crate::tracker::Tracker;
 
 /// What to drop when a packet is full.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -45,54 +24,6 @@ pub enum Overflow {
     /// Keep every second event so far, then every second of the rest (and so on): the whole
     /// packet's time span stays represented, thinned.
     Subsample,
-}
-
-/// A pinhole camera: focal length and principal point, px.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct CameraIntrinsics {
-    /// Focal length, px (focal length / pixel pitch).
-    pub focal_px: f64,
-    /// Principal point `(u0, v0)`, px.
-    pub principal_px: (f64, f64),
-}
-
-impl CameraIntrinsics {
-    /// Prophesee EVK4 HD (IMX636, 4.86 µm pixels, 1280 × 720) behind a 12 mm lens:
-    /// `f = 12 mm / 4.86 µm ≈ 2469 px`, principal point at the sensor centre.
-    pub const EVK4_HD_12MM: Self = Self {
-        focal_px: 12.0e-3 / 4.86e-6,
-        principal_px: (640.0, 360.0),
-    };
-
-    /// Bearing of pixel `(u, v)` in the camera frame (x right, y down, z forward), rad:
-    /// azimuth positive to the right, elevation positive up.
-    #[must_use]
-    pub fn bearing(&self, u: f64, v: f64) -> (f64, f64) {
-        (
-            ((u - self.principal_px.0) / self.focal_px).atan(),
-            ((self.principal_px.1 - v) / self.focal_px).atan(),
-        )
-    }
-
-    /// Rates of the bearing of a point at `(u, v)` moving at `(du, dv)` px/s, rad/s.
-    #[must_use]
-    pub fn bearing_rate(&self, (u, v): (f64, f64), (du, dv): (f64, f64)) -> (f64, f64) {
-        let (a, b) = (
-            (u - self.principal_px.0) / self.focal_px,
-            (self.principal_px.1 - v) / self.focal_px,
-        );
-        (
-            du / self.focal_px / (1.0 + a * a),
-            -dv / self.focal_px / (1.0 + b * b),
-        )
-    }
-}
-
-impl Default for CameraIntrinsics {
-    fn default() -> Self {
-        Self::EVK4_HD_12MM
-    }
 }
 
 /// How the stream is cut and bounded.
@@ -109,8 +40,7 @@ pub struct StreamConfig {
     /// The camera, for bearings. Default [`CameraIntrinsics::EVK4_HD_12MM`].
     pub camera: CameraIntrinsics,
     /// Run the slow pathway's activation in the two calls after the one that closed its packet,
-    /// half in each ([`Tracker::process_deferred`], [`Tracker::run_deferred_half`]), so that one
-    /// call does a packet or half an activation, not both. The packet's estimate is then the
+    /// half in each, so that one call does a packet or half an activation, not both. The packet's estimate is then the
     /// fast pathway's, and an activation that corrects the state emits the corrected estimate
     /// of the same packet (same time) when it runs.
     /// Default true; false runs [`Tracker::process`], one estimate per packet.
@@ -204,7 +134,58 @@ pub struct StreamStats {
     pub empty_packets: u64,
 }
 
-/// The tracker behind a streaming front (see the module's real-time contract).
+/// The tracker behind a streaming front.
+///
+/// # Real-time contract
+/// - [`StreamingTracker::new`] allocates everything (the tracker's buffers and one packet of
+///   [`StreamConfig::max_events_per_packet`] events); [`push`](StreamingTracker::push),
+///   [`poll`](StreamingTracker::poll) and [`reset`](StreamingTracker::reset) never allocate and
+///   never panic, whatever the input.
+/// - Events must come in time order. An event earlier than the last accepted one is dropped and
+///   counted ([`StreamStats::out_of_order`]); so is one earlier than the open packet (after a
+///   `poll` closed it: [`StreamStats::too_old`]) and one outside the sensor
+///   ([`StreamStats::outside_sensor`]).
+/// - A packet holds at most `max_events_per_packet` events; beyond that [`Overflow`] says what
+///   is dropped (counted in [`StreamStats::overflow_dropped`]). The tracker's work per packet is
+///   linear in its events plus a fixed part, so this bounds the time of one packet; a call that
+///   closes `n` packet periods does `n` packets' work (a chunk spanning a long gap closes the
+///   empty periods in between, each cheap).
+/// - The slow pathway's activation (every `slow_path.interval_packets` packets) runs in the two
+///   calls after the one that closed its packet, half in each
+///   ([`StreamConfig::defer_correction`], on by default), so a call pays for a packet's fast
+///   step or half an activation, rather than both; a packet that closes first runs what is
+///   left. When the activation corrects the state it emits that packet's estimate again,
+///   corrected, at the same time; the state the next packet starts from is the one
+///   [`Tracker::process`] leaves.
+/// - Packet windows are `origin + ⌊k·10⁶/hz⌋` (the first event's time is the origin), the same
+///   windows as `EventBuffer::packets_at_rate` and the file packetizer, so the estimates do not
+///   depend on how the events were chunked.
+///
+/// # Examples
+/// Events in 1 ms chunks as a driver would deliver them, then a clock tick past the end:
+/// ```
+/// use fsft_core::synthetic::MovingSquare;
+/// use fsft_core::{EventBuffer, StreamConfig, StreamingTracker, TrackerConfig};
+///
+/// let scene = MovingSquare::default();
+/// let mut events = EventBuffer::default();
+/// scene.render(300_000, &mut events);
+/// let mut stream = StreamingTracker::new(
+///     TrackerConfig::default(),
+///     StreamConfig::default(), // 120 Hz packets
+///     scene.sensor,
+///     scene.truth_at(0),
+/// )?;
+/// let mut estimates = Vec::new();
+/// for chunk in events.packets_at_rate(1_000.0, 0, 300_000) {
+///     stream.push(&chunk, |e| estimates.push(*e));
+/// }
+/// stream.poll(400_000, |e| estimates.push(*e)); // closes the packets up to 0.4 s
+/// let last = estimates.last().expect("estimates");
+/// assert!(last.estimate.timestamp_micros <= 400_000);
+/// assert!(last.position_std_px.is_finite());
+/// # Ok::<(), fsft_core::ConfigError>(())
+/// ```
 pub struct StreamingTracker {
     tracker: Tracker,
     config: StreamConfig,
@@ -452,7 +433,7 @@ impl StreamingTracker {
             }
         } else {
             self.tracker
-                .estimate(end, 0.0, crate::tracker::TrackStatus::Lost)
+                .estimate(end, 0.0, crate::estimate::TrackStatus::Lost)
         };
         self.stats.packets += 1;
         self.stats.empty_packets += u64::from(n == 0);
@@ -474,7 +455,7 @@ impl StreamingTracker {
         let centre = (f64::from(b.cx), f64::from(b.cy));
         let (az, el) = camera.bearing(centre.0, centre.1);
         let v = estimate.velocity_px_per_sec;
-        let (daz, del) = camera.bearing_rate(centre, (f64::from(v.0), f64::from(v.1)));
+        let (daz, del) = camera.bearing_rate(centre, (f64::from(v.x), f64::from(v.y)));
         ControlEstimate {
             estimate,
             position_std_px: self.tracker.position_std_px(),
@@ -527,6 +508,7 @@ mod tests {
             camera: CameraIntrinsics {
                 focal_px: 500.0,
                 principal_px: (320.0, 240.0),
+                ..CameraIntrinsics::EVK4_HD_12MM
             },
             ..StreamConfig::default()
         };
@@ -674,22 +656,5 @@ mod tests {
             let s = stream.stats();
             proptest::prop_assert_eq!(s.accepted + s.overflow_dropped + s.out_of_order + s.too_old + s.outside_sensor, events.len() as u64);
         }
-    }
-
-    #[test]
-    fn bearings_follow_the_pinhole_model() {
-        let c = CameraIntrinsics::EVK4_HD_12MM;
-        assert!((c.focal_px - 2469.1).abs() < 0.1);
-        assert_eq!(c.bearing(640.0, 360.0), (0.0, 0.0));
-        let (az, el) = c.bearing(640.0 + c.focal_px, 360.0 - c.focal_px);
-        assert!(
-            (az - std::f64::consts::FRAC_PI_4).abs() < 1e-12
-                && (el - std::f64::consts::FRAC_PI_4).abs() < 1e-12
-        );
-        let (daz, del) = c.bearing_rate((640.0, 360.0), (c.focal_px, c.focal_px));
-        assert!(
-            (daz - 1.0).abs() < 1e-12 && (del + 1.0).abs() < 1e-12,
-            "moving down is a falling elevation"
-        );
     }
 }

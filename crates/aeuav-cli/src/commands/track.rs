@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::{Context, bail};
-use fsft_core::fast_path::event_filter::PixelRegion;
-use fsft_core::slow_path::Acquirer;
+use fsft_core::Acquirer;
+use fsft_core::PixelRegion;
 use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
 
 use crate::cli::TrackArgs;
@@ -46,7 +46,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
         {
-            Some(crate::render::FoxgloveMcap::create(
+            Some(aeuav_viz::FoxgloveMcap::create(
                 path,
                 sensor,
                 MCAP_IMAGE_HZ,
@@ -79,7 +79,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let wall = started.elapsed().as_secs_f64();
     match (foxglove, &args.output) {
         (Some(foxglove), Some(path)) => {
-            let [images, _, _] = foxglove.finish()?;
+            let images = foxglove.finish()?.images;
             eprintln!(
                 "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
                 path.display(),

@@ -25,15 +25,14 @@
 //! [`Detector::detect`] allocates nothing.
 
 use crate::config::{DetectionMode, SlowPathConfig};
-use crate::fast_path::event_filter::{PixelRegion, RegionScan, SCAN_BLOCK};
 use crate::geometry::BoundingBox;
 use crate::image::Image;
-use crate::imgproc::{
-    CannyScratch, Component, ComponentScratch, GaussianScratch, SkeletonScratch, box_mean,
-    canny_from_gradients, close, connected_components, gaussian_blur, gradient_magnitude,
-    max_filter, min_max_normalize, open, percentile, scharr, skeletonize, threshold,
-};
+use crate::imgproc::{CannyScratch, Component, ComponentScratch, GaussianScratch, SkeletonScratch};
+use crate::region::{PixelRegion, RegionScan, SCAN_BLOCK};
 use crate::slow_path::history::EventHistory;
+
+mod features;
+mod segment;
 
 /// Scharr magnitude of a unit step (the scale of the Canny thresholds).
 const SCHARR_UNIT_STEP: f32 = 16.0;
@@ -200,21 +199,10 @@ impl Detector {
 
     /// Pixels per sample along each axis in the last activation (1 unless its ROI was wider than
     /// the limit of [`Self::with_max_samples`]).
+    #[cfg(test)]
     #[must_use]
     pub fn bin(&self) -> usize {
         self.bin
-    }
-
-    /// Largest region, pixels.
-    #[must_use]
-    pub fn max_pixels(&self) -> usize {
-        self.max_pixels
-    }
-
-    /// The fused score map of the last activation (ROI pixels, row-major).
-    #[must_use]
-    pub fn score(&self) -> &Image<f32> {
-        &self.score
     }
 
     /// Fills `counts` and `latest` over `region` (in samples of `bin × bin` pixels) from the
@@ -392,327 +380,6 @@ impl Detector {
         stats.valid = usize::from(best.is_some());
         (best, stats)
     }
-
-    /// The time surface, the density map and the gradient of the time surface.
-    fn primary_features(&mut self, now_micros: i64, config: &SlowPathConfig) {
-        let inv_tau = 1.0 / config.time_surface_tau_micros;
-        for (s, &t) in self
-            .surface
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.latest.as_slice())
-        {
-            *s = if t == NEVER {
-                0.0
-            } else {
-                (-((now_micros - t).max(0) as f32) * inv_tau).exp()
-            };
-        }
-        gaussian_blur(
-            &self.counts,
-            config.density_sigma_px,
-            &mut self.density,
-            &mut self.gaussian,
-        );
-        scharr(&self.surface, &mut self.dx, &mut self.dy);
-        gradient_magnitude(&self.dx, &self.dy, &mut self.gradient);
-    }
-
-    /// Thresholds the score, cleans the mask and finds its components (into `found`). With an
-    /// expected box, the quantile leaves about `score_area_factor` times its area above the
-    /// threshold.
-    fn segment(&mut self, expect: Expectation, config: &SlowPathConfig) {
-        let (w, h) = (self.score.width(), self.score.height());
-        let expected_area = expect
-            .size
-            .map_or(expect.max_side_px * expect.max_side_px, |(bw, bh)| bw * bh);
-        // In samples.
-        let expected_area = expected_area / (self.bin * self.bin) as f32;
-        let share = config.score_area_factor * expected_area / (w * h) as f32;
-        let quantile = config.score_quantile.max(1.0 - share);
-        let q = percentile(self.score.as_slice(), quantile, &mut self.quantile).unwrap_or(0.0);
-        // Zero scores (no feature at all) never pass, whatever the quantile.
-        threshold(&self.score, q.max(0.0), &mut self.mask);
-        close(&self.mask, &mut self.mask_out, &mut self.mask_tmp);
-        open(&self.mask_out, &mut self.mask, &mut self.mask_tmp);
-        connected_components(
-            &self.mask,
-            &self.score,
-            &mut self.found,
-            &mut self.components,
-        );
-    }
-
-    /// The first valid box among the best [`MAX_SEEDS`] components (by score sum times the
-    /// centre prior), in sensor coordinates.
-    fn select(
-        &mut self,
-        region: PixelRegion,
-        expect: Expectation,
-        config: &SlowPathConfig,
-    ) -> Option<Detection> {
-        let (w, h) = (self.score.width(), self.score.height());
-        let center = (w as f32 / 2.0, h as f32 / 2.0);
-        let bin = self.bin as f32;
-        let prior_sigma = config.center_prior_box_sides
-            * expect
-                .size
-                .map_or(w.max(h) as f32 / 2.0, |(bw, bh)| bw.max(bh) / bin);
-        // Components by score times the centre prior: the best MAX_SEEDS, by repeated scans.
-        let weight = |c: &Component| {
-            let (l, t, r, b) = c.bounds;
-            let cx = (l + r) as f32 / 2.0 - center.0;
-            let cy = (t + b) as f32 / 2.0 - center.1;
-            c.score * (-(cx * cx + cy * cy) / (2.0 * prior_sigma * prior_sigma)).exp()
-        };
-        let mut tried = [usize::MAX; MAX_SEEDS];
-        for slot in 0..MAX_SEEDS {
-            let mut best = None;
-            for (i, c) in self.found.iter().enumerate() {
-                if tried[..slot].contains(&i) {
-                    continue;
-                }
-                let w = weight(c);
-                if best.is_none_or(|(_, bw)| w > bw) {
-                    best = Some((i, w));
-                }
-            }
-            let Some((k, _)) = best else { break };
-            tried[slot] = k;
-            let Component {
-                bounds,
-                area,
-                score,
-            } = self.found[k];
-            let Some((l, t, r, b)) =
-                recent_bounds(bounds, &self.mask, &self.surface, config.binarize_threshold)
-            else {
-                continue;
-            };
-            // Sensor pixels from samples.
-            let (cw, ch) = ((r - l) as f32 * bin, (b - t) as f32 * bin);
-            let area = area * self.bin * self.bin;
-            if !valid(cw, ch, area, expect, config) {
-                continue;
-            }
-            let detection = Detection {
-                bbox: BoundingBox {
-                    cx: f32::from(region.x0) + l as f32 * bin + cw / 2.0,
-                    cy: f32::from(region.y0) + t as f32 * bin + ch / 2.0,
-                    w: cw,
-                    h: ch,
-                },
-                score,
-                area,
-            };
-            return Some(detection);
-        }
-        None
-    }
-
-    /// Adds `weight · normalise(feature)` to the score.
-    fn fuse(&mut self, weight: f32, total: f32) {
-        min_max_normalize(&mut self.feature);
-        let k = weight / total;
-        for (s, &f) in self
-            .score
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.feature.as_slice())
-        {
-            *s += k * f;
-        }
-    }
-
-    /// Density mode: `D`, `Γ`, `Φ`, `‖∇S‖` with `density_weights`.
-    fn density_mode(&mut self, config: &SlowPathConfig) {
-        let weights = config.density_weights;
-        let total: f32 = weights.iter().sum();
-        // D.
-        self.feature
-            .as_mut_slice()
-            .copy_from_slice(self.density.as_slice());
-        self.fuse(weights[0], total);
-        // Γ: masked unit gradients, averaged over W × W.
-        let tau_g = config.gradient_threshold;
-        for (((ux, uy), (&gx, &gy)), &g) in self
-            .aux
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.aux2.as_mut_slice().iter_mut())
-            .zip(self.dx.as_slice().iter().zip(self.dy.as_slice()))
-            .zip(self.gradient.as_slice())
-        {
-            (*ux, *uy) = if g > tau_g && g > 0.0 {
-                (gx / g, gy / g)
-            } else {
-                (0.0, 0.0)
-            };
-        }
-        let window = config.consistency_window_px;
-        box_mean(&self.aux, window, &mut self.feature, &mut self.rows);
-        self.aux
-            .as_mut_slice()
-            .copy_from_slice(self.feature.as_slice());
-        box_mean(&self.aux2, window, &mut self.feature, &mut self.rows);
-        for (f, &mx) in self
-            .feature
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.aux.as_slice())
-        {
-            *f = (mx * mx + *f * *f).sqrt();
-        }
-        self.fuse(weights[1], total);
-        // Φ = D / (max_N D + ε).
-        max_filter(
-            &self.density,
-            config.compactness_window_px,
-            &mut self.aux,
-            &mut self.aux2,
-        );
-        let eps = config.compactness_epsilon;
-        for ((f, &d), &m) in self
-            .feature
-            .as_mut_slice()
-            .iter_mut()
-            .zip(self.density.as_slice())
-            .zip(self.aux.as_slice())
-        {
-            *f = d / (m + eps);
-        }
-        self.fuse(weights[2], total);
-        // ‖∇S‖.
-        self.feature
-            .as_mut_slice()
-            .copy_from_slice(self.gradient.as_slice());
-        self.fuse(weights[3], total);
-    }
-
-    /// Contour mode: edge density, `Ψ`, `‖∇S‖`, `D` with `contour_weights`.
-    fn contour_mode(&mut self, config: &SlowPathConfig) {
-        let weights = config.contour_weights;
-        let total: f32 = weights.iter().sum();
-        // Edge density: Canny on S with thresholds from the median of S where it is non-zero.
-        let mut active = 0;
-        for &s in self.surface.as_slice() {
-            if s > 0.0 {
-                self.quantile[active] = s;
-                active += 1;
-            }
-        }
-        let values = &mut self.quantile[..active];
-        let median = if active == 0 {
-            0.0
-        } else {
-            let mid = active / 2;
-            *values.select_nth_unstable_by(mid, f32::total_cmp).1
-        };
-        let (low, high) = (
-            config.canny_fractions.0 * SCHARR_UNIT_STEP * median,
-            config.canny_fractions.1 * SCHARR_UNIT_STEP * median,
-        );
-        canny_from_gradients(
-            &self.dx,
-            &self.dy,
-            &self.gradient,
-            low,
-            high,
-            &mut self.mask,
-            &mut self.canny,
-        );
-        for (f, &e) in self.aux.as_mut_slice().iter_mut().zip(self.mask.as_slice()) {
-            *f = f32::from(u8::from(e != 0));
-        }
-        gaussian_blur(
-            &self.aux,
-            config.edge_sigma_px,
-            &mut self.feature,
-            &mut self.gaussian,
-        );
-        self.fuse(weights[0], total);
-        // Ψ on the skeleton of the binarised time surface.
-        threshold(&self.surface, config.binarize_threshold, &mut self.mask_tmp);
-        skeletonize(&self.mask_tmp, &mut self.mask_out, &mut self.skeleton);
-        coherence(&self.mask_out, config.coherence_decay, &mut self.feature);
-        self.fuse(weights[1], total);
-        // ‖∇S‖ and D.
-        self.feature
-            .as_mut_slice()
-            .copy_from_slice(self.gradient.as_slice());
-        self.fuse(weights[2], total);
-        self.feature
-            .as_mut_slice()
-            .copy_from_slice(self.density.as_slice());
-        self.fuse(weights[3], total);
-    }
-}
-
-/// `Ψ = exp(−λ_c |n_nb − 2|)` on skeleton pixels (8-neighbours on the skeleton), 0 elsewhere.
-pub fn coherence(skeleton: &Image<u8>, decay: f32, out: &mut Image<f32>) {
-    let (w, h) = (skeleton.width(), skeleton.height());
-    let k = skeleton.as_slice();
-    let o = out.as_mut_slice();
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            if k[i] == 0 {
-                o[i] = 0.0;
-                continue;
-            }
-            let mut n = 0i32;
-            for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
-                for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
-                    n += i32::from((nx, ny) != (x, y) && k[ny * w + nx] != 0);
-                }
-            }
-            o[i] = (-decay * (n - 2).abs() as f32).exp();
-        }
-    }
-}
-
-/// The bounds of the recent events (`S > threshold`) on the mask inside `bounds`: the box of
-/// the target's events rather than of the smoothed score around them.
-fn recent_bounds(
-    bounds: (usize, usize, usize, usize),
-    mask: &Image<u8>,
-    surface: &Image<f32>,
-    threshold: f32,
-) -> Option<(usize, usize, usize, usize)> {
-    let (l, t, r, b) = bounds;
-    let mut out: Option<(usize, usize, usize, usize)> = None;
-    for y in t..b {
-        for x in l..r {
-            if mask.at(x, y) != 0 && surface.at(x, y) > threshold {
-                out = Some(out.map_or((x, y, x + 1, y + 1), |(l, t, r, b)| {
-                    (l.min(x), t.min(y), r.max(x + 1), b.max(y + 1))
-                }));
-            }
-        }
-    }
-    out
-}
-
-/// Whether a component of size `w × h` and `area` pixels passes the validation.
-fn valid(w: f32, h: f32, area: usize, expect: Expectation, config: &SlowPathConfig) -> bool {
-    let compact = area as f32 / (w * h) >= config.min_compactness;
-    let aspect = w / h;
-    match expect.size {
-        Some((bw, bh)) => {
-            let change = (aspect / (bw / bh)).max((bw / bh) / aspect);
-            let scale = (w * h / (bw * bh)).sqrt();
-            compact
-                && change <= config.max_aspect_change
-                && scale >= config.min_scale_change
-                && scale <= 1.0 / config.min_scale_change
-        }
-        None => {
-            compact
-                && w.min(h) >= expect.min_side_px
-                && w.max(h) <= expect.max_side_px
-                && aspect.max(1.0 / aspect) <= expect.max_aspect
-        }
-    }
 }
 
 /// Division of a pixel offset by a fixed bin, as a multiply: `q = ⌊v · m / 2³²⌋` with
@@ -741,8 +408,10 @@ impl Reciprocal {
 mod tests {
     use super::*;
     use crate::geometry::SensorGeometry;
+    use crate::geometry::{Point2, Velocity};
     use crate::packet::EventBuffer;
-    use crate::synthetic::{MovingSquare, XorShift64};
+    use crate::rng::XorShift64;
+    use crate::synthetic::MovingSquare;
     use crate::{Event, Polarity};
 
     const SENSOR: SensorGeometry = SensorGeometry::EVK4_HD;
@@ -765,8 +434,8 @@ mod tests {
     ) -> (EventHistory, MovingSquare, i64) {
         let square = MovingSquare {
             side_px: side,
-            start_center_in_sensor: (400.0, 300.0),
-            velocity_px_per_sec: velocity,
+            start_center_in_sensor: Point2::new(400.0, 300.0),
+            velocity_px_per_sec: Velocity::new(velocity.0, velocity.1),
             noise_events_per_sec: noise,
             ..MovingSquare::default()
         };
@@ -894,46 +563,5 @@ mod tests {
             &config,
         );
         assert!(found.is_none() && stats.events == 0, "{stats:?}");
-    }
-
-    #[test]
-    fn a_box_of_the_wrong_shape_is_not_valid() {
-        let config = SlowPathConfig::default();
-        let expect = Expectation::like(BoundingBox {
-            cx: 0.0,
-            cy: 0.0,
-            w: 20.0,
-            h: 20.0,
-        });
-        assert!(valid(20.0, 18.0, 300, expect, &config));
-        assert!(
-            !valid(60.0, 10.0, 500, expect, &config),
-            "aspect 6 against 1"
-        );
-        assert!(!valid(6.0, 6.0, 36, expect, &config), "a third of the size");
-        assert!(!valid(20.0, 20.0, 20, expect, &config), "compactness 0.05");
-        assert!(valid(10.0, 10.0, 60, Expectation::any(4.0, 64.0), &config));
-        assert!(!valid(3.0, 3.0, 9, Expectation::any(4.0, 64.0), &config));
-        assert!(!valid(
-            80.0,
-            80.0,
-            3000,
-            Expectation::any(4.0, 64.0),
-            &config
-        ));
-    }
-
-    #[test]
-    fn coherence_peaks_inside_a_line_and_falls_at_ends_and_junctions() {
-        let mut skeleton = Image::<u8>::new(9, 5);
-        for x in 1..8 {
-            skeleton.set(x, 2, 255);
-        }
-        skeleton.set(4, 1, 255); // a branch: (4, 2) has three neighbours
-        let mut out = Image::new(9, 5);
-        coherence(&skeleton, 0.7, &mut out);
-        assert!((out.at(2, 2) - 1.0).abs() < 1e-6, "two neighbours");
-        assert!((out.at(1, 2) - (-0.7f32).exp()).abs() < 1e-6, "an end");
-        assert!(out.at(4, 2) < 1.0 && out.at(0, 0) == 0.0);
     }
 }

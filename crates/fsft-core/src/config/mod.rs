@@ -1,0 +1,217 @@
+//! Every parameter of the tracker, with its unit and default, and the ablation switches of the
+//! paper's Table "Ablation" (without Kalman, without direction estimation, without correction,
+//! and "Origin": plain FFT matching with none of the three).
+//!
+//! The paper gives `λ` for the annotator but no number for most tracker thresholds; the defaults
+//! here are this project's choices, measured on the synthetic suite (see the closing notes).
+
+mod check;
+mod ego_motion;
+mod evidence;
+mod fast_path;
+mod kalman;
+mod slow_path;
+
+pub use ego_motion::{EgoMotionConfig, EgoMotionSource};
+pub use evidence::EvidenceConfig;
+pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
+pub use kalman::{KalmanConfig, MotionModel};
+pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
+
+use crate::error::ConfigError;
+
+/// Which components run (the paper's ablation).
+#[allow(clippy::struct_excessive_bools)] // independent switches, one per component the paper ablates
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct Ablation {
+    /// Kalman prediction and the adaptive radius. Default on.
+    pub kalman: bool,
+    /// Normal-flow direction and the forward cone. Default on.
+    pub direction: bool,
+    /// Periodic detection-based correction (the slow pathway). Default on.
+    pub correction: bool,
+    /// Event filtering (repeated and reactivated events). Default on.
+    pub event_filter: bool,
+    /// Ego-motion: events that move with the background set aside (the ego-motion stage).
+    /// This project's addition. Default on.
+    pub ego_motion: bool,
+    /// Drift awareness: measurements refused below the contrast, the calibrated confidence,
+    /// the box from the target's events, the widening search while not tracking (the evidence
+    /// stage). This project's addition. Default on.
+    pub drift_awareness: bool,
+}
+
+impl Default for Ablation {
+    fn default() -> Self {
+        Self {
+            kalman: true,
+            direction: true,
+            correction: true,
+            event_filter: true,
+            ego_motion: true,
+            drift_awareness: true,
+        }
+    }
+}
+
+/// The whole configuration: one section per stage and the ablation switches. Every number has
+/// a unit in its name or doc and a default; [`TrackerConfig::validate`] (which
+/// [`crate::Tracker::new`] calls) names the first one out of range.
+///
+/// # Examples
+/// ```
+/// use fsft_core::{ConfigError, TrackerConfig, Variant};
+///
+/// let mut config = TrackerConfig::variant(Variant::WithoutCorrection);
+/// config.fast_path.window_micros = 20_000;
+/// assert!(config.validate().is_ok() && !config.ablation.correction);
+///
+/// config.fast_path.match_threshold = 2.0;
+/// let Err(ConfigError::OutOfRange { name, .. }) = config.validate() else { panic!() };
+/// assert_eq!(name, "fast_path.match_threshold");
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct TrackerConfig {
+    /// The Kalman filter.
+    pub kalman: KalmanConfig,
+    /// The fast pathway.
+    pub fast_path: FastPathConfig,
+    /// The slow pathway.
+    pub slow_path: SlowPathConfig,
+    /// The ego-motion stage.
+    pub ego_motion: EgoMotionConfig,
+    /// Drift awareness and the box from the target's events.
+    pub evidence: EvidenceConfig,
+    /// Component switches.
+    pub ablation: Ablation,
+}
+
+/// The paper's ablation variants, by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum Variant {
+    /// Everything on.
+    Full,
+    /// No Kalman filter.
+    WithoutKalman,
+    /// No direction estimation.
+    WithoutDirection,
+    /// No correction.
+    WithoutCorrection,
+    /// Plain FFT matching: none of the three.
+    Origin,
+    /// No ego-motion stage.
+    WithoutEgoMotion,
+    /// No drift awareness.
+    WithoutDriftAwareness,
+}
+
+impl Variant {
+    /// Every variant: the paper's table order, then this project's components.
+    pub const ALL: [Self; 7] = [
+        Self::Full,
+        Self::WithoutDirection,
+        Self::WithoutKalman,
+        Self::WithoutCorrection,
+        Self::Origin,
+        Self::WithoutEgoMotion,
+        Self::WithoutDriftAwareness,
+    ];
+
+    /// Kebab-case name.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::WithoutKalman => "without-kalman",
+            Self::WithoutDirection => "without-direction",
+            Self::WithoutCorrection => "without-correction",
+            Self::Origin => "origin",
+            Self::WithoutEgoMotion => "without-ego-motion",
+            Self::WithoutDriftAwareness => "without-drift-awareness",
+        }
+    }
+}
+
+impl TrackerConfig {
+    /// The defaults with the components of `variant` switched off.
+    #[must_use]
+    pub fn variant(variant: Variant) -> Self {
+        let mut config = Self::default();
+        let a = &mut config.ablation;
+        match variant {
+            Variant::Full => {}
+            Variant::WithoutKalman => a.kalman = false,
+            Variant::WithoutDirection => a.direction = false,
+            Variant::WithoutCorrection => a.correction = false,
+            Variant::Origin => (a.kalman, a.direction, a.correction) = (false, false, false),
+            Variant::WithoutEgoMotion => a.ego_motion = false,
+            Variant::WithoutDriftAwareness => a.drift_awareness = false,
+        }
+        config
+    }
+
+    /// This configuration with `variant`'s ablation switches (`Full` keeps this one's own).
+    #[must_use]
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        if variant != Variant::Full {
+            self.ablation = Self::variant(variant).ablation;
+        }
+        self
+    }
+
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// The first parameter that is not finite or out of its range, named.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.kalman.validate()?;
+        self.fast_path.validate()?;
+        self.slow_path.validate()?;
+        self.ego_motion.validate()?;
+        self.evidence.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_nan_is_refused() {
+        assert!(TrackerConfig::default().validate().is_ok());
+        let mut c = TrackerConfig::default();
+        c.fast_path.match_threshold = f32::NAN;
+        let err = c.validate().unwrap_err();
+        assert!(
+            err.to_string().contains("fast_path.match_threshold"),
+            "{err}"
+        );
+        let mut c = TrackerConfig::default();
+        c.fast_path.max_search_radius_px = 1.0;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Inconsistent { .. })
+        ));
+    }
+
+    #[test]
+    fn origin_switches_off_the_three_components() {
+        let a = TrackerConfig::variant(Variant::Origin).ablation;
+        assert!(!a.kalman && !a.direction && !a.correction && a.event_filter);
+    }
+}
