@@ -18,6 +18,7 @@
 
 mod annotate;
 mod eval;
+mod hdf5;
 mod render;
 
 use std::path::PathBuf;
@@ -693,6 +694,8 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTracker>()?;
     m.add_class::<PyPacketReader>()?;
     m.add_function(wrap_pyfunction!(read_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(hdf5::read_hdf5, m)?)?;
+    m.add_function(wrap_pyfunction!(hdf5::write_hdf5, m)?)?;
     m.add_function(wrap_pyfunction!(scharr, m)?)?;
     m.add_function(wrap_pyfunction!(canny, m)?)?;
     m.add_function(wrap_pyfunction!(skeletonize, m)?)?;

@@ -30,6 +30,8 @@ from ._pyfsft import (
     __version__,
     canny,
     read_columns,
+    read_hdf5 as _read_hdf5,
+    write_hdf5 as _write_hdf5,
     scharr,
     skeletonize,
 )
@@ -50,10 +52,12 @@ __all__ = [
     "columns",
     "iter_packets",
     "read",
+    "read_hdf5",
     "render",
     "scharr",
     "skeletonize",
     "track",
+    "write_hdf5",
 ]
 
 #: Prophesee's ``EventCD`` record: 16 bytes, little-endian.
@@ -87,11 +91,54 @@ def read(
     format: Optional[str] = None,
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
+    hdf5_layout: Optional[str] = None,
 ) -> np.ndarray:
-    """Every event of ``path`` (EVT 3.0, EVT 2.0, DAT, MCAP, AEDAT 4, CSV, NPY) as an
-    ``EVENTS_DTYPE`` array. Raises ``FormatError`` for unknown, truncated or corrupt files."""
+    """Every event of ``path`` (EVT 3.0, EVT 2.0, DAT, MCAP, a ROS 2 bag folder, AEDAT 4, CSV,
+    NPY, HDF5) as an ``EVENTS_DTYPE`` array. ``hdf5_layout`` names where an HDF5 file's events
+    are when its layout is not guessed (see ``read_hdf5``). Raises ``FormatError`` for unknown,
+    truncated or corrupt files."""
+    if hdf5_layout is not None:
+        return read_hdf5(path, layout=hdf5_layout, geometry=geometry)[0]
     (x, y, t, p), _ = read_columns(str(path), format=format, geometry=geometry, topic=topic)
     return _structured(x, y, t, p)
+
+
+def read_hdf5(
+    path,
+    *,
+    layout: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+    """The events of an HDF5 file as an ``EVENTS_DTYPE`` array, and its per-event labels
+    (``uint8``, 1 on the target, as ``aeuav-cli annotate`` writes them) or ``None`` when it
+    carries none. ``layout``: ``prophesee``, ``dsec``, ``events=/PATH[,labels=/PATH]`` (a
+    compound dataset) or ``x=/P,y=/P,t=/P,p=/P[,labels=/P][,t_offset=/P][,unit=us|ns|ms|s]``;
+    ``None`` guesses it (``aeuav-cli info x.h5`` lists what a file holds)."""
+    (x, y, t, p), _, labels = _read_hdf5(str(path), layout=layout, geometry=geometry)
+    return _structured(x, y, t, p), labels
+
+
+def write_hdf5(
+    path,
+    events: np.ndarray,
+    *,
+    sensor: Tuple[int, int] = EVK4_HD,
+    compression: str = "ecf",
+    labels: Optional[np.ndarray] = None,
+    attributes: Optional[dict] = None,
+) -> int:
+    """Writes ``events`` (a structured array in any layout ``columns`` reads, time-ordered) to
+    ``path`` in Prophesee's HDF5 layout, as Metavision writes it: ``/CD/events`` with the ECF
+    codec (``compression="ecf"``; other HDF5 tools need Prophesee's ECF plugin), ``"gzip"`` or
+    ``"none"``, ``/CD/indexes``, and ``labels`` (one ``uint8`` per event) in ``/CD/labels``.
+    ``attributes`` (str to str) go on the root group. Returns the number of events written."""
+    x, y, t, p = columns(events)
+    label_column = None if labels is None else np.ascontiguousarray(labels, dtype=np.uint8)
+    items = None if attributes is None else [(str(k), str(v)) for k, v in attributes.items()]
+    return _write_hdf5(
+        str(path), x, y, t, p, sensor=sensor, compression=compression,
+        labels=label_column, attributes=items,
+    )
 
 
 def iter_packets(

@@ -32,6 +32,8 @@ __all__ = [
     "Tracker",
     "PacketReader",
     "read_columns",
+    "read_hdf5",
+    "write_hdf5",
     "scharr",
     "canny",
     "skeletonize",
@@ -167,6 +169,24 @@ def read_columns(
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
 ) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def read_hdf5(
+    path: str,
+    *,
+    layout: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+) -> Tuple[_Columns, Optional[Tuple[int, int]], Optional[npt.NDArray[np.uint8]]]: ...
+def write_hdf5(
+    path: str,
+    x: npt.NDArray[np.uint16],
+    y: npt.NDArray[np.uint16],
+    t: npt.NDArray[np.int64],
+    p: npt.NDArray[np.uint8],
+    *,
+    sensor: Tuple[int, int],
+    compression: str = "ecf",
+    labels: Optional[npt.NDArray[np.uint8]] = None,
+    attributes: Optional[List[Tuple[str, str]]] = None,
+) -> int: ...
 def scharr(image: npt.NDArray[np.float32]) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
 def canny(image: npt.NDArray[np.float32], low: float, high: float) -> npt.NDArray[np.uint8]: ...
 def skeletonize(mask: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]: ...
