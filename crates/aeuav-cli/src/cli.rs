@@ -517,7 +517,7 @@ pub struct SuiteArgs {
 #[derive(Debug, Args)]
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
-    /// (evt3, evt2, dat, mcap, aedat4, csv, npy, hdf5).
+    /// (evt3, evt2, dat, mcap, aedat4, csv, npy, hdf5, bag).
     #[arg(long, value_name = "FORMAT")]
     pub in_format: Option<String>,
     /// Sensor geometry WIDTHxHEIGHT, for files that do not state it.

@@ -27,11 +27,13 @@ pub enum Format {
     Npy,
     /// HDF5 (`.h5`, `.hdf5`): the Prophesee/Metavision layout, DSEC's, or one named explicitly.
     Hdf5,
+    /// ROS 1 bag 2.0 (`.bag`) with `dvs_msgs/EventArray` or `prophesee_event_msgs/EventArray`.
+    Rosbag1,
 }
 
 impl Format {
     /// Every format, in the order `--help` lists them.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Evt3,
         Self::Evt2,
         Self::Dat,
@@ -40,6 +42,7 @@ impl Format {
         Self::Csv,
         Self::Npy,
         Self::Hdf5,
+        Self::Rosbag1,
     ];
 
     /// The short name used on the command line and in reports.
@@ -54,6 +57,7 @@ impl Format {
             Self::Csv => "csv",
             Self::Npy => "npy",
             Self::Hdf5 => "hdf5",
+            Self::Rosbag1 => "bag",
         }
     }
 
@@ -79,6 +83,7 @@ impl Format {
             "csv" | "txt" => Self::Csv,
             "npy" => Self::Npy,
             "h5" | "hdf5" | "hdf" => Self::Hdf5,
+            "bag" => Self::Rosbag1,
             _ => return None,
         })
     }
@@ -131,6 +136,13 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
     }
     if head.starts_with(crate::hdf5::MAGIC) {
         return Ok(Format::Hdf5);
+    }
+    if head.starts_with(crate::ros1bag::MAGIC) {
+        return Ok(Format::Rosbag1);
+    }
+    if head.starts_with(b"#ROSBAG V") {
+        let detail = "a ROS 1 bag of a version other than 2.0 (only #ROSBAG V2.0 is read)".into();
+        return Err(Error::bare(ErrorKind::UnknownFormat { detail }));
     }
     let extension = Format::from_extension(path);
     if head.starts_with(b"% ") {

@@ -7,6 +7,7 @@
 //! | Prophesee RAW EVT 2.0 | yes | no | [`evt2`] |
 //! | Prophesee DAT | yes | no | [`dat`] |
 //! | MCAP, ROS 2 `event_camera_msgs/EventPacket` | yes (`evt3`, `libcaer_cmp`) | yes (`evt3`) | [`mcap`] |
+//! | ROS 1 bag, `dvs_msgs/EventArray`, `prophesee_event_msgs/EventArray` | yes (chunks: none, lz4) | no (convert to MCAP) | [`ros1bag`] |
 //! | iniVation AEDAT 4.0 | yes (events, triggers) | no | [`aedat4`] |
 //! | CSV / text | yes | yes | [`csv`] |
 //! | NumPy `.npy` | yes | yes (Prophesee `EventCD` layout) | [`npy`] |
@@ -45,6 +46,7 @@ pub mod libcaer_cmp;
 pub mod mcap;
 pub mod npy;
 pub mod packetizer;
+pub mod ros1bag;
 pub mod rosbag;
 pub mod source;
 pub mod writer;
@@ -111,6 +113,9 @@ pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn Eve
     };
     let inner: Box<dyn EventSource> = if format == Format::Hdf5 {
         Box::new(hdf5::Hdf5Reader::open(path, &options.hdf5())?)
+    } else if format == Format::Rosbag1 {
+        // The index section at the end lists the topics before any message is read.
+        Box::new(ros1bag::open(path, options)?)
     } else if format == Format::Mcap {
         // The summary at the end of the file lists the topics before any message is read.
         let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
@@ -148,6 +153,7 @@ pub fn open_reader<R: BufRead + Send + 'static>(
         Format::Npy => Box::new(npy::NpyReader::new(reader, options.geometry)?),
         Format::Mcap => Box::new(mcap::McapReader::new(reader, options, None)?),
         Format::Aedat4 => Box::new(aedat4::Aedat4Reader::new(reader, options.geometry)?),
+        Format::Rosbag1 => Box::new(ros1bag::Ros1BagReader::new(reader, options, None)?),
         Format::Hdf5 => {
             // HDF5 needs random access: a source without a path is read into memory.
             let mut bytes = Vec::new();
