@@ -173,7 +173,12 @@ fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
     for r in &records {
         crate::note!(
             "{}/{} ({}): {} events, {} on the target, {} keyframes",
-            r.flight, r.name, r.split, r.events, r.target_events, r.keyframes
+            r.flight,
+            r.name,
+            r.split,
+            r.events,
+            r.target_events,
+            r.keyframes
         );
     }
     crate::note!("{} records → {}", records.len(), args.output.display());
