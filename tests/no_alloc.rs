@@ -37,7 +37,7 @@ fn allocations_while_tracking(
                     gyro_rad_per_sec: [0.0, 0.02, 0.05],
                     accel_m_per_sec2: [0.0, 0.0, 9.81],
                 };
-                tracker.push_imu(&sample).unwrap();
+                tracker.push_imu(&sample).expect("in-order finite samples");
                 next_imu += 5_000;
             }
             estimate = Some(tracker.process(&packet));

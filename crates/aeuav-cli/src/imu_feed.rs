@@ -1,6 +1,7 @@
 //! The observer's IMU for `track` and `bench`: which stream goes with an event file, its
 //! calibration, and the samples handed to the tracker ahead of each packet.
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use aeuav_io::imu::{CAMERA_FROM_IMU_METADATA_KEY, ImuReadOptions, ImuSource};
@@ -139,15 +140,17 @@ impl ImuFeed {
             self.pushed
         );
         if skipped > 0 {
-            line.push_str(&format!(
+            let _ = write!(
+                line,
                 "; {skipped} skipped by the reader (non-finite or not moving forward)"
-            ));
+            );
         }
         if let Some(refusal) = &self.first_refusal {
-            line.push_str(&format!(
+            let _ = write!(
+                line,
                 "; {} refused by the tracker, the first: {refusal}",
                 self.refused
-            ));
+            );
         }
         line
     }

@@ -5,6 +5,8 @@
 //! A calibrated confidence puts a bin's overlap fraction near its confidence; a tracker that
 //! drifts off and keeps saying `tracking` shows as a long false-tracking stretch.
 
+use std::fmt::Write as _;
+
 use crate::metrics::Rect;
 use crate::sequence::Truth;
 
@@ -95,13 +97,14 @@ impl Reliability {
             if n == 0 {
                 continue;
             }
-            out.push_str(&format!(
-                "| {:.1}–{:.1} | {n} | {:.3} | {:.1} % |\n",
+            let _ = writeln!(
+                out,
+                "| {:.1}–{:.1} | {n} | {:.3} | {:.1} % |",
                 k as f64 / BINS as f64,
                 (k + 1) as f64 / BINS as f64,
                 self.confidence_sum[k] / n as f64,
                 100.0 * self.overlapping[k] as f64 / n as f64
-            ));
+            );
         }
         out
     }

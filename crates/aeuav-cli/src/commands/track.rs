@@ -65,21 +65,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     let mut latencies_ns: Vec<u64> = Vec::new();
     let (mut events, mut busy_ns) = (0u64, 0u128);
     let mut corrections = Corrections::default();
-    let mut foxglove = match &args.output {
-        Some(path)
-            if path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
-        {
-            Some(aeuav_viz::FoxgloveMcap::create(
-                path,
-                sensor,
-                MCAP_IMAGE_HZ,
-                MCAP_IMAGE_SCALE,
-            )?)
-        }
-        _ => None,
-    };
+    let mut foxglove = foxglove_output(args, sensor)?;
     let started = Instant::now();
     while let Some(packet) = packets
         .next_packet()
@@ -142,6 +128,28 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         crate::note!("{}", imu.summary(packets_with_imu, estimates.len()));
     }
     Ok(())
+}
+
+/// The Foxglove MCAP writer, when `-o` names an `.mcap`.
+fn foxglove_output(
+    args: &TrackArgs,
+    sensor: SensorGeometry,
+) -> anyhow::Result<Option<aeuav_viz::FoxgloveMcap>> {
+    Ok(match &args.output {
+        Some(path)
+            if path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
+        {
+            Some(aeuav_viz::FoxgloveMcap::create(
+                path,
+                sensor,
+                MCAP_IMAGE_HZ,
+                MCAP_IMAGE_SCALE,
+            )?)
+        }
+        _ => None,
+    })
 }
 
 /// The `q` quantile of sorted nanoseconds, µs (0 when there is none).
