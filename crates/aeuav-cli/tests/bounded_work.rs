@@ -3,35 +3,14 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{assert_clean_failure, cli, scene, stderr};
+
 use std::fmt::Write as _;
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn assert_clean_failure(out: &Output, what: &str) {
-    assert_eq!(out.status.code(), Some(1), "{what}: {}", stderr(out));
-    assert!(!stderr(out).contains("panicked"), "{what}: {}", stderr(out));
-}
-
-/// A short simulated scene in `dir`: (events, keyframes).
-fn scene(dir: &Path) -> (String, String) {
-    let raw = dir.join("scene.raw").display().to_string();
-    let out = cli(&["sim", "--duration", "0.5", "--seed", "4", "-o", &raw]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    (raw, dir.join("scene.keyframes.csv").display().to_string())
-}
 
 #[test]
 fn a_time_jump_of_years_is_crossed_in_bounded_work() {
@@ -73,7 +52,7 @@ fn a_time_jump_of_years_is_crossed_in_bounded_work() {
 #[test]
 fn an_oversized_config_is_refused_without_reading_it_all() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path());
+    let (raw, keyframes) = scene(dir.path(), "0.5", "4");
     let out = cli(&[
         "track",
         &raw,
@@ -93,7 +72,7 @@ fn an_oversized_config_is_refused_without_reading_it_all() {
 #[test]
 fn a_huge_sensor_claim_is_refused_before_the_tracker_allocates() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path());
+    let (raw, keyframes) = scene(dir.path(), "0.5", "4");
     // The same file with a header that claims 65535 x 65535.
     let bytes = std::fs::read(&raw).unwrap();
     let end = bytes.windows(6).position(|w| w == b"% end\n").unwrap() + 6;
@@ -125,7 +104,7 @@ fn a_huge_sensor_claim_is_refused_before_the_tracker_allocates() {
 #[test]
 fn an_absurd_evaluation_rate_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path());
+    let (raw, keyframes) = scene(dir.path(), "0.5", "4");
     let summary = std::fs::read_to_string(dir.path().join("scene.json")).unwrap();
     let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
     let manifest = serde_json::json!({ "sequences": [{ "name": "scene", "summary": summary }] });
@@ -150,7 +129,7 @@ fn an_absurd_evaluation_rate_is_refused() {
 #[test]
 fn a_full_stderr_is_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path());
+    let (raw, keyframes) = scene(dir.path(), "0.5", "4");
     let full = || {
         std::fs::OpenOptions::new()
             .write(true)

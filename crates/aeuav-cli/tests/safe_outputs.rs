@@ -4,29 +4,15 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{assert_clean_failure, cli, scene, stderr};
+
 use std::fmt::Write as _;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// A failure that is an error message, not a panic.
-fn assert_clean_failure(out: &Output, what: &str) {
-    assert!(!out.status.success(), "{what}: succeeded");
-    assert_eq!(out.status.code(), Some(1), "{what}: {}", stderr(out));
-    assert!(!stderr(out).contains("panicked"), "{what}: {}", stderr(out));
-}
 
 fn temp_files(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir)
@@ -36,19 +22,10 @@ fn temp_files(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-/// A short simulated scene in `dir`: (events, keyframes).
-fn scene(dir: &Path, duration: &str) -> (String, String) {
-    let raw = dir.join("scene.raw").display().to_string();
-    let out = cli(&["sim", "--duration", duration, "--seed", "7", "-o", &raw]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let keyframes = dir.join("scene.keyframes.csv").display().to_string();
-    (raw, keyframes)
-}
-
 #[test]
 fn an_output_that_is_the_input_is_refused_and_the_input_kept() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path(), "0.1");
+    let (raw, keyframes) = scene(dir.path(), "0.1", "7");
     let before = std::fs::read(&raw).unwrap();
     let link = dir.path().join("link.raw");
     std::os::unix::fs::symlink(&raw, &link).unwrap();
@@ -85,7 +62,7 @@ fn an_output_that_is_the_input_is_refused_and_the_input_kept() {
 #[test]
 fn a_full_device_is_an_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, keyframes) = scene(dir.path(), "0.5");
+    let (raw, keyframes) = scene(dir.path(), "0.5", "7");
     let runs: [&[&str]; 5] = [
         &["convert", &raw, "/dev/full", "--format", "evt3"],
         &["convert", &raw, "/dev/full", "--format", "mcap"],
@@ -108,7 +85,7 @@ fn a_full_device_is_an_error_not_a_panic() {
 fn a_read_only_directory_is_a_clear_error() {
     use std::os::unix::fs::PermissionsExt as _;
     let dir = tempfile::tempdir().unwrap();
-    let (raw, _) = scene(dir.path(), "0.1");
+    let (raw, _) = scene(dir.path(), "0.1", "7");
     let locked = dir.path().join("locked");
     std::fs::create_dir(&locked).unwrap();
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
@@ -160,7 +137,7 @@ fn a_failing_convert_leaves_the_previous_file_and_no_temporary() {
 #[test]
 fn a_killed_convert_leaves_the_previous_file() {
     let dir = tempfile::tempdir().unwrap();
-    let (raw, _) = scene(dir.path(), "1.0");
+    let (raw, _) = scene(dir.path(), "1.0", "7");
     let output = dir.path().join("out.csv");
     std::fs::write(&output, "previous").unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))

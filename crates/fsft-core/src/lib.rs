@@ -27,9 +27,14 @@
 //!
 //! # The API
 //! - The tracker: [`Tracker`] (`new`, `process`, `reset`), its [`TrackerConfig`] (sections
-//!   [`KalmanConfig`], [`FastPathConfig`], [`SlowPathConfig`], the paper's [`Variant`]
-//!   ablations), what it returns ([`Estimate`], [`TrackStatus`], [`PacketDiagnostics`]), and
-//!   [`Acquirer`], which finds a target to start from without a given box.
+//!   [`KalmanConfig`], [`FastPathConfig`], [`SlowPathConfig`], [`EgoMotionConfig`],
+//!   [`EvidenceConfig`], the [`Variant`] ablations and [`TrackerConfig::paper`]), what it
+//!   returns ([`Estimate`], [`TrackStatus`], [`PacketDiagnostics`]), and [`Acquirer`], which
+//!   finds a target to start from without a given box.
+//! - The observer's IMU: [`ImuSample`], [`CameraFromImu`], [`ImuCalibration`]; a tracker given
+//!   a calibration ([`Tracker::set_imu_calibration`]) and samples ([`Tracker::push_imu`])
+//!   takes the background's image motion from the gyro ([`image_velocity`]) instead of
+//!   estimating it from the events.
 //! - The streaming front: [`StreamingTracker`], [`StreamConfig`], [`ControlEstimate`],
 //!   [`CameraIntrinsics`] (the workspace's one pinhole camera).
 //! - The event model: [`Event`], [`Polarity`], [`EventPacket`] (a borrowed, validated

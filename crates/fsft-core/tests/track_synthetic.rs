@@ -154,15 +154,20 @@ fn late_iou(
     ious.iter().sum::<f64>() / ious.len() as f64
 }
 
-#[test]
-fn the_slow_pathway_corrects_a_wrong_initial_size() {
-    let scene = MovingSquare::default();
+/// The truth at the start, 1.45 times too large each way.
+fn oversized_start(scene: &MovingSquare) -> fsft_core::BoundingBox {
     let truth = scene.truth_at(0);
-    let init = fsft_core::BoundingBox {
+    fsft_core::BoundingBox {
         w: truth.w * 1.45,
         h: truth.h * 1.45,
         ..truth
-    };
+    }
+}
+
+#[test]
+fn the_slow_pathway_corrects_a_wrong_initial_size() {
+    let scene = MovingSquare::default();
+    let init = oversized_start(&scene);
     // Drift awareness sizes the box from the target's events too: off here, so the slow
     // pathway is the only one that can correct the size (the next test checks the other).
     let mut base = TrackerConfig::default();
@@ -185,12 +190,7 @@ fn the_slow_pathway_corrects_a_wrong_initial_size() {
 #[test]
 fn drift_awareness_sizes_the_box_from_the_target_events() {
     let scene = MovingSquare::default();
-    let truth = scene.truth_at(0);
-    let init = fsft_core::BoundingBox {
-        w: truth.w * 1.45,
-        h: truth.h * 1.45,
-        ..truth
-    };
+    let init = oversized_start(&scene);
     // Without the slow pathway, the extent of the target's events alone brings the box to size.
     let mut config = TrackerConfig::variant(Variant::WithoutCorrection);
     let sized = late_iou(config.clone(), &scene, init, 800_000);

@@ -94,7 +94,9 @@ def test_write_and_read_errors_are_clear(tmp_path: Path) -> None:
     with pytest.raises(pyfsft.FormatError, match="no known event layout|path not found"):
         pyfsft.read(HDF5 / "evk4_dsec.h5", hdf5_layout="prophesee")
     with pytest.raises(pyfsft.FormatError, match="unknown layout key"):
-        pyfsft.read_hdf5(HDF5 / "evk4_dsec.h5", layout="x=/events/x,z=/q")
+        pyfsft.read_hdf5(
+            HDF5 / "evk4_dsec.h5", layout="x=/events/x,y=/events/y,t=/events/t,p=/events/p,z=/q"
+        )
 
 
 def test_a_ros2_bag_folder_reads_as_its_mcap_files() -> None:
@@ -146,7 +148,7 @@ def test_a_miniature_record_is_read_annotated_and_tracked_from_python(tree: Path
     span = events[inside]
     boxes, statuses = pyfsft.track(span, tuple(rows[0, 1:5]), hz=60, sensor=(640, 360))
     assert len(boxes) > 10
-    truth_boxes = truth(boxes[:, 0].astype(np.int64).clip(rows[0, 0], rows[-1, 0]))
+    truth_boxes = truth(boxes[:, 0].astype(np.int64).clip(int(rows[0, 0]), int(rows[-1, 0])))
     centre_error = np.hypot(*(boxes[:, 1:3] - truth_boxes[:, :2]).T)
     assert np.median(centre_error) < 20, centre_error
 

@@ -77,7 +77,8 @@ def test_tracker_matches_the_cli_box_for_box(scene, tmp_path):
     subprocess.run(
         [
             str(CLI), "track", str(scene), "--init-from",
-            str(scene.parent / "scene.keyframes.csv"), "--hz", "120", "-o", str(track_csv),
+            str(scene.parent / "scene.keyframes.csv"), "--hz", "120", "--imu", "none",
+            "-o", str(track_csv),
         ],
         check=True,
         capture_output=True,
@@ -87,6 +88,63 @@ def test_tracker_matches_the_cli_box_for_box(scene, tmp_path):
     assert rows.shape == cli.shape
     np.testing.assert_allclose(rows, cli, atol=2e-3)
     assert set(statuses) <= set(pyfsft.STATUSES) and "tracking" in statuses
+
+
+def test_the_imu_feeds_the_tracker_as_the_cli_feeds_it(tmp_path):
+    # A daylight city (the ego-motion stage sets events aside there): the CLI takes the scene's
+    # x.imu.csv by default (`--imu auto`); Python is handed the same samples.
+    scene = tmp_path / "scene.raw"
+    subprocess.run(
+        [
+            str(CLI), "sim", "--background", "urban", "--light", "day", "--duration", "1",
+            "--seed", "5", "-o", str(scene),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    track_csv = tmp_path / "track.csv"
+    subprocess.run(
+        [
+            str(CLI), "track", str(scene), "--init-from",
+            str(scene.parent / "scene.keyframes.csv"), "--hz", "120", "-o", str(track_csv),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    cli = np.loadtxt(track_csv, delimiter=",", skiprows=1, usecols=range(6))
+    imu = np.loadtxt(scene.parent / "scene.imu.csv", delimiter=",", skiprows=1)
+    t, gyro = imu[:, 0].astype(np.int64), np.ascontiguousarray(imu[:, 1:4], dtype=np.float32)
+    tracker = pyfsft.Tracker(init_box=first_keyframe(scene))
+    x, y, tt, p = pyfsft.columns(pyfsft.read(scene))
+    with pytest.raises(ValueError, match="set_imu"):
+        tracker.track(x, y, tt, p, hz=120, imu=(t, gyro))
+    tracker.set_imu()
+    rows, _ = tracker.track(x, y, tt, p, hz=120, imu=(t, gyro))
+    assert rows.shape == cli.shape
+    np.testing.assert_allclose(rows, cli, atol=2e-3)
+    # The gyro changed what the tracker saw: without it the track differs.
+    events_only, _ = pyfsft.Tracker(init_box=first_keyframe(scene)).track(x, y, tt, p, hz=120)
+    assert not np.array_equal(rows, events_only)
+
+
+def test_bad_imu_samples_are_value_errors():
+    tracker = pyfsft.Tracker(init_box=(640.0, 360.0, 40.0, 30.0))
+    gyro = np.zeros((3, 3), np.float32)
+    with pytest.raises(ValueError, match="no IMU calibration"):
+        tracker.push_imu(np.array([0, 5000, 10000], np.int64), gyro)
+    tracker.set_imu(focal_px=1000.0, camera_from_imu=[[1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    tracker.push_imu(np.array([0, 5000, 10000], np.int64), gyro)
+    with pytest.raises(ValueError, match="IMU sample 0: .* not after"):
+        tracker.push_imu(np.array([10000], np.int64), gyro[:1])
+    gyro[1, 2] = np.nan
+    with pytest.raises(ValueError, match="IMU sample 1: .*not finite"):
+        tracker.push_imu(np.array([20000, 25000, 30000], np.int64), gyro)
+    with pytest.raises(ValueError, match=r"gyro must be \(2, 3\)"):
+        tracker.push_imu(np.array([40000, 45000], np.int64), gyro)
+    with pytest.raises(ValueError, match="not a rotation"):
+        tracker.set_imu(camera_from_imu=[[2, 0, 0], [0, 1, 0], [0, 0, 1]])
+    with pytest.raises(ValueError, match="focal_px"):
+        tracker.set_imu(focal_px=float("nan"))
 
 
 def test_process_per_packet_agrees_with_track(scene):

@@ -197,7 +197,9 @@ def _functions(obj: Any, path: str) -> Union[Callable[[Any], Any], List[Callable
         raise ValueError(f"{path}: a sequence of {len(obj)} items, not four callables (cx, cy, w, h)")
     if callable(obj):
         return obj
-    raise ValueError(f"{path}: a {type(obj).__name__}, not splines of cx, cy, w, h")
+    name = type(obj).__name__
+    article = "an" if name[:1].lower() in "aeiou" else "a"
+    raise ValueError(f"{path}: {article} {name}, not splines of cx, cy, w, h")
 
 
 def load_pickle(
