@@ -197,12 +197,5 @@ fn camera(sensor: SensorGeometry, focal_px: Option<f64>) -> anyhow::Result<Camer
     if !(focal_px.is_finite() && focal_px > 0.0) {
         bail!("--focal-px {focal_px}: a focal length must be a positive number of pixels");
     }
-    Ok(CameraIntrinsics {
-        sensor,
-        focal_px,
-        principal_px: (
-            f64::from(sensor.width) / 2.0,
-            f64::from(sensor.height) / 2.0,
-        ),
-    })
+    Ok(CameraIntrinsics::centred(sensor, focal_px))
 }

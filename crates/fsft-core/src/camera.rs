@@ -40,6 +40,20 @@ pub struct CameraIntrinsics {
 }
 
 impl CameraIntrinsics {
+    /// A camera of focal length `focal_px` (px) over `sensor` with the principal point at the
+    /// sensor's centre, what a calibration-free caller assumes.
+    #[must_use]
+    pub fn centred(sensor: SensorGeometry, focal_px: f64) -> Self {
+        Self {
+            sensor,
+            focal_px,
+            principal_px: (
+                f64::from(sensor.width) / 2.0,
+                f64::from(sensor.height) / 2.0,
+            ),
+        }
+    }
+
     /// The AE-UAV camera: Prophesee EVK4 HD (IMX636, 4.86 µm pixels, 1280 × 720) behind a
     /// 12 mm lens: `f = 12 mm / 4.86 µm ≈ 2469 px`, principal point at the sensor centre.
     pub const EVK4_HD_12MM: Self = Self {

@@ -479,14 +479,7 @@ fn imu_calibration(
         None => fsft_core::CameraFromImu::FLU_BODY,
     };
     Ok(fsft_core::ImuCalibration {
-        camera: fsft_core::CameraIntrinsics {
-            sensor,
-            focal_px,
-            principal_px: (
-                f64::from(sensor.width) / 2.0,
-                f64::from(sensor.height) / 2.0,
-            ),
-        },
+        camera: fsft_core::CameraIntrinsics::centred(sensor, focal_px),
         camera_from_imu,
         time_offset_micros: time_offset_us
             .checked_neg()
