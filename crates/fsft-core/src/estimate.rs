@@ -36,6 +36,44 @@ impl TrackStatus {
             Self::Lost => "lost",
         }
     }
+
+    /// Every status, in the order a track passes through them.
+    pub const ALL: [Self; 4] = [
+        Self::Initializing,
+        Self::Tracking,
+        Self::Coasting,
+        Self::Lost,
+    ];
+}
+
+/// A name that is not a [`TrackStatus`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown status {name:?} (expected initializing, tracking, coasting or lost)")]
+pub struct UnknownStatus {
+    /// The name given.
+    pub name: String,
+}
+
+impl std::str::FromStr for TrackStatus {
+    type Err = UnknownStatus;
+
+    /// The status of its [`name`](Self::name) (exactly, as track files write it).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use fsft_core::TrackStatus;
+    /// assert_eq!("coasting".parse(), Ok(TrackStatus::Coasting));
+    /// assert!("Tracking!".parse::<TrackStatus>().is_err());
+    /// ```
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| UnknownStatus {
+                name: name.to_owned(),
+            })
+    }
 }
 
 /// The tracker's output for one packet.

@@ -118,7 +118,7 @@ pub use config::{
 };
 pub use ego_motion::{EgoMotionDiagnostics, image_velocity};
 pub use error::{ConfigError, GeometryError, PacketError};
-pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
+pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus, UnknownStatus};
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
 pub use geometry::{BoundingBox, MAX_SENSOR_SIDE_PX, Point2, SensorGeometry, Velocity, iou_cxcywh};
