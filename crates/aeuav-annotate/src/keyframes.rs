@@ -11,7 +11,10 @@
 //!   as the tracking toolkits' text ground truth), see [`AeuavLayout`].
 //!
 //! Comment lines (`#`) and blank lines are skipped everywhere; fields may be separated by commas,
-//! spaces or tabs.
+//! spaces or tabs; CRLF line ends and a UTF-8 byte-order mark are accepted. (This is not the `csv`
+//! crate's dialect that results and truth tables are read in, `aeuav_eval::results`: keyframe
+//! files are documented to take spaces and tabs, which that dialect would refuse; fields are never
+//! quoted.)
 
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
@@ -189,7 +192,8 @@ pub fn read_csv_file(path: &Path, headerless: BoxConvention) -> Result<Vec<Keyfr
 }
 
 fn split_fields(line: &str) -> Vec<&str> {
-    let line = line.trim();
+    // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first field.
+    let line = line.trim_start_matches('\u{feff}').trim();
     if line.is_empty() || line.starts_with('#') {
         return Vec::new();
     }
@@ -462,6 +466,17 @@ mod tests {
         assert_eq!(corner[0].weight, 2.5);
         let headerless = csv("0 8 17 4 6\n", BoxConvention::Corner).expect("valid");
         assert_eq!(headerless[0].values(), [10.0, 20.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn a_byte_order_mark_and_crlf_are_accepted() {
+        let plain = csv("t_us,cx,cy,w,h\n0,10,20,4,6\n", BoxConvention::Center).expect("valid");
+        let odd = csv(
+            "\u{feff}t_us,cx,cy,w,h\r\n0,10,20,4,6\r\n",
+            BoxConvention::Center,
+        )
+        .expect("valid");
+        assert_eq!(plain, odd);
     }
 
     #[test]

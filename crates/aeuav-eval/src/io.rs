@@ -1,16 +1,16 @@
-//! Reading and writing what trackers and annotators leave behind: our track CSV (`t_us,cx,cy,w,h,
-//! …`), the frame-indexed `x,y,w,h` text results of pytracking and got10k, ground truth as a
-//! table of timed boxes (dense truth, frames at a rate) or as keyframes fitted by the B-spline
-//! annotator.
+//! Ground truth as the evaluator reads it: a table of timed boxes (dense truth, frames at a rate;
+//! read by [`crate::results`]' CSV reader, as results are) or keyframes fitted by the B-spline
+//! annotator; and the evaluator's error.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use aeuav_annotate::frames::DenseTruth;
 use aeuav_annotate::{FitOptions, Keyframe, SplineTrajectory};
 
 use crate::metrics::Rect;
-use crate::sequence::{Prediction, Predictions, Truth};
+use crate::results::read_predictions;
+use crate::sequence::{Predictions, Truth};
 
 /// What can go wrong reading results and truth.
 #[derive(Debug, thiserror::Error)]
@@ -80,138 +80,6 @@ fn open(path: &Path) -> Result<BufReader<std::fs::File>> {
             path: path.to_path_buf(),
             source,
         })
-}
-
-fn fields(line: &str) -> Vec<&str> {
-    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-        .filter(|f| !f.is_empty())
-        .collect()
-}
-
-fn number(path: &Path, line: usize, fields: &[&str], index: usize, name: &str) -> Result<f64> {
-    let text = fields.get(index).ok_or_else(|| EvalError::Parse {
-        path: path.to_path_buf(),
-        line,
-        message: format!("missing {name} (field {})", index + 1),
-    })?;
-    text.parse::<f64>().map_err(|_| EvalError::Parse {
-        path: path.to_path_buf(),
-        line,
-        message: format!("{name} = {text:?} is not a number"),
-    })
-}
-
-/// Reads a tracker's results: a CSV whose header names `t_us` (our `track` output; `cx, cy, w,
-/// h` or `x, y, w, h` columns; an optional `latency_us`) is timestamped; anything else is the
-/// frame-indexed text layout, one top-left corner box `x,y,w,h` per line (commas, tabs or
-/// spaces; `nan` allowed).
-pub fn read_predictions(path: &Path) -> Result<Predictions> {
-    let mut lines = Vec::new();
-    for (i, line) in open(path)?.lines().enumerate() {
-        let line = line.map_err(|source| EvalError::Io {
-            action: "reading",
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let trimmed = line.trim();
-        if !trimmed.is_empty() && !trimmed.starts_with('#') {
-            lines.push((i + 1, trimmed.to_owned()));
-        }
-    }
-    let Some((_, first)) = lines.first() else {
-        return Ok(Predictions::FrameIndexed(Vec::new()));
-    };
-    let header = fields(first);
-    if header.iter().any(|f| f.eq_ignore_ascii_case("t_us")) {
-        let find = |name: &str| header.iter().position(|f| f.eq_ignore_ascii_case(name));
-        let t = find("t_us").unwrap_or(0);
-        let (a, b, corner) = match (find("cx"), find("cy"), find("x"), find("y")) {
-            (Some(a), Some(b), _, _) => (a, b, false),
-            (_, _, Some(a), Some(b)) => (a, b, true),
-            _ => {
-                return Err(EvalError::Parse {
-                    path: path.to_path_buf(),
-                    line: lines[0].0,
-                    message: "header has t_us but neither cx,cy nor x,y".into(),
-                });
-            }
-        };
-        let (w, h) = (find("w"), find("h"));
-        let (Some(w), Some(h)) = (w, h) else {
-            return Err(EvalError::Parse {
-                path: path.to_path_buf(),
-                line: lines[0].0,
-                message: "header has no w and h columns".into(),
-            });
-        };
-        let latency = find("latency_us");
-        let mut out = Vec::with_capacity(lines.len());
-        for (line, text) in &lines[1..] {
-            let f = fields(text);
-            let get = |i, name| number(path, *line, &f, i, name);
-            let (va, vb, vw, vh) = (get(a, "x")?, get(b, "y")?, get(w, "w")?, get(h, "h")?);
-            let rect = if corner {
-                Rect::from_corner([va, vb, vw, vh])
-            } else {
-                Rect {
-                    cx: va,
-                    cy: vb,
-                    w: vw,
-                    h: vh,
-                }
-            };
-            let t_value = get(t, "t_us")?;
-            if !t_value.is_finite() {
-                return Err(EvalError::Parse {
-                    path: path.to_path_buf(),
-                    line: *line,
-                    message: format!("t_us = {t_value} is not a time"),
-                });
-            }
-            out.push(Prediction {
-                t_micros: t_value.round() as i64,
-                rect,
-                latency_micros: latency.map(|i| get(i, "latency_us")).transpose()?,
-            });
-        }
-        return Ok(Predictions::Timestamped(out));
-    }
-    let mut out = Vec::with_capacity(lines.len());
-    for (line, text) in &lines {
-        let f = fields(text);
-        if f.len() < 4 {
-            return Err(EvalError::Parse {
-                path: path.to_path_buf(),
-                line: *line,
-                message: format!("{} fields, a box is x,y,w,h", f.len()),
-            });
-        }
-        let get = |i, name| number(path, *line, &f, i, name);
-        out.push(Rect::from_corner([
-            get(0, "x")?,
-            get(1, "y")?,
-            get(2, "w")?,
-            get(3, "h")?,
-        ]));
-    }
-    Ok(Predictions::FrameIndexed(out))
-}
-
-/// Writes frame-indexed results: one top-left corner box `x,y,w,h` per line (full precision).
-pub fn write_frame_indexed(path: &Path, rects: &[Rect]) -> Result<()> {
-    let io = |source| EvalError::Io {
-        action: "writing",
-        path: path.to_path_buf(),
-        source,
-    };
-    aeuav_io::output::write_with(path, |out| {
-        for r in rects {
-            let [x, y, w, h] = r.corner();
-            writeln!(out, "{x},{y},{w},{h}")?;
-        }
-        Ok(())
-    })
-    .map_err(io)
 }
 
 /// Ground truth as timed rows (dense truth every step, or frames at a rate): the annotator's

@@ -25,6 +25,8 @@ pub mod metrics;
 pub mod protocol;
 pub mod reliability;
 pub mod report;
+pub mod results;
+pub mod run;
 pub mod sequence;
 pub mod suite;
 
@@ -34,6 +36,7 @@ pub use io::{EvalError, SplineTruth, TrajectoryTruth, TruthTable};
 pub use metrics::{PRECISION_THRESHOLD_PX, Rect, SUCCESS_THRESHOLDS};
 pub use protocol::{Compat, Protocol};
 pub use report::{Report, SequenceResult, Speed, TrackerResult};
+pub use results::{SpeedRecord, read_predictions, read_track, write_track};
 pub use sequence::{
     Matching, Overall, Prediction, Predictions, SequenceScores, Truth, frame_grid, score_sequence,
 };

@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 
 use aeuav_annotate::FitOptions;
 
-use crate::io::{EvalError, Result, SplineTruth, TruthTable, read_predictions};
+use crate::io::{EvalError, Result, SplineTruth, TruthTable};
 use crate::protocol::Protocol;
 use crate::report::{SequenceResult, Speed, TrackerResult};
+use crate::results::{SpeedRecord, read_predictions};
 use crate::sequence::{Matching, Predictions, Truth, frame_grid, score_sequence};
 
 /// Where a sequence's ground truth is.
@@ -266,11 +267,9 @@ pub fn read_run(dir: &Path, name: &str) -> Result<Option<Run>> {
             .collect();
         speed = Speed::from_latencies(&seconds.iter().map(|s| s * 1e6).collect::<Vec<_>>());
     }
-    if let Ok(text) = std::fs::read_to_string(dir.join(format!("{name}.speed.json")))
-        && let Ok(json) = serde_json::from_str::<serde_json::Value>(&text)
-    {
-        speed.actual_fps = json["actual_fps"].as_f64();
-        if let Some(fps) = json["test_fps"].as_f64() {
+    if let Some(record) = SpeedRecord::read(&dir.join(SpeedRecord::file_name(name))) {
+        speed.actual_fps = record.actual_fps;
+        if let Some(fps) = record.test_fps {
             speed.test_fps = Some(fps);
         }
     }

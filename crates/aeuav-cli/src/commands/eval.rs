@@ -165,7 +165,7 @@ fn write_txt(dir: &Path, result: &aeuav_eval::TrackerResult) -> anyhow::Result<(
             .iter()
             .map(|b| b.unwrap_or(nan))
             .collect();
-        aeuav_eval::io::write_frame_indexed(&dir.join(format!("{}.txt", s.name)), &rows)?;
+        aeuav_eval::results::write_frame_indexed(&dir.join(format!("{}.txt", s.name)), &rows)?;
     }
     Ok(())
 }
