@@ -162,16 +162,22 @@ fn csv_error(path: &Path, e: &csv::Error) -> EvalError {
     }
 }
 
-/// The timestamped rows of `path` with their lines, or `None` when its first row is no header
-/// naming `t_us` (a frame-indexed file).
-fn read_timed<N: DeserializeOwned>(
-    path: &Path,
-) -> Result<Option<(Corner, Vec<(usize, TimedRow<N>)>)>> {
+/// The rows of a timestamped file, each with its 1-based line, and the box convention its header
+/// names.
+type TimedRows<N> = (Corner, Vec<(usize, TimedRow<N>)>);
+
+/// The timestamped rows of `path`, or `None` when its first row is no header naming `t_us` (a
+/// frame-indexed file).
+fn read_timed<N: DeserializeOwned>(path: &Path) -> Result<Option<TimedRows<N>>> {
     let mut reader = csv_reader(path)?;
     let mut records = reader
         .records()
         .filter(|r| r.as_ref().map_or(true, |r| r.iter().any(|f| !f.is_empty())));
-    let Some(header) = records.next().transpose().map_err(|e| csv_error(path, &e))? else {
+    let Some(header) = records
+        .next()
+        .transpose()
+        .map_err(|e| csv_error(path, &e))?
+    else {
         return Ok(None);
     };
     if !header.iter().any(|f| f.eq_ignore_ascii_case("t_us")) {
@@ -259,13 +265,14 @@ pub fn read_track(path: &Path) -> Result<Vec<Estimate>> {
                 Corner::TopLeft => (a + 0.5 * row.w, b + 0.5 * row.h),
             };
             let status = match &row.status {
-                Some(name) => name.parse().map_err(|e: fsft_core::UnknownStatus| {
-                    EvalError::Parse {
-                        path: path.to_path_buf(),
-                        line,
-                        message: e.to_string(),
-                    }
-                })?,
+                Some(name) => {
+                    name.parse()
+                        .map_err(|e: fsft_core::UnknownStatus| EvalError::Parse {
+                            path: path.to_path_buf(),
+                            line,
+                            message: e.to_string(),
+                        })?
+                }
                 None => TrackStatus::Tracking,
             };
             Ok(Estimate {

@@ -219,8 +219,8 @@ where
 
 #[cfg(test)]
 mod tests {
-    use fsft_core::synthetic::MovingSquare;
     use fsft_core::TrackerConfig;
+    use fsft_core::synthetic::MovingSquare;
 
     use super::*;
 
