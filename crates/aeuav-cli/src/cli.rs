@@ -2,7 +2,15 @@
 
 use std::path::PathBuf;
 
+use aeuav_dataset::{FrameBase, TimeOrigin};
+use aeuav_io::hdf5::Hdf5Layout;
+use aeuav_io::hdf5::writer::Compression;
 use clap::{Args, Parser, Subcommand};
+
+use crate::values::{
+    BoxArg, CameraFromImuArg, Columns, ImuChoice, InitBox, KeyframeFormat, KnotsArg, Method,
+    SidesPx, Spelled, SuiteFormat, TruthArg, named,
+};
 
 /// Event-camera UAV tracking: the FSFT tracker and the AE-UAV benchmark tools.
 #[derive(Debug, Parser)]
@@ -70,6 +78,7 @@ pub struct DatasetArgs {
 
 /// Subcommands of `dataset`.
 #[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once per run; the typed layout values made it larger
 pub enum DatasetCommand {
     /// Describe an AE-UAV tree (`<flight>/<record>/<record>.{h5,txt}` and split lists): records,
     /// duration, events, keyframes, splits, attributes, and warnings where the assumptions look
@@ -117,7 +126,7 @@ pub struct MiniatureArgs {
     pub seed: u64,
     /// `/CD/events` compression: ecf, gzip or none.
     #[arg(long, default_value = "ecf", value_name = "CODEC")]
-    pub hdf5_compression: String,
+    pub hdf5_compression: Compression,
 }
 
 /// How to read an AE-UAV tree. Its files' internals are not published: each default below is
@@ -130,14 +139,14 @@ pub struct DatasetLayoutArgs {
     pub split: Option<String>,
     /// Columns of `<record>.txt`, in order (frame, x, y, cx, cy, w, h, skip).
     #[arg(long, value_name = "LIST", default_value = "frame,x,y,w,h")]
-    pub keyframe_columns: String,
+    pub keyframe_columns: Spelled<Columns>,
     /// Annotation frame rate of `<record>.txt`, frames/s.
     #[arg(long, value_name = "FPS", default_value_t = 15.0)]
     pub keyframe_fps: f64,
     /// What the frame indices count from: `segment` (the segment start; the name's
     /// `(Fstart-Fend)` brackets them) or `annotated` (the name's `Fstart` is frame 0).
     #[arg(long, value_name = "segment|annotated", default_value = "segment")]
-    pub keyframe_frames: String,
+    pub keyframe_frames: Spelled<FrameBase>,
     /// Where frame 0 lies on the events' clock: `first-event`, `segment-start` (the name's
     /// `Sstart` seconds), or a time in µs.
     #[arg(
@@ -145,11 +154,11 @@ pub struct DatasetLayoutArgs {
         value_name = "first-event|segment-start|US",
         default_value = "first-event"
     )]
-    pub time_origin: String,
+    pub time_origin: Spelled<TimeOrigin>,
     /// Where each `.h5` keeps its events, when not guessed (as `--hdf5-layout` elsewhere:
     /// `events=/PATH[,labels=/PATH]` or `x=/P,y=/P,t=/P,p=/P[,labels=/P][,unit=us]`).
     #[arg(long, value_name = "LAYOUT")]
-    pub hdf5_layout: Option<String>,
+    pub hdf5_layout: Option<Spelled<Hdf5Layout>>,
 }
 
 /// Arguments of `annotate`.
@@ -159,14 +168,14 @@ pub struct AnnotateArgs {
     /// `weight` column), or an AE-UAV `<record>.txt` (frame indices at `--fps`).
     pub keyframes: PathBuf,
     /// Keyframe file layout; by default `.txt` is the AE-UAV layout and anything else CSV.
-    #[arg(long, value_name = "csv|aeuav")]
-    pub keyframe_format: Option<String>,
+    #[arg(long, value_enum)]
+    pub keyframe_format: Option<KeyframeFormat>,
     /// A headerless CSV holds top-left corner boxes `t_us,x,y,w,h`, not centres.
     #[arg(long)]
     pub corner: bool,
     /// AE-UAV layout: the column order (not published; this default is an assumption).
     #[arg(long, value_name = "LIST", default_value = "frame,x,y,w,h")]
-    pub columns: String,
+    pub columns: Columns,
     /// AE-UAV layout: annotation frame rate, frames/s.
     #[arg(long, default_value_t = 15.0)]
     pub fps: f64,
@@ -182,10 +191,10 @@ pub struct AnnotateArgs {
         value_name = "keyframes|not-a-knot|SECONDS",
         default_value = "keyframes"
     )]
-    pub knots: String,
+    pub knots: KnotsArg,
     /// Trajectory: `bspline` (the paper's), or `linear` (EV-UAV's piecewise-constant extension).
-    #[arg(long, value_name = "bspline|linear", default_value = "bspline")]
-    pub method: String,
+    #[arg(long, value_enum, default_value_t = Method::Bspline)]
+    pub method: Method,
     /// Hold the end boxes outside the keyframe span instead of refusing those times (events
     /// there are then labelled against the held box, not 0).
     #[arg(long)]
@@ -224,12 +233,12 @@ pub struct AnnotateArgs {
 pub struct ScoringArgs {
     /// Toolkit conventions: aeuav (pytracking's truth rules; NaN and zero-size predictions
     /// fail), got10k, pytracking, pysot.
-    #[arg(long, default_value = "aeuav")]
-    pub compat: String,
+    #[arg(long, default_value = "aeuav", value_parser = named::<aeuav_eval::Compat>())]
+    pub compat: aeuav_eval::Compat,
     /// Which truth: auto (dense `<seq>.gt.csv` when present, else the B-spline of
     /// `<seq>.keyframes.csv`), dense, keyframes.
-    #[arg(long, default_value = "auto", value_name = "auto|dense|keyframes")]
-    pub truth: String,
+    #[arg(long, value_enum, default_value_t = TruthArg::Auto)]
+    pub truth: TruthArg,
     /// Score at each frame the last box the tracker had emitted by then (its measured
     /// latency, or `--latency-us`), instead of matching timestamps.
     #[arg(long)]
@@ -371,16 +380,16 @@ pub struct TrackArgs {
         conflicts_with = "init_from",
         required_unless_present = "init_from"
     )]
-    pub init: Option<String>,
+    pub init: Option<InitBox>,
     /// Take the initial box from the first row of a keyframe CSV (`t_us,cx,cy,w,h`).
     #[arg(long, value_name = "CSV")]
     pub init_from: Option<PathBuf>,
     /// With `--init auto`: search only this region `cx,cy,w,h` (sensor pixels).
     #[arg(long, value_name = "CX,CY,W,H")]
-    pub search_region: Option<String>,
+    pub search_region: Option<BoxArg>,
     /// With `--init auto`: the target's sides lie in `MIN,MAX` pixels.
     #[arg(long, value_name = "MIN,MAX", default_value = "6,128")]
-    pub target_px: String,
+    pub target_px: Spelled<SidesPx>,
     /// With `--init auto`: give up when nothing is found within this many seconds.
     #[arg(long, value_name = "SECONDS", default_value_t = 2.0)]
     pub acquire_within: f64,
@@ -402,8 +411,8 @@ pub struct TrackArgs {
     /// Variant: full, without-kalman, without-direction, without-correction, origin,
     /// without-ego-motion, without-drift-awareness, or paper (the paper's text: every departure
     /// of this project off).
-    #[arg(long, default_value = "full")]
-    pub variant: String,
+    #[arg(long, default_value = "full", value_parser = named::<fsft_core::Variant>())]
+    pub variant: fsft_core::Variant,
     /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or
     /// `.mcap` (Foxglove-ready: the events, frames every 1/15 s with the boxes, the estimates).
     /// Written beside and renamed into place when complete; the input itself is refused.
@@ -443,20 +452,20 @@ pub struct SceneArgs {
     /// Motion geometry: pursuit, evasion, head-on; or of the fast family (5,000–15,000 px/s, the
     /// target rendered every 100 µs unless `--target-step-us` says otherwise): close-pass, orbit,
     /// tumble.
-    #[arg(long, default_value = "pursuit")]
-    pub geometry: String,
+    #[arg(long, default_value = "pursuit", value_parser = named::<aeuav_sim::MotionGeometry>())]
+    pub geometry: aeuav_sim::MotionGeometry,
     /// Illumination: day, backlit, night-on, night-off.
-    #[arg(long, default_value = "day")]
-    pub light: String,
+    #[arg(long, default_value = "day", value_parser = named::<aeuav_sim::Illumination>())]
+    pub light: aeuav_sim::Illumination,
     /// Background: sky, urban.
-    #[arg(long, default_value = "sky")]
-    pub background: String,
+    #[arg(long, default_value = "sky", value_parser = named::<aeuav_sim::Background>())]
+    pub background: aeuav_sim::Background,
     /// Trajectory: straight, turning, lateral, vertical.
-    #[arg(long, default_value = "turning")]
-    pub trajectory: String,
+    #[arg(long, default_value = "turning", value_parser = named::<aeuav_sim::Trajectory>())]
+    pub trajectory: aeuav_sim::Trajectory,
     /// Target size class at the start: tiny, small, medium, large.
-    #[arg(long, default_value = "small")]
-    pub size: String,
+    #[arg(long, default_value = "small", value_parser = named::<aeuav_sim::SizeClass>())]
+    pub size: aeuav_sim::SizeClass,
     /// Length, seconds.
     #[arg(long, default_value_t = 8.0)]
     pub duration: f64,
@@ -513,8 +522,8 @@ pub struct SuiteArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Event file format: raw (EVT 3.0) or mcap.
-    #[arg(long, default_value = "raw")]
-    pub format: String,
+    #[arg(long, value_enum, default_value_t = SuiteFormat::Raw)]
+    pub format: SuiteFormat,
     /// Also write per-event labels for each sequence.
     #[arg(long)]
     pub labels: bool,
@@ -523,8 +532,8 @@ pub struct SuiteArgs {
     pub distractors: u32,
     /// Which suite: plain (the standard one, `s00`…) or fast (close passes, orbits and tumbling
     /// objects at 5,000–15,000 px/s, tiny and small targets, `f00`…).
-    #[arg(long, default_value = "plain")]
-    pub family: String,
+    #[arg(long, default_value = "plain", value_parser = named::<aeuav_sim::suite::Family>())]
+    pub family: aeuav_sim::suite::Family,
     /// Render step, microseconds (1 to 1000).
     #[arg(long, default_value_t = 1000)]
     pub step_us: i64,
@@ -542,18 +551,18 @@ pub struct SuiteArgs {
 pub struct InputArgs {
     /// Input format, when the content and extension should not decide
     /// (evt3, evt2, dat, mcap, aedat4, csv, npy, hdf5, bag).
-    #[arg(long, value_name = "FORMAT")]
-    pub in_format: Option<String>,
+    #[arg(long, value_name = "FORMAT", ignore_case = true, value_parser = named::<aeuav_io::Format>())]
+    pub in_format: Option<aeuav_io::Format>,
     /// Sensor geometry WIDTHxHEIGHT, for files that do not state it.
     #[arg(long, value_name = "WxH")]
-    pub geometry: Option<String>,
+    pub geometry: Option<fsft_core::SensorGeometry>,
     /// MCAP topic to read when a file has several event topics.
     #[arg(long)]
     pub topic: Option<String>,
     /// Where an HDF5 file's events are, when the layout is not guessed: `prophesee`, `dsec`,
     /// `events=/PATH` (compound x, y, t, p), or `x=/P,y=/P,t=/P,p=/P[,t_offset=/P][,unit=us|ns|ms|s]`.
     #[arg(long, value_name = "LAYOUT")]
-    pub hdf5_layout: Option<String>,
+    pub hdf5_layout: Option<Hdf5Layout>,
 }
 
 /// The observer's IMU, for the tracker's ego-motion stage.
@@ -563,7 +572,7 @@ pub struct ImuInputArgs {
     /// else an `x.imu.csv` beside it), `none`, or a file (IMU CSV, AEDAT4, MCAP). Without one
     /// the tracker estimates the background's motion from the events.
     #[arg(long, value_name = "auto|none|PATH", default_value = "auto")]
-    pub imu: String,
+    pub imu: ImuChoice,
     /// IMU clock minus camera clock, µs (the samples are stamped on the IMU's clock).
     #[arg(
         long,
@@ -577,7 +586,7 @@ pub struct ImuInputArgs {
     /// or nine numbers, the rotation's rows (camera from IMU). Default: what the file states
     /// (MCAP channel metadata `aeuav.camera_from_imu`), else `flu`.
     #[arg(long, value_name = "flu|identity|R00,..,R22")]
-    pub camera_from_imu: Option<String>,
+    pub camera_from_imu: Option<CameraFromImuArg>,
     /// Focal length, px. Default: a 12 mm lens on the EVK4's 4.86 µm pixels (≈2469 px); the
     /// principal point is the sensor's centre.
     #[arg(long, value_name = "PX")]
@@ -607,14 +616,14 @@ pub struct ConvertArgs {
     /// previous file. The input itself is refused.
     pub output: PathBuf,
     /// Output format (evt3, mcap, csv, npy, hdf5).
-    #[arg(long, value_name = "FORMAT")]
-    pub format: Option<String>,
+    #[arg(long, value_name = "FORMAT", ignore_case = true, value_parser = named::<aeuav_io::Format>())]
+    pub format: Option<aeuav_io::Format>,
     /// Sensor time per MCAP message, microseconds.
     #[arg(long, default_value_t = 1000, value_name = "US")]
     pub message_span_us: i64,
     /// HDF5 `/CD/events` compression: ecf (as Metavision writes), gzip or none.
     #[arg(long, default_value = "ecf", value_name = "CODEC")]
-    pub hdf5_compression: String,
+    pub hdf5_compression: Compression,
     /// How to read the input.
     #[command(flatten)]
     pub input_args: InputArgs,

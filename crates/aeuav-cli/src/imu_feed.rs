@@ -11,6 +11,7 @@ use fsft_core::{
 };
 
 use crate::cli::ImuInputArgs;
+use crate::values::{ImuChoice, parse_camera_from_imu};
 
 /// An IMU stream feeding a tracker.
 pub struct ImuFeed {
@@ -36,12 +37,11 @@ impl ImuFeed {
         args: &ImuInputArgs,
     ) -> anyhow::Result<Option<Self>> {
         let options = ImuReadOptions::default();
-        let source = match args.imu.as_str() {
-            "none" => return Ok(None),
-            "auto" => aeuav_io::imu::find_imu(events, &options)
+        let source = match &args.imu {
+            ImuChoice::None => return Ok(None),
+            ImuChoice::Auto => aeuav_io::imu::find_imu(events, &options)
                 .with_context(|| format!("looking for the IMU stream of {}", events.display()))?,
-            path => {
-                let path = Path::new(path);
+            ImuChoice::File(path) => {
                 let source = aeuav_io::open_imu(path, &options)?;
                 if source.is_none() {
                     bail!(
@@ -158,44 +158,37 @@ impl ImuFeed {
 
 /// The mounting: the flag, else what the file states, else FLU body.
 fn camera_from_imu(args: &ImuInputArgs, source: &dyn ImuSource) -> anyhow::Result<CameraFromImu> {
+    if let Some(flag) = args.camera_from_imu {
+        return Ok(flag.0);
+    }
     let stated = source
         .info()
         .header
         .iter()
         .find(|(k, _)| k == CAMERA_FROM_IMU_METADATA_KEY)
         .map(|(_, v)| v.as_str());
-    let (text, origin) = match (&args.camera_from_imu, stated) {
-        (Some(flag), _) => (flag.as_str(), "--camera-from-imu"),
-        (None, Some(stated)) => (stated, CAMERA_FROM_IMU_METADATA_KEY),
-        (None, None) => return Ok(CameraFromImu::FLU_BODY),
-    };
-    match text.trim() {
-        "flu" => return Ok(CameraFromImu::FLU_BODY),
-        "identity" => return Ok(CameraFromImu::IDENTITY),
-        _ => {}
+    match stated {
+        Some(stated) => parse_camera_from_imu(stated)
+            .map_err(anyhow::Error::msg)
+            .context(CAMERA_FROM_IMU_METADATA_KEY),
+        None => Ok(CameraFromImu::FLU_BODY),
     }
-    let numbers: Vec<f32> = text
-        .split(|c: char| c == ',' || c == '[' || c == ']' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .map(str::parse)
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("{origin} {text:?}: not flu, identity or nine numbers"))?;
-    let Ok(values) = <[f32; 9]>::try_from(numbers.as_slice()) else {
-        bail!(
-            "{origin} {text:?}: {} numbers, the rotation's rows need nine",
-            numbers.len()
-        );
-    };
-    let rows = [0, 1, 2].map(|r| [values[3 * r], values[3 * r + 1], values[3 * r + 2]]);
-    CameraFromImu::from_rows(rows).with_context(|| origin.to_string())
 }
 
-/// The camera: the EVK4's 12 mm lens unless `focal_px` says otherwise, the principal point at
-/// the sensor's centre.
 fn camera(sensor: SensorGeometry, focal_px: Option<f64>) -> anyhow::Result<CameraIntrinsics> {
     let focal_px = focal_px.unwrap_or(CameraIntrinsics::EVK4_HD_12MM.focal_px);
     if !(focal_px.is_finite() && focal_px > 0.0) {
         bail!("--focal-px {focal_px}: a focal length must be a positive number of pixels");
     }
     Ok(CameraIntrinsics::centred(sensor, focal_px))
+}
+
+impl aeuav_eval::run::ImuInput<anyhow::Error> for ImuFeed {
+    fn feed_until(
+        &mut self,
+        end_micros: i64,
+        push: &mut dyn FnMut(&ImuSample) -> Result<(), ImuRejected>,
+    ) -> anyhow::Result<()> {
+        ImuFeed::feed_until(self, end_micros, push)
+    }
 }

@@ -15,7 +15,10 @@ macro_rules! note {
 mod cli;
 mod commands;
 mod imu_feed;
+mod resolve;
+mod shared;
 mod stats;
+mod values;
 
 use std::process::ExitCode;
 

@@ -8,13 +8,14 @@ use std::time::Instant;
 
 use aeuav_annotate::keyframes::{read_aeuav_txt, read_csv_file};
 use aeuav_annotate::{
-    AeuavLayout, BoxConvention, Extrapolation, FitOptions, Keyframe, Knots, LabelCounts, Labeller,
+    AeuavLayout, BoxConvention, Extrapolation, FitOptions, Keyframe, LabelCounts, Labeller,
     PiecewiseConstant, Trajectory, fit, frames,
 };
-use anyhow::{Context, bail};
+use anyhow::Context;
 use fsft_core::EventBuffer;
 
 use crate::cli::AnnotateArgs;
+use crate::values::{KeyframeFormat, Method};
 
 /// Runs `annotate`.
 pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
@@ -35,7 +36,7 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
     };
     let options = FitOptions {
         lambda: args.lambda,
-        knots: parse_knots(&args.knots)?,
+        knots: args.knots.0,
         extrapolation,
     };
     let started = Instant::now();
@@ -50,10 +51,9 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
         args.lambda,
         spline.control_points().len(),
     );
-    let trajectory: &dyn Trajectory = match args.method.as_str() {
-        "bspline" => &spline,
-        "linear" => &baseline,
-        other => bail!("--method {other:?}: use bspline or linear"),
+    let trajectory: &dyn Trajectory = match args.method {
+        Method::Bspline => &spline,
+        Method::Linear => &baseline,
     };
     if let Some(hz) = args.frames {
         let rows = frames::frames(trajectory, hz)?;
@@ -96,18 +96,18 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
 
 fn read_keyframes(args: &AnnotateArgs) -> anyhow::Result<Vec<Keyframe>> {
     let path = &args.keyframes;
-    let format = match args.keyframe_format.as_deref() {
-        Some(f) => f.to_owned(),
+    let format = match args.keyframe_format {
+        Some(f) => f,
         None if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("txt")) =>
         {
-            "aeuav".into()
+            KeyframeFormat::Aeuav
         }
-        None => "csv".into(),
+        None => KeyframeFormat::Csv,
     };
-    Ok(match format.as_str() {
-        "csv" => {
+    Ok(match format {
+        KeyframeFormat::Csv => {
             let headerless = if args.corner {
                 BoxConvention::Corner
             } else {
@@ -115,30 +115,15 @@ fn read_keyframes(args: &AnnotateArgs) -> anyhow::Result<Vec<Keyframe>> {
             };
             read_csv_file(path, headerless)?
         }
-        "aeuav" => {
+        KeyframeFormat::Aeuav => {
             let layout = AeuavLayout {
                 fps: args.fps,
-                columns: AeuavLayout::parse_columns(&args.columns)
-                    .map_err(anyhow::Error::msg)
-                    .context("--columns")?,
+                columns: args.columns.0.clone(),
                 origin_micros: args.origin_us,
             };
             let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
             read_aeuav_txt(BufReader::new(file), path, &layout)?
         }
-        other => bail!("--keyframe-format {other:?}: use csv or aeuav"),
-    })
-}
-
-fn parse_knots(text: &str) -> anyhow::Result<Knots> {
-    Ok(match text {
-        "keyframes" => Knots::AtKeyframes,
-        "not-a-knot" => Knots::NotAKnot,
-        spacing => Knots::Spacing {
-            seconds: spacing.parse().with_context(|| {
-                format!("--knots {spacing:?}: use keyframes, not-a-knot or a spacing in seconds")
-            })?,
-        },
     })
 }
 
@@ -149,7 +134,7 @@ fn label(
     events_path: &Path,
     labels_path: &Path,
 ) -> anyhow::Result<()> {
-    let options = super::open_options(&args.input)?;
+    let options = crate::resolve::open_options(&args.input);
     let mut source = aeuav_io::open(events_path, &options)?;
     let (output, file) = aeuav_io::output::AtomicOutput::create(labels_path)
         .with_context(|| format!("creating {}", labels_path.display()))?;

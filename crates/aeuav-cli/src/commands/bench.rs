@@ -6,20 +6,23 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use aeuav_eval::compare::{PairedComparison, compare, paired_table};
 use aeuav_eval::metrics::Rect;
 use aeuav_eval::reliability::{Claim, Reliability};
 use aeuav_eval::report::{attribute_table, overall_table};
+use aeuav_eval::run::{ImuInput, run_tracker};
 use aeuav_eval::suite::{self, SuiteSequence};
-use aeuav_eval::{Report, TrackerResult};
+use aeuav_eval::{Report, SpeedRecord, TrackerResult};
 use aeuav_io::{PacketSpan, Packetizer};
-use anyhow::{Context, bail};
-use fsft_core::{BoundingBox, Estimate, SensorGeometry, Tracker, TrackerConfig, Variant};
+use anyhow::Context;
+use fsft_core::{BoundingBox, SensorGeometry, Tracker, TrackerConfig, Variant};
 
-use crate::cli::BenchArgs;
+use crate::cli::{BenchArgs, ImuInputArgs};
+use crate::imu_feed::ImuFeed;
+use crate::resolve::{self, BenchInput, BenchSet};
 
 /// Whether two rates (Hz, as typed on the command line) are the same.
 fn same_rate(a: f64, b: f64) -> bool {
@@ -57,79 +60,14 @@ impl Config {
     }
 }
 
-/// One sequence to run: its truth, its events, how to open them, and where its first box is.
-pub struct BenchInput {
-    /// The sequence (name, attributes, truth).
-    pub sequence: SuiteSequence,
-    /// Its event file.
-    pub events: PathBuf,
-    /// How to open it.
-    pub open: aeuav_io::OpenOptions,
-    /// A keyframe CSV whose first row starts the tracker; `None`: the truth at its start.
-    pub keyframes: Option<PathBuf>,
-}
-
-/// What `bench` runs over: a suite or a dataset tree, its sequences, and the title of its tables.
-pub struct BenchSet {
-    /// The folder.
-    pub root: PathBuf,
-    /// The heading of `tables.md`.
-    pub title: String,
-    /// The sequences.
-    pub inputs: Vec<BenchInput>,
-}
-
-fn suite_set(args: &BenchArgs, dir: &Path) -> anyhow::Result<BenchSet> {
-    if args.dataset_layout.split.is_some() {
-        bail!("--split selects records of a --dataset tree; a suite has none");
-    }
-    let manifest = dir.join(aeuav_sim::suite::MANIFEST);
-    if !manifest.is_file() {
-        bail!(
-            "{} has no {} (write a suite with `aeuav-cli sim suite -o DIR`)",
-            dir.display(),
-            aeuav_sim::suite::MANIFEST
-        );
-    }
-    let choice = super::eval::truth_choice(&args.scoring.truth)?;
-    let mut sequences = suite::discover(dir, Some(&manifest), choice)?;
-    if !args.only.is_empty() {
-        sequences.retain(|s| args.only.contains(&s.name));
-        if sequences.is_empty() {
-            bail!("--only {:?} matches no sequence of the suite", args.only);
-        }
-    }
-    let inputs = sequences
-        .into_iter()
-        .map(|sequence| {
-            let keyframes = dir.join(format!("{}.keyframes.csv", sequence.name));
-            Ok(BenchInput {
-                events: events_of(dir, &sequence.name)?,
-                open: aeuav_io::OpenOptions::default(),
-                keyframes: keyframes.is_file().then_some(keyframes),
-                sequence,
-            })
-        })
-        .collect::<anyhow::Result<_>>()?;
-    Ok(BenchSet {
-        root: dir.to_path_buf(),
-        title: "FSFT on the synthetic suite".into(),
-        inputs,
-    })
-}
-
 /// Runs `bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
-    let set = match (&args.dataset, &args.suite) {
-        (Some(dir), _) => super::dataset::bench_set(dir, &args.dataset_layout, args)?,
-        (None, Some(suite)) => suite_set(args, suite)?,
-        (None, None) => bail!("give a suite folder or --dataset DIR"),
-    };
+    let set = resolve::bench_set(args)?;
     let mut rates: Vec<f64> = args.hz.clone();
     if args.ablations && !rates.iter().any(|&r| same_rate(r, args.ablation_hz)) {
         rates.push(args.ablation_hz);
     }
-    let base = super::track::read_config(args.config.as_deref())?;
+    let base = resolve::read_config(args.config.as_deref())?;
     let pred_root = args.output.join("pred");
     let mut done: Vec<Config> = Vec::new();
     let mut reliability: HashMap<String, Reliability> = HashMap::new();
@@ -167,7 +105,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let sequences: Vec<SuiteSequence> = set.inputs.iter().map(|i| i.sequence.clone()).collect();
     let mut results: Vec<(Config, TrackerResult)> = Vec::new();
     for config in &done {
-        let options = super::eval::options(&args.scoring, config.hz)?;
+        let options = resolve::eval_options(&args.scoring, config.hz)?;
         let dir = pred_root.join(config.dir());
         let result = suite::evaluate(&config.name(), &sequences, &options, |s| {
             suite::read_run(&dir, &s.name)
@@ -238,19 +176,11 @@ Of the estimates that say `tracking` (and have a truth box), the fraction whose 
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn events_of(suite: &Path, name: &str) -> anyhow::Result<PathBuf> {
-    ["raw", "mcap"]
-        .iter()
-        .map(|e| suite.join(format!("{name}.{e}")))
-        .find(|p| p.is_file())
-        .with_context(|| format!("no {name}.raw or {name}.mcap in {}", suite.display()))
-}
-
 /// The initial box: the first keyframe (what a user gives the tracker), else the truth at its
 /// start.
 fn init_box(input: &BenchInput, truth: &dyn aeuav_eval::Truth) -> anyhow::Result<BoundingBox> {
     if let Some(keyframes) = &input.keyframes {
-        return super::track::first_keyframe(keyframes);
+        return resolve::first_keyframe(keyframes);
     }
     let (start, _) = truth.span_micros();
     truth
@@ -265,7 +195,7 @@ fn run_sequence(
     input: &BenchInput,
     configs: &[Config],
     base: &TrackerConfig,
-    imu_args: &crate::cli::ImuInputArgs,
+    imu_args: &ImuInputArgs,
     pred_root: &Path,
     reliability: &mut HashMap<String, Reliability>,
 ) -> anyhow::Result<String> {
@@ -293,40 +223,28 @@ fn run_sequence(
         .iter()
         .map(|c| Tracker::new(base.clone().with_variant(c.variant), sensor, init))
         .collect::<Result<_, _>>()?;
-    let mut imu = crate::imu_feed::ImuFeed::open(&input.events, sensor, imu_args)?;
+    let mut imu = ImuFeed::open(&input.events, sensor, imu_args)?;
     if let Some(imu) = &imu {
         for tracker in &mut trackers {
             tracker.set_imu_calibration(imu.calibration());
         }
     }
-    let mut estimates: Vec<Vec<Estimate>> = vec![Vec::new(); configs.len()];
-    let mut latencies: Vec<Vec<u64>> = vec![Vec::new(); configs.len()];
-    let mut io_ns = 0u128;
-    loop {
-        let t0 = Instant::now();
-        let packet = packets.next_packet()?;
-        io_ns += t0.elapsed().as_nanos();
-        let Some(packet) = packet else { break };
-        if let Some(imu) = &mut imu {
-            imu.feed_until(packet.end_micros(), |sample| {
-                trackers.iter_mut().try_for_each(|t| t.push_imu(sample))
-            })?;
-        }
-        for (i, tracker) in trackers.iter_mut().enumerate() {
-            let t0 = Instant::now();
-            let estimate = tracker.process(&packet);
-            latencies[i].push(t0.elapsed().as_nanos() as u64);
-            estimates[i].push(estimate);
-        }
-    }
+    let outcome = run_tracker::<_, anyhow::Error>(
+        &mut packets,
+        &mut trackers,
+        imu.as_mut().map(|i| i as &mut dyn ImuInput<anyhow::Error>),
+        &mut (),
+    )?;
     let wall = started.elapsed().as_secs_f64();
     let mut summary = format!(
         "{} packets, decode+packetize {:.2} s, wall {wall:.2} s;",
-        estimates[0].len(),
-        io_ns as f64 * 1e-9
+        outcome.trackers[0].estimates.len(),
+        outcome.read.as_secs_f64()
     );
     for (i, config) in configs.iter().enumerate() {
-        let claims: Vec<Claim> = estimates[i]
+        let run = &outcome.trackers[i];
+        let claims: Vec<Claim> = run
+            .estimates
             .iter()
             .map(|e| Claim {
                 t_micros: e.timestamp_micros,
@@ -346,26 +264,19 @@ fn run_sequence(
             .add(&sequence.name, truth.as_ref(), &claims);
         let dir = pred_root.join(config.dir());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        super::track::write_track(
+        aeuav_eval::write_track(
             &dir.join(format!("{}.csv", sequence.name)),
-            &estimates[i],
-            &latencies[i],
+            &run.estimates,
+            &run.latencies_ns,
         )?;
-        let busy_s = latencies[i].iter().sum::<u64>() as f64 * 1e-9;
-        let n = estimates[i].len() as f64;
-        let speed = serde_json::json!({
-            "test_fps": n / busy_s.max(1e-12),
-            "actual_fps": n / (busy_s + io_ns as f64 * 1e-9).max(1e-12),
-            "packets": estimates[i].len(),
-        });
-        let path = dir.join(format!("{}.speed.json", sequence.name));
-        aeuav_io::output::write_atomically(&path, speed.to_string())
-            .with_context(|| format!("writing {}", path.display()))?;
+        outcome
+            .speed(i)
+            .write(&dir.join(SpeedRecord::file_name(&sequence.name)))?;
         let _ = write!(
             summary,
             " {} {:.0} fps",
             label(config.variant),
-            n / busy_s.max(1e-12)
+            run.test_fps()
         );
     }
     Ok(summary)
@@ -395,7 +306,7 @@ fn write_tables(
     set: &BenchSet,
     results: &[(Config, TrackerResult)],
 ) -> anyhow::Result<()> {
-    let protocol = super::eval::options(&args.scoring, args.ablation_hz)?;
+    let protocol = resolve::eval_options(&args.scoring, args.ablation_hz)?;
     let full: Vec<&(Config, TrackerResult)> = results
         .iter()
         .filter(|(c, _)| c.variant == Variant::Full && args.hz.iter().any(|&r| same_rate(r, c.hz)))

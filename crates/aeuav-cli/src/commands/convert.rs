@@ -8,7 +8,7 @@ use crate::cli::ConvertArgs;
 /// Runs `convert`.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     aeuav_io::output::ensure_not_input(&[&args.input], &args.output)?;
-    let options = super::open_options(&args.input_args)?;
+    let options = crate::resolve::open_options(&args.input_args);
     let mut source = aeuav_io::open(&args.input, &options)?;
     let geometry = if let Some(g) = source.info().geometry {
         g
@@ -22,20 +22,10 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         );
         g
     };
-    let format = args
-        .format
-        .as_deref()
-        .map(str::parse)
-        .transpose()
-        .context("--format")?;
     let mut write_options = aeuav_io::WriteOptions::new(geometry);
-    write_options.format = format;
+    write_options.format = args.format;
     write_options.message_span_micros = args.message_span_us;
-    write_options.hdf5_compression = args
-        .hdf5_compression
-        .parse()
-        .map_err(|e: String| anyhow::anyhow!(e))
-        .context("--hdf5-compression")?;
+    write_options.hdf5_compression = args.hdf5_compression;
     write_options.hdf5_attributes = source
         .info()
         .header
@@ -55,7 +45,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         );
     }
     let mut sink = aeuav_io::create(&args.output, &write_options)?;
-    let bar = super::progress_bar(source.info().total_bytes);
+    let bar = crate::shared::progress_bar(source.info().total_bytes);
     let (mut events, mut triggers) = (EventBuffer::with_capacity(1 << 16), Vec::new());
     while source
         .read_chunk(&mut events, &mut triggers)

@@ -3,18 +3,13 @@
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
 
-use aeuav_annotate::{AeuavLayout, FitOptions};
-use aeuav_dataset::{Assumptions, Dataset, Record, RecordFacts, Selection};
-use aeuav_eval::suite::SuiteSequence;
+use aeuav_annotate::FitOptions;
+use aeuav_dataset::{Dataset, Record, RecordFacts, Selection};
 use anyhow::{Context, bail};
 
-use super::bench::{BenchInput, BenchSet};
-use crate::cli::{
-    BenchArgs, DatasetArgs, DatasetCommand, DatasetInfoArgs, DatasetLayoutArgs, MiniatureArgs,
-    ScoringArgs,
-};
+use crate::cli::{DatasetArgs, DatasetCommand, DatasetInfoArgs, DatasetLayoutArgs, MiniatureArgs};
+use crate::resolve::{assumptions, describe, select};
 
 /// Runs `dataset`.
 pub fn run(args: &DatasetArgs) -> anyhow::Result<()> {
@@ -24,135 +19,6 @@ pub fn run(args: &DatasetArgs) -> anyhow::Result<()> {
     }
 }
 
-/// The assumptions from the command line.
-fn assumptions(args: &DatasetLayoutArgs) -> anyhow::Result<Assumptions> {
-    let columns = AeuavLayout::parse_columns(&args.keyframe_columns)
-        .map_err(anyhow::Error::msg)
-        .context("--keyframe-columns")?;
-    if !(args.keyframe_fps.is_finite() && args.keyframe_fps > 0.0) {
-        bail!(
-            "--keyframe-fps must be a positive rate, not {}",
-            args.keyframe_fps
-        );
-    }
-    Ok(Assumptions {
-        keyframes: AeuavLayout {
-            fps: args.keyframe_fps,
-            columns,
-            origin_micros: 0,
-        },
-        time_origin: args
-            .time_origin
-            .parse()
-            .map_err(anyhow::Error::msg)
-            .context("--time-origin")?,
-        frame_base: args
-            .keyframe_frames
-            .parse()
-            .map_err(anyhow::Error::msg)
-            .context("--keyframe-frames")?,
-        hdf5_layout: args
-            .hdf5_layout
-            .as_deref()
-            .map(str::parse)
-            .transpose()
-            .map_err(anyhow::Error::msg)
-            .context("--hdf5-layout")?,
-    })
-}
-
-/// The assumptions in a sentence.
-fn describe(args: &DatasetLayoutArgs) -> String {
-    let origin = match args.time_origin.as_str() {
-        "first-event" => "the record's first event".to_owned(),
-        "segment-start" => "the name's segment start".to_owned(),
-        us => format!("{us} µs"),
-    };
-    format!(
-        "events {}; keyframes {} at {} fps, frames counted from the {} start; frame 0 at {origin}",
-        args.hdf5_layout
-            .as_deref()
-            .map_or_else(|| "in the guessed layout".to_owned(), |l| format!("at {l}")),
-        args.keyframe_columns,
-        args.keyframe_fps,
-        args.keyframe_frames,
-    )
-}
-
-/// The split's records, saying on stderr which listed ones the tree lacks.
-fn select<'a>(dataset: &'a Dataset, args: &DatasetLayoutArgs) -> anyhow::Result<Selection<'a>> {
-    let selection = dataset.select(args.split.as_deref())?;
-    if !selection.missing.is_empty() {
-        crate::note!(
-            "split {}: {} listed record(s) not in the tree, left out: {}",
-            selection.split,
-            selection.missing.len(),
-            selection.missing.join(", ")
-        );
-    }
-    Ok(selection)
-}
-
-fn keyframe_truth_only(scoring: &ScoringArgs) -> anyhow::Result<()> {
-    match scoring.truth.as_str() {
-        "auto" | "keyframes" => Ok(()),
-        other => bail!(
-            "--truth {other}: an AE-UAV tree's truth is its keyframes (through the annotator)"
-        ),
-    }
-}
-
-/// The records of `--split` as the evaluator's sequences (`eval --dataset`).
-pub fn sequences(
-    dir: &Path,
-    args: &DatasetLayoutArgs,
-    scoring: &ScoringArgs,
-) -> anyhow::Result<Vec<SuiteSequence>> {
-    keyframe_truth_only(scoring)?;
-    let assumptions = assumptions(args)?;
-    let dataset = Dataset::open(dir)?;
-    select(&dataset, args)?
-        .records
-        .iter()
-        .map(|r| r.sequence(&assumptions).map_err(Into::into))
-        .collect()
-}
-
-/// The records of `--split` (and `--only`) for `bench --dataset`.
-pub fn bench_set(
-    dir: &Path,
-    args: &DatasetLayoutArgs,
-    bench: &BenchArgs,
-) -> anyhow::Result<BenchSet> {
-    keyframe_truth_only(&bench.scoring)?;
-    let assumptions = assumptions(args)?;
-    let dataset = Dataset::open(dir)?;
-    let selection = select(&dataset, args)?;
-    let mut records: Vec<&Record> = selection.records.clone();
-    if !bench.only.is_empty() {
-        records.retain(|r| bench.only.contains(&r.name));
-        if records.is_empty() {
-            bail!("--only {:?} matches no record of the selection", bench.only);
-        }
-    }
-    let inputs = records
-        .into_iter()
-        .map(|r| {
-            Ok(BenchInput {
-                sequence: r.sequence(&assumptions)?,
-                events: r.events.clone(),
-                open: assumptions.open_options(),
-                keyframes: None,
-            })
-        })
-        .collect::<anyhow::Result<_>>()?;
-    Ok(BenchSet {
-        root: dir.to_path_buf(),
-        title: format!("FSFT on the AE-UAV tree ({} records)", selection.split),
-        inputs,
-    })
-}
-
 /// `dataset miniature`.
 fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
     let options = aeuav_dataset::MiniatureOptions {
@@ -160,11 +26,7 @@ fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
         records_per_flight: args.records,
         duration_secs: args.duration,
         seed: args.seed,
-        compression: args
-            .hdf5_compression
-            .parse()
-            .map_err(anyhow::Error::msg)
-            .context("--hdf5-compression")?,
+        compression: args.hdf5_compression,
     };
     if options.flights == 0 || options.records_per_flight == 0 || options.duration_secs == 0 {
         bail!("--flights, --records and --duration must be at least 1");

@@ -16,6 +16,7 @@ use aeuav_annotate::keyframes::read_csv_file;
 use aeuav_annotate::{
     BoxConvention, FitOptions, Keyframe, Labeller, PiecewiseConstant, Trajectory as _,
 };
+use aeuav_eval::run::{Observer, Step, run_tracker};
 use aeuav_sim::output::SceneOutputs;
 use aeuav_sim::{
     Background, Illumination, MotionGeometry, Scenario, SceneConfig, SizeClass, Trajectory,
@@ -234,29 +235,50 @@ fn track_and_score(
     let first = keyframes.first().context("no keyframe")?;
     let init = first.bounding_box();
     let scene = renderer.config();
-    let mut tracker = fsft_core::Tracker::new(
+    let tracker = fsft_core::Tracker::new(
         fsft_core::TrackerConfig::default(),
         scene.camera.sensor,
         init,
     )?;
     let end_micros = (scene.duration_s * 1e6) as i64;
-    let (mut ious, mut errors, mut busy) = (Vec::new(), Vec::new(), std::time::Duration::ZERO);
-    for packet in events.packets_at_rate(DEMO_HZ, 0, end_micros) {
-        let clock = std::time::Instant::now();
-        let estimate = tracker.process(&packet);
-        busy += clock.elapsed();
-        let t1 = packet.end_micros();
-        let truth = renderer.truth_at(t1).bbox;
-        ious.push(estimate.bbox.iou(&truth));
-        errors.push(aeuav_eval::center_error(&estimate.bbox, &truth));
-    }
+    let mut score = Score {
+        renderer,
+        ious: Vec::new(),
+        errors: Vec::new(),
+    };
+    let outcome = run_tracker(
+        &mut events.packets_at_rate(DEMO_HZ, 0, end_micros),
+        &mut [tracker],
+        None,
+        &mut score,
+    )?;
+    let (ious, errors) = (score.ious, score.errors);
+    let busy_s = outcome.trackers[0].busy_secs();
     writeln!(
         out,
         "\nFSFT at {DEMO_HZ} Hz from the first keyframe: {} packets, SR-AUC {:.1}, PR@20 {:.1}, tracker {:.0} packets/s",
         ious.len(),
         aeuav_eval::success_auc(&ious),
         aeuav_eval::precision_at_20(&errors),
-        ious.len() as f64 / busy.as_secs_f64().max(1e-9)
+        ious.len() as f64 / busy_s.max(1e-9)
     )?;
     Ok(())
+}
+
+/// Each packet's estimate against the scene's exact truth at the packet's end.
+struct Score<'a> {
+    renderer: &'a aeuav_sim::SceneRenderer,
+    ious: Vec<f64>,
+    errors: Vec<f64>,
+}
+
+impl Observer<anyhow::Error> for Score<'_> {
+    fn packet(&mut self, step: &Step<'_, '_>) -> anyhow::Result<()> {
+        let estimate = &step.estimates[0];
+        let truth = self.renderer.truth_at(step.packet.end_micros()).bbox;
+        self.ious.push(estimate.bbox.iou(&truth));
+        self.errors
+            .push(aeuav_eval::center_error(&estimate.bbox, &truth));
+        Ok(())
+    }
 }

@@ -3,44 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use aeuav_eval::suite::{self, EvalOptions, SuiteSequence, TruthChoice};
-use aeuav_eval::{Compat, Protocol, Report};
+use aeuav_eval::Report;
+use aeuav_eval::suite::{self, SuiteSequence};
 use anyhow::{Context, bail};
 
-use crate::cli::{EvalArgs, ScoringArgs};
-
-/// The evaluation options from the command line (`hz` decided by the caller).
-pub fn options(scoring: &ScoringArgs, hz: f64) -> anyhow::Result<EvalOptions> {
-    let max = aeuav_eval::suite::MAX_EVAL_HZ;
-    if !(hz.is_finite() && hz > 0.0 && hz <= max) {
-        bail!("the evaluation rate (--hz) must be in (0, {max}] Hz, not {hz}");
-    }
-    let compat: Compat = scoring
-        .compat
-        .parse()
-        .map_err(anyhow::Error::msg)
-        .context("--compat")?;
-    if scoring.latency_aware && !(scoring.latency_us.is_finite() && scoring.latency_us >= 0.0) {
-        bail!("--latency-us must be a non-negative number of µs");
-    }
-    Ok(EvalOptions {
-        hz,
-        protocol: Protocol::of(compat),
-        latency_aware: scoring.latency_aware.then_some(scoring.latency_us),
-        tolerance_micros: scoring.tolerance_us,
-        fit: aeuav_annotate::FitOptions::default(),
-    })
-}
-
-/// `--truth` parsed.
-pub fn truth_choice(text: &str) -> anyhow::Result<TruthChoice> {
-    Ok(match text {
-        "auto" => TruthChoice::Auto,
-        "dense" => TruthChoice::Dense,
-        "keyframes" => TruthChoice::Keyframes,
-        other => bail!("--truth {other:?}: use auto, dense or keyframes"),
-    })
-}
+use crate::cli::EvalArgs;
+use crate::resolve;
 
 /// The trackers under `--pred` dirs: a directory holding results is one tracker (named after
 /// it); one holding only directories holds one tracker per sub-directory.
@@ -78,17 +46,13 @@ fn trackers(dirs: &[PathBuf]) -> anyhow::Result<Vec<(String, PathBuf)>> {
 /// Runs `eval`.
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let sequences = match (&args.dataset, &args.gt) {
-        (Some(dir), _) => super::dataset::sequences(dir, &args.dataset_layout, &args.scoring)?,
-        (None, Some(gt)) => {
-            if args.dataset_layout.split.is_some() {
-                bail!("--split selects records of a --dataset tree");
-            }
-            let manifest = args
-                .manifest
-                .clone()
-                .or_else(|| Some(gt.join("manifest.json")).filter(|p| p.is_file()));
-            suite::discover(gt, manifest.as_deref(), truth_choice(&args.scoring.truth)?)?
-        }
+        (Some(dir), _) => resolve::dataset_sequences(dir, &args.dataset_layout, &args.scoring)?,
+        (None, Some(gt)) => resolve::suite_sequences(
+            gt,
+            args.manifest.as_deref(),
+            &args.dataset_layout,
+            args.scoring.truth,
+        )?,
         (None, None) => bail!("give --gt DIR or --dataset DIR"),
     };
     let trackers = trackers(&args.pred)?;
@@ -96,7 +60,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         Some(hz) => hz,
         None => infer_hz(&trackers, &sequences)?,
     };
-    let options = options(&args.scoring, hz)?;
+    let options = resolve::eval_options(&args.scoring, hz)?;
     let mut results = Vec::new();
     for (name, dir) in &trackers {
         let mut missing = Vec::new();

@@ -23,7 +23,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             .with_context(|| format!("reading {}", args.file.display()))?;
         return print(args, &report, &report.to_text());
     }
-    let options = super::open_options(&args.input)?;
+    let options = crate::resolve::open_options(&args.input);
     // HDF5: the groups, datasets, types and filters, shown whether or not a layout fits.
     let hdf5_objects = if aeuav_io::hdf5::is_hdf5_file(&args.file) {
         Some(aeuav_io::hdf5::inventory(&args.file)?)
@@ -40,7 +40,7 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             return Err(e.into());
         }
     };
-    let bar = super::progress_bar(source.info().total_bytes);
+    let bar = crate::shared::progress_bar(source.info().total_bytes);
     let mut stats = StreamStats::default();
     let (mut events, mut triggers) = (EventBuffer::with_capacity(1 << 16), Vec::new());
     let (mut first, mut last) = (None, None);

@@ -1,10 +1,11 @@
 //! `aeuav-cli sim`: synthetic air-to-air scenes with exact ground truth.
 
+use aeuav_sim::SceneConfig;
 use aeuav_sim::output::SceneOutputs;
-use aeuav_sim::{Scenario, SceneConfig};
-use anyhow::{Context, anyhow, bail};
+use anyhow::{Context, bail};
 
-use crate::cli::{ImuArgs, SceneArgs, SimArgs, SimCommand, SuiteArgs};
+use crate::cli::{SceneArgs, SimArgs, SimCommand, SuiteArgs};
+use crate::resolve::{scenario, sim_imu};
 
 /// Runs `sim` or `sim suite`.
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
@@ -14,31 +15,11 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     }
 }
 
-fn scenario(args: &SceneArgs) -> anyhow::Result<Scenario> {
-    let bad = |what: &'static str| move |e: String| anyhow!("--{what}: {e}");
-    Ok(Scenario {
-        geometry: args.geometry.parse().map_err(bad("geometry"))?,
-        illumination: args.light.parse().map_err(bad("light"))?,
-        background: args.background.parse().map_err(bad("background"))?,
-        trajectory: args.trajectory.parse().map_err(bad("trajectory"))?,
-        size: args.size.parse().map_err(bad("size"))?,
-    })
-}
-
-/// The IMU of `--imu-rate` and `--imu-time-offset-us` (none at rate 0).
-fn imu(args: &ImuArgs) -> Option<aeuav_sim::ImuConfig> {
-    (args.imu_rate != 0.0).then(|| aeuav_sim::ImuConfig {
-        rate_hz: args.imu_rate,
-        time_offset_micros: args.imu_time_offset_us,
-        ..aeuav_sim::ImuConfig::default()
-    })
-}
-
 fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
     let Some(output) = &args.output else {
         bail!("sim needs an output event file (-o x.raw or -o x.mcap)")
     };
-    let scenario = scenario(args)?;
+    let scenario = scenario(args);
     let config = SceneConfig {
         duration_s: args.duration,
         seed: args.seed,
@@ -48,7 +29,7 @@ fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
             .is_fast()
             .then_some(aeuav_sim::suite::FAST_TARGET_STEP_MICROS)),
         distractors: args.distractors,
-        imu: imu(&args.imu),
+        imu: sim_imu(&args.imu),
         ..SceneConfig::new(scenario)
     };
     let mut outputs = SceneOutputs::beside(output);
@@ -73,23 +54,17 @@ fn run_scene(args: &SceneArgs) -> anyhow::Result<()> {
 }
 
 fn run_suite(args: &SuiteArgs) -> anyhow::Result<()> {
-    if !matches!(args.format.as_str(), "raw" | "mcap") {
-        bail!("--format must be raw or mcap, got {:?}", args.format);
-    }
     let started = std::time::Instant::now();
     let options = aeuav_sim::suite::SuiteOptions {
         duration_s: args.duration,
         seed: args.seed,
-        extension: args.format.clone(),
+        extension: args.format.extension().to_owned(),
         labels: args.labels,
         distractors: args.distractors,
-        family: args
-            .family
-            .parse()
-            .map_err(|e: String| anyhow!("--family: {e}"))?,
+        family: args.family,
         step_micros: args.step_us,
         target_step_micros: args.target_step_us,
-        imu: imu(&args.imu),
+        imu: sim_imu(&args.imu),
     };
     let manifest = aeuav_sim::suite::write_suite(&args.output, &options)
         .with_context(|| format!("writing the suite into {}", args.output.display()))?;
