@@ -15,7 +15,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::{AnnotationError, FormatError, value_error};
+use crate::error::{AnnotationError, FormatError, value_error};
 
 /// An `(n, 4)` array of `cx, cy, w, h` rows.
 type Boxes<'py> = Bound<'py, PyArray2<f64>>;
@@ -155,7 +155,7 @@ impl PyAnnotation {
         py: Python<'py>,
         events: &Bound<'py, PyTuple>,
     ) -> PyResult<Bound<'py, PyArray1<u8>>> {
-        let columns = crate::event_columns(py, events, "labels", "x, y, t")?;
+        let columns = crate::convert::event_columns(py, events, "labels", "x, y, t")?;
         let x: PyReadonlyArray1<'py, u16> = columns.get_item(0)?.extract()?;
         let y: PyReadonlyArray1<'py, u16> = columns.get_item(1)?.extract()?;
         let t: PyReadonlyArray1<'py, i64> = columns.get_item(2)?.extract()?;

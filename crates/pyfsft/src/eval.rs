@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::annotate::PyAnnotation;
-use crate::value_error;
+use crate::error::value_error;
 
 /// The scores of one sequence (curves as numpy arrays, scores in %).
 #[pyclass(module = "pyfsft", name = "Scores", frozen)]
@@ -294,7 +294,7 @@ pub(crate) fn eval_write_report(
         trackers,
     };
     py.detach(|| report.write(&out_dir)).map_err(|e| {
-        crate::FormatError::new_err(format!(
+        crate::error::FormatError::new_err(format!(
             "{e}: {}",
             std::error::Error::source(&e)
                 .map(ToString::to_string)

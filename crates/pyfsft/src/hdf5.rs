@@ -13,7 +13,8 @@ use fsft_core::{EventBuffer, EventPacket};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use crate::{Columns, FormatError, contiguous, format_error, parse_sensor, value_error};
+use crate::convert::{Columns, contiguous, parse_sensor};
+use crate::error::{FormatError, format_error, value_error};
 
 fn layout(text: Option<&str>) -> PyResult<Option<Hdf5Layout>> {
     text.map(|t| {

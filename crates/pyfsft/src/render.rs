@@ -16,7 +16,9 @@ use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::{FormatError, STATUSES, contiguous, open_options, parse_sensor, value_error};
+use crate::convert::{STATUSES, contiguous, parse_sensor};
+use crate::error::{FormatError, value_error};
+use crate::io::open_options;
 
 /// A track as Python hands it over: times (µs), `(n, 4)` boxes `cx, cy, w, h`, confidences and
 /// status names.
@@ -214,7 +216,7 @@ pub(crate) fn render_video(
         let options = open_options(format, sensor, topic)?;
         let mut source = py
             .detach(|| aeuav_io::open(&path, &options))
-            .map_err(|e| crate::format_error(&e))?;
+            .map_err(|e| crate::error::format_error(&e))?;
         let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
         let mut video = video(sensor)?;
         let mut packets = Packetizer::new(source.as_mut(), PacketSpan::rate(hz))

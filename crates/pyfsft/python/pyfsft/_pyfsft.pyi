@@ -32,6 +32,7 @@ __all__ = [
     "Tracker",
     "PacketReader",
     "read_columns",
+    "read_track",
     "read_hdf5",
     "write_hdf5",
     "scharr",
@@ -182,6 +183,9 @@ def read_columns(
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
 ) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def read_track(
+    path: str,
+) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]: ...
 def read_hdf5(
     path: str,
     *,

@@ -9,7 +9,7 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-from ._pyfsft import render_video
+from ._pyfsft import read_track, render_video
 
 _Path = Union[str, "os.PathLike[str]"]
 #: ``(t_us, boxes, confidence, statuses)``: times (µs), ``(n, 4)`` boxes ``cx, cy, w, h``,
@@ -17,42 +17,13 @@ _Path = Union[str, "os.PathLike[str]"]
 _TrackColumns = Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], list]
 
 
-def _read_track_csv(path: _Path) -> _TrackColumns:
-    """A track CSV as ``aeuav-cli track`` writes it (and ``aeuav-cli render --track`` reads it):
-    columns found by the header (``t_us, cx, cy, w, h``; ``confidence`` and ``status`` when
-    present, else NaN and ``"tracking"``), blank lines skipped, fields split at commas."""
-    with open(path, newline="", encoding="utf-8") as f:
-        lines = [line for line in f.read().splitlines() if line.strip()]
-    if not lines:
-        raise ValueError(f"{path} is empty")
-    names = [n.strip() for n in lines[0].split(",")]
-    need = ("t_us", "cx", "cy", "w", "h")
-    if any(n not in names for n in need):
-        raise ValueError(f"{path}: the header {lines[0]!r} lacks t_us,cx,cy,w,h")
-    col = {n: names.index(n) for n in names}
-    t, boxes, confidence, statuses = [], [], [], []
-    for number, line in enumerate(lines[1:], start=2):
-        fields = [v.strip() for v in line.split(",")]
-        try:
-            t.append(int(fields[col["t_us"]]))
-            boxes.append([float(fields[col[k]]) for k in need[1:]])
-            confidence.append(float(fields[col["confidence"]]) if "confidence" in col else float("nan"))
-        except (IndexError, ValueError) as e:
-            raise ValueError(f"{path}:{number}: {e}") from None
-        statuses.append(fields[col["status"]] if "status" in col and col["status"] < len(fields) else "tracking")
-    return (
-        np.asarray(t, dtype=np.int64),
-        np.asarray(boxes, dtype=np.float64).reshape(-1, 4),
-        np.asarray(confidence, dtype=np.float64),
-        statuses,
-    )
-
-
 def _track(track) -> Optional[_TrackColumns]:
     if track is None:
         return None
     if isinstance(track, (str, os.PathLike)):
-        return _read_track_csv(track)
+        # The CLI's track file, read by the Rust reader `aeuav-cli render --track` uses.
+        t, boxes, confidence, statuses = read_track(os.fspath(track))
+        return t, boxes, confidence, list(statuses)
     if isinstance(track, tuple) and len(track) == 2:
         # What Tracker.track and pyfsft.track return: ((n, 6) rows, statuses).
         rows, statuses = track
