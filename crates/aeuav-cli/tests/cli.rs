@@ -548,7 +548,11 @@ fn eval_says_what_is_wrong() {
         error.contains("a.txt:2") && error.contains("\"eight\""),
         "{error}"
     );
-    assert!(run(&["--hz", "100", "--compat", "otb"]).contains("unknown compat"));
+    let error = run(&["--hz", "100", "--compat", "otb"]);
+    assert!(
+        error.contains("--compat") && error.contains("possible values: aeuav, got10k"),
+        "{error}"
+    );
 }
 
 #[test]

@@ -265,14 +265,16 @@ pub fn read_track(path: &Path) -> Result<Vec<Estimate>> {
                 Corner::TopLeft => (a + 0.5 * row.w, b + 0.5 * row.h),
             };
             let status = match &row.status {
-                Some(name) => {
-                    name.parse()
-                        .map_err(|e: fsft_core::UnknownStatus| EvalError::Parse {
-                            path: path.to_path_buf(),
-                            line,
-                            message: e.to_string(),
-                        })?
-                }
+                Some(name) => name.parse().map_err(|_: fsft_core::UnknownStatus| {
+                    EvalError::Parse {
+                        path: path.to_path_buf(),
+                        line,
+                        message: format!(
+                            "unknown status {name:?} at t_us {} (expected initializing, tracking, coasting or lost)",
+                            row.t_us
+                        ),
+                    }
+                })?,
                 None => TrackStatus::Tracking,
             };
             Ok(Estimate {
