@@ -20,6 +20,7 @@
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
 pub mod compare;
+pub mod error;
 pub mod io;
 pub mod metrics;
 pub mod protocol;
@@ -31,8 +32,9 @@ pub mod sequence;
 pub mod suite;
 
 pub use compare::{PairedComparison, compare};
+pub use error::EvalError;
 pub use fsft_core::BoundingBox;
-pub use io::{EvalError, SplineTruth, TrajectoryTruth, TruthTable};
+pub use io::{SplineTruth, TrajectoryTruth, TruthTable};
 pub use metrics::{PRECISION_THRESHOLD_PX, Rect, SUCCESS_THRESHOLDS};
 pub use protocol::{Compat, Protocol};
 pub use report::{Report, SequenceResult, Speed, TrackerResult};

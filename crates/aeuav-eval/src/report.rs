@@ -8,7 +8,7 @@ use std::path::Path;
 use aeuav_viz::plot::{Curve, PlotSpec, write_plot};
 use serde::Serialize;
 
-use crate::io::{EvalError, Result};
+use crate::error::{EvalError, Result};
 use crate::protocol::Protocol;
 use crate::sequence::{Matching, Overall, SequenceScores};
 

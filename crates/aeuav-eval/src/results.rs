@@ -17,7 +17,7 @@ use fsft_core::{BoundingBox, Estimate, TrackStatus};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::io::{EvalError, Result};
+use crate::error::{EvalError, Result};
 use crate::metrics::Rect;
 use crate::sequence::{Prediction, Predictions};
 

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use aeuav_annotate::FitOptions;
 
-use crate::io::{EvalError, Result, SplineTruth, TruthTable};
+use crate::error::{EvalError, Result};
+use crate::io::{SplineTruth, TruthTable};
 use crate::protocol::Protocol;
 use crate::report::{SequenceResult, Speed, TrackerResult};
 use crate::results::{SpeedRecord, read_predictions};

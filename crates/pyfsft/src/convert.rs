@@ -21,6 +21,16 @@ pub(crate) type Columns<'py> = (
 /// A numpy plane as Python receives it.
 pub(crate) type Plane<'py, T> = Bound<'py, PyArray2<T>>;
 
+/// Owned event columns handed to numpy without a copy.
+pub(crate) fn columns_of(py: Python<'_>, events: fsft_core::EventBuffer) -> Columns<'_> {
+    (
+        PyArray1::from_vec(py, events.x),
+        PyArray1::from_vec(py, events.y),
+        PyArray1::from_vec(py, events.timestamp_micros),
+        PyArray1::from_vec(py, events.polarity),
+    )
+}
+
 /// Borrows a 1-D contiguous array, or says which argument is wrong and why.
 pub(crate) fn contiguous<'a, T: numpy::Element>(
     array: &'a PyReadonlyArray1<'_, T>,

@@ -13,7 +13,7 @@ use fsft_core::{EventBuffer, EventPacket};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use crate::convert::{Columns, contiguous, parse_sensor};
+use crate::convert::{Columns, columns_of, contiguous, parse_sensor};
 use crate::error::{FormatError, format_error, value_error};
 
 fn layout(text: Option<&str>) -> PyResult<Option<Hdf5Layout>> {
@@ -134,12 +134,7 @@ pub fn read_hdf5<'py>(
         })
         .map_err(|e| format_error(&e))?;
     Ok((
-        (
-            PyArray1::from_vec(py, events.x),
-            PyArray1::from_vec(py, events.y),
-            PyArray1::from_vec(py, events.timestamp_micros),
-            PyArray1::from_vec(py, events.polarity),
-        ),
+        columns_of(py, events),
         sensor.map(|s| (s.width, s.height)),
         labels.map(|l| PyArray1::from_vec(py, l)),
     ))

@@ -8,7 +8,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 
-use crate::convert::{Column, Columns, Plane, parse_sensor};
+use crate::convert::{Column, Columns, Plane, columns_of, parse_sensor};
 use crate::error::{FormatError, format_error, value_error};
 
 /// Every event of `path` (any supported format) as four arrays `(x, y, t, p)` (`uint16`,
@@ -36,15 +36,7 @@ pub(crate) fn read_columns<'py>(
             Ok((all, sensor))
         })
         .map_err(|e| format_error(&e))?;
-    Ok((
-        (
-            PyArray1::from_vec(py, events.x),
-            PyArray1::from_vec(py, events.y),
-            PyArray1::from_vec(py, events.timestamp_micros),
-            PyArray1::from_vec(py, events.polarity),
-        ),
-        sensor.map(|s| (s.width, s.height)),
-    ))
+    Ok((columns_of(py, events), sensor.map(|s| (s.width, s.height))))
 }
 
 /// Room for every event of a whole-file read, from the file size: growing the columns
