@@ -144,9 +144,8 @@ impl FromStr for InitBox {
         if text.trim() == "auto" {
             return Ok(Self::Auto);
         }
-        text.parse::<BoxArg>()
-            .map(|b| Self::Given(b.0))
-            .map_err(|e| format!("{e}, or auto"))
+        let [cx, cy, w, h] = numbers(text, "four numbers cx,cy,w,h or auto")?;
+        Ok(Self::Given(BoundingBox { cx, cy, w, h }))
     }
 }
 
