@@ -537,9 +537,10 @@ mod tests {
             read_predictions(plain.path()).unwrap(),
             read_predictions(odd.path()).unwrap()
         );
+        // Debug text, as the estimates' unknown velocity and confidence are NaN (never equal).
         assert_eq!(
-            read_track(plain.path()).unwrap(),
-            read_track(odd.path()).unwrap()
+            format!("{:?}", read_track(plain.path()).unwrap()),
+            format!("{:?}", read_track(odd.path()).unwrap())
         );
     }
 
