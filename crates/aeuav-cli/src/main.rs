@@ -27,9 +27,14 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             let broken_pipe = err.chain().any(|cause| {
-                cause
-                    .downcast_ref::<std::io::Error>()
-                    .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+                let io = cause.downcast_ref::<std::io::Error>().or_else(|| {
+                    // aeuav-io displays its I/O reason rather than chaining it.
+                    match cause.downcast_ref::<aeuav_io::Error>().map(|e| &e.kind) {
+                        Some(aeuav_io::ErrorKind::Io(e)) => Some(e),
+                        _ => None,
+                    }
+                });
+                io.is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
             });
             if broken_pipe {
                 return ExitCode::SUCCESS;

@@ -17,8 +17,9 @@ pub enum SimError {
     /// Writing an output failed.
     #[error(transparent)]
     Io(#[from] aeuav_io::Error),
-    /// The OS refused a file.
-    #[error("{path}: {source}")]
+    /// The OS refused a file. The reason is the `source()`, not displayed: an error chain
+    /// prints it once.
+    #[error("{path}")]
     File {
         /// The file.
         path: String,
@@ -26,11 +27,37 @@ pub enum SimError {
         source: std::io::Error,
     },
     /// The preview image could not be written.
-    #[error("writing preview {path}: {source}")]
+    #[error("writing preview {path}")]
     Image {
         /// The file.
         path: String,
         /// The cause.
         source: image::ImageError,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// No segment of `{:#}` is repeated by a later one.
+    fn assert_each_cause_once(text: &str) {
+        let segments: Vec<&str> = text.split(": ").collect();
+        for (i, earlier) in segments.iter().enumerate() {
+            for later in &segments[i + 1..] {
+                assert!(!earlier.contains(later), "repeated cause in {text:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_file_error_prints_its_reason_once() {
+        let e = SimError::File {
+            path: "out/scene.raw".into(),
+            source: std::io::Error::from(std::io::ErrorKind::NotFound),
+        };
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert!(text.starts_with("out/scene.raw: "), "{text}");
+        assert_each_cause_once(&text);
+    }
 }

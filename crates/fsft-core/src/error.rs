@@ -51,10 +51,29 @@ pub enum ConfigError {
         /// Which ones.
         detail: &'static str,
     },
-    /// The initial box.
+    /// The initial box. The reason is displayed, not a `source()`, so an error chain prints it
+    /// once.
     #[error("initial box: {0}")]
-    InitialBox(#[from] GeometryError),
+    InitialBox(GeometryError),
     /// The sensor geometry (too large for the tracker's planes).
     #[error("sensor: {0}")]
     Sensor(GeometryError),
+}
+
+impl From<GeometryError> for ConfigError {
+    fn from(e: GeometryError) -> Self {
+        Self::InitialBox(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_initial_box_error_prints_its_reason_once() {
+        let e = ConfigError::from(GeometryError::BoxEmpty { w: 0.0, h: 5.0 });
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert_eq!(text, "initial box: box size 0x5 is not positive");
+    }
 }
