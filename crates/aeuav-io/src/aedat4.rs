@@ -119,20 +119,16 @@ fn open_packets<R: BufRead>(mut source: R) -> Result<(Packets<R>, Vec<StreamDecl
         .read_exact(&mut size)
         .map_err(|_| corrupt("file ends before the IOHeader size", 14, 0))?;
     let size = i32::from_le_bytes(size);
-    let size = usize::try_from(size)
-        .ok()
-        .filter(|&s| s <= MAX_PACKET_BYTES)
-        .ok_or_else(|| corrupt(format!("IOHeader size {size}"), 14, 0))?;
-    let mut header = vec![0u8; size];
-    source.read_exact(&mut header).map_err(|_| {
-        Error::new(
-            ErrorKind::Truncated {
-                detail: "file ends inside the IOHeader".into(),
-            },
+    let size = checked_size(size, "the AEDAT4 IOHeader", 14, 0)?;
+    let mut header = Vec::new();
+    if read_at_most(&mut source, size, &mut header)? < size {
+        let detail = format!("file ends inside the {size}-byte IOHeader");
+        return Err(Error::new(
+            ErrorKind::Truncated { detail },
             Location::Byte(18),
             0,
-        )
-    })?;
+        ));
+    }
     let bad_header = || corrupt("IOHeader flatbuffer is corrupt", 18, 0);
     let root = follow(&header, 0).ok_or_else(bad_header)?;
     let compression = match field(&header, root, 0)
@@ -282,19 +278,11 @@ impl<R: BufRead> Packets<R> {
             }
             let stream = i32::from_le_bytes([head[0], head[1], head[2], head[3]]);
             let size = i32::from_le_bytes([head[4], head[5], head[6], head[7]]);
-            let Some(size) = usize::try_from(size)
-                .ok()
-                .filter(|&s| s <= MAX_PACKET_BYTES)
-            else {
+            let what = format!("the AEDAT4 packet of stream {stream}");
+            let size = checked_size(size, &what, at + 4, items_before).inspect_err(|_| {
                 self.finished = true;
-                return Err(corrupt(
-                    format!("packet size {size} of stream {stream}"),
-                    at + 4,
-                    items_before,
-                ));
-            };
-            self.packet.resize(size, 0);
-            if read_full(&mut self.source, &mut self.packet)? < size {
+            })?;
+            if read_at_most(&mut self.source, size, &mut self.packet)? < size {
                 self.finished = true;
                 let detail = format!("file ends inside a {size}-byte packet of stream {stream}");
                 return Err(Error::new(
@@ -610,6 +598,37 @@ impl<R: BufRead + Send> ImuSource for Aedat4ImuReader<R> {
     fn checks(&self) -> &ImuChecks {
         self.checker.checks()
     }
+}
+
+/// A size field at file byte `at`: not negative, and within [`MAX_PACKET_BYTES`].
+fn checked_size(size: i32, what: &str, at: u64, items_before: u64) -> Result<usize> {
+    let Ok(bytes) = usize::try_from(size) else {
+        return Err(corrupt(
+            format!("{what} has a negative size {size}"),
+            at,
+            items_before,
+        ));
+    };
+    if bytes > MAX_PACKET_BYTES {
+        let kind = ErrorKind::OverLimit {
+            what: what.to_owned(),
+            claimed: bytes as u64,
+            limit: MAX_PACKET_BYTES as u64,
+            unit: "bytes",
+            limit_name: "aeuav_io::aedat4::MAX_PACKET_BYTES",
+        };
+        return Err(Error::new(kind, Location::Byte(at), items_before));
+    }
+    Ok(bytes)
+}
+
+/// Replaces `buf` with up to `size` bytes of `source`; returns how many there were. The buffer
+/// grows with the bytes that arrive, not with `size`: a packet claiming more than the file holds
+/// costs what the file holds.
+fn read_at_most(source: &mut impl Read, size: usize, buf: &mut Vec<u8>) -> Result<usize> {
+    buf.clear();
+    Read::by_ref(source).take(size as u64).read_to_end(buf)?;
+    Ok(buf.len())
 }
 
 fn read_full(source: &mut impl Read, buf: &mut [u8]) -> Result<usize> {

@@ -3,25 +3,30 @@
 //! Separators: comma, semicolon, tab or spaces. Column names (case-insensitive, an `@N` suffix as
 //! in faery's `x@320,y@240` gives the geometry): time `t`, `ts`, `t_us`, `timestamp`; `x`; `y`;
 //! polarity `p`, `pol`, `polarity`, `on`. Times are integer µs; polarity is `0/1`, `-1/1` or
-//! `true/false`. Lines starting with `#` are comments.
+//! `true/false`. Lines starting with `#` are comments; a UTF-8 byte-order mark before the
+//! header is read past. Times must not decrease from one event to the next: an event earlier
+//! than the one before it is an error at its line (a sorted copy is the user's to make, since
+//! the tracker and packetizer read events in time order).
 //!
-//! The writer emits `t,x,y,p` with `p` as `0/1`.
+//! No line may be longer than [`MAX_LINE_BYTES`] (real lines are under 40 bytes): a longer one,
+//! or a file without line breaks such as `/dev/zero`, is refused at its line and byte.
+//!
+//! The writer emits `t,x@W,y@H,p` (the sensor geometry in faery's `x@W,y@H` header, which this
+//! reader takes back) with `p` as `0/1`.
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 
 use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
 
+use crate::columns::{P_NAMES, TIME_NAMES, X_NAMES, Y_NAMES};
 use crate::error::{Error, ErrorKind, Location, Result};
 use crate::format::Format;
 use crate::source::{EventSource, StreamInfo, Trigger};
 
-/// Accepted names of the time column.
-pub const TIME_NAMES: &[&str] = &["t", "ts", "t_us", "timestamp", "time"];
-const X_NAMES: &[&str] = &["x"];
-const Y_NAMES: &[&str] = &["y"];
-const P_NAMES: &[&str] = &["p", "pol", "polarity", "on"];
 /// Lines decoded per [`EventSource::read_chunk`] call.
 pub const LINES_PER_CHUNK: usize = 65_536;
+/// Longest line accepted, bytes (with its line break).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
 
 /// A streaming reader of text events.
 pub struct CsvReader<R> {
@@ -32,6 +37,7 @@ pub struct CsvReader<R> {
     line_number: u64,
     bytes: u64,
     events_total: u64,
+    last_micros: i64,
     geometry: Option<SensorGeometry>,
     info: StreamInfo,
     finished: bool,
@@ -68,10 +74,7 @@ impl<R: BufRead + Send> CsvReader<R> {
         let mut line_number = 0;
         let mut bytes = 0;
         loop {
-            line.clear();
-            let n = source
-                .read_line(&mut line)
-                .map_err(|e| bad_text(e, line_number + 1))?;
+            let n = read_line(&mut source, &mut line, line_number + 1, bytes)?;
             line_number += 1;
             bytes += n as u64;
             if n == 0 {
@@ -81,6 +84,9 @@ impl<R: BufRead + Send> CsvReader<R> {
                     Location::Line(line_number),
                     0,
                 ));
+            }
+            if line_number == 1 && line.starts_with(crate::columns::BOM) {
+                line.drain(..crate::columns::BOM.len());
             }
             if !line.trim().is_empty() && !line.trim_start().starts_with('#') {
                 break;
@@ -136,13 +142,14 @@ impl<R: BufRead + Send> CsvReader<R> {
             line_number,
             bytes,
             events_total: 0,
+            last_micros: i64::MIN,
             geometry,
             info,
             finished: false,
         })
     }
 
-    fn parse_line(&self, events: &mut EventBuffer) -> std::result::Result<(), String> {
+    fn parse_line(&mut self, events: &mut EventBuffer) -> std::result::Result<(), String> {
         let mut fields = [""; 4];
         let mut seen = 0;
         for (i, field) in self.separator.split(self.line.trim()).enumerate() {
@@ -181,6 +188,13 @@ impl<R: BufRead + Send> CsvReader<R> {
         {
             return Err(format!("event at ({x}, {y}) lies outside the {g} sensor"));
         }
+        if t < self.last_micros {
+            return Err(format!(
+                "time {t} µs is before the previous event's {} µs: events must be in time order (sort the file by its time column)",
+                self.last_micros
+            ));
+        }
+        self.last_micros = t;
         events.push_raw(x, y, t, p);
         Ok(())
     }
@@ -195,6 +209,27 @@ pub(crate) fn bad_text(e: std::io::Error, line: u64) -> Error {
         ErrorKind::Io(e)
     };
     Error::new(kind, Location::Line(line), 0)
+}
+
+/// Reads line `number` (starting at file byte `at`) into `line`, cleared first, taking at most
+/// [`MAX_LINE_BYTES`]; returns its length (0 at the end of the input).
+fn read_line<R: BufRead>(source: &mut R, line: &mut String, number: u64, at: u64) -> Result<usize> {
+    line.clear();
+    let n = Read::by_ref(source)
+        .take(MAX_LINE_BYTES as u64 + 1)
+        .read_line(line)
+        .map_err(|e| bad_text(e, number))?;
+    if n > MAX_LINE_BYTES {
+        let kind = ErrorKind::OverLimit {
+            what: format!("CSV line {number} (no line break within the limit)"),
+            claimed: n as u64,
+            limit: MAX_LINE_BYTES as u64,
+            unit: "bytes",
+            limit_name: "aeuav_io::csv::MAX_LINE_BYTES",
+        };
+        return Err(Error::new(kind, Location::Byte(at), 0));
+    }
+    Ok(n)
 }
 
 impl<R: BufRead + Send> EventSource for CsvReader<R> {
@@ -212,9 +247,14 @@ impl<R: BufRead + Send> EventSource for CsvReader<R> {
         }
         let mut any = false;
         for _ in 0..LINES_PER_CHUNK {
-            self.line.clear();
-            let n = self.source.read_line(&mut self.line).map_err(|e| {
-                let mut err = bad_text(e, self.line_number + 1);
+            let n = read_line(
+                &mut self.source,
+                &mut self.line,
+                self.line_number + 1,
+                self.bytes,
+            )
+            .map_err(|mut err| {
+                self.finished = true;
                 err.events_before = self.events_total;
                 err
             })?;
@@ -248,18 +288,18 @@ impl<R: BufRead + Send> EventSource for CsvReader<R> {
     }
 }
 
-/// Writes `t,x,y,p` lines.
+/// Writes `t,x@W,y@H,p` lines.
 pub struct CsvWriter<W: Write> {
     sink: W,
 }
 
 impl<W: Write> CsvWriter<W> {
-    /// Writes the header line.
+    /// Writes the header line, the sensor's size in it (`t,x@1280,y@720,p`).
     ///
     /// # Errors
     /// I/O faults.
-    pub fn new(mut sink: W) -> Result<Self> {
-        sink.write_all(b"t,x,y,p\n")?;
+    pub fn new(mut sink: W, geometry: SensorGeometry) -> Result<Self> {
+        writeln!(sink, "t,x@{},y@{},p", geometry.width, geometry.height)?;
         Ok(Self { sink })
     }
 

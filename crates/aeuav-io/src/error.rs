@@ -66,9 +66,10 @@ impl fmt::Display for Location {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ErrorKind {
-    /// The operating system refused a read or write.
+    /// The operating system refused a read or write. Displayed, not a `source()`: the error's
+    /// chain prints the reason once.
     #[error("{0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
     /// Neither the content nor the extension names a known format.
     #[error("unknown event format: {detail}")]
     UnknownFormat {
@@ -113,9 +114,13 @@ pub enum ErrorKind {
         /// Which file facts were missing.
         detail: String,
     },
-    /// MCAP framing or compression fault, as the `mcap` crate reports it.
-    #[error("mcap: {0}")]
-    Mcap(#[from] mcap::McapError),
+    /// MCAP framing or compression fault, as the `mcap` crate reports it, in one line: no
+    /// backtrace, terminal escape or build path (see [`mcap_detail`]).
+    #[error("mcap: {detail}")]
+    Mcap {
+        /// The `mcap` crate's reason, made printable.
+        detail: String,
+    },
     /// An MCAP file without an `event_camera_msgs/msg/EventPacket` channel.
     #[error("no event topic (event_camera_msgs/msg/EventPacket) among topics [{}]", .topics.join(", "))]
     NoEventTopic {
@@ -190,6 +195,24 @@ pub enum ErrorKind {
         /// Last event time.
         events_last_micros: i64,
     },
+    /// A size the input claims (a line, a header, a packet, a record) beyond what this crate
+    /// believes: refused before anything is reserved for it.
+    #[error("{what} is {claimed} {unit}, over the limit of {limit} {unit} ({limit_name})")]
+    OverLimit {
+        /// What claimed it.
+        what: String,
+        /// The size claimed (or read so far).
+        claimed: u64,
+        /// The limit.
+        limit: u64,
+        /// The unit of both: `bytes`, `lines`.
+        unit: &'static str,
+        /// The limit's name: the constant that sets it, or the rule.
+        limit_name: &'static str,
+    },
+    /// An input without a single byte: no header, no events.
+    #[error("the file is empty (0 bytes): no header and no events")]
+    Empty,
     /// Events that a writer cannot encode.
     #[error("cannot encode: {detail}")]
     Unencodable {
@@ -267,8 +290,127 @@ impl From<std::io::Error> for Error {
 /// Results of this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+impl From<std::io::Error> for ErrorKind {
+    fn from(e: std::io::Error) -> Self {
+        Self::Io(e)
+    }
+}
+
+impl ErrorKind {
+    /// The `mcap` crate's error, made printable ([`mcap_detail`]).
+    #[must_use]
+    pub fn from_mcap(e: &mcap::McapError) -> Self {
+        Self::Mcap {
+            detail: mcap_detail(e),
+        }
+    }
+}
+
 impl From<mcap::McapError> for Error {
     fn from(e: mcap::McapError) -> Self {
-        Self::bare(ErrorKind::Mcap(e))
+        Self::bare(ErrorKind::from_mcap(&e))
+    }
+}
+
+/// The `mcap` crate's error in one printable line. Its record-parse errors (`binrw`) display a
+/// backtrace with terminal colours and the build machine's source paths; those become the
+/// failing record's description alone, and anything left is stripped of escapes and cut at
+/// the first line.
+#[must_use]
+pub fn mcap_detail(e: &mcap::McapError) -> String {
+    let text = match e {
+        mcap::McapError::Parse(_) => "a record does not parse".to_owned(),
+        mcap::McapError::UnexpectedEof => "the file ends in the middle of a record".to_owned(),
+        other => {
+            // Its own reasons (an I/O error: "No space left on device") come along, once.
+            let mut text = other.to_string();
+            let mut cause = std::error::Error::source(other);
+            while let Some(reason) = cause {
+                text.push_str(": ");
+                text.push_str(&reason.to_string());
+                cause = reason.source();
+            }
+            text
+        }
+    };
+    printable_line(&text)
+}
+
+/// `text` without terminal escape sequences or control characters, up to its first line break.
+fn printable_line(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '\u{1b}' => {
+                // CSI: ESC [ parameters final-byte; other escapes: ESC and one character.
+                if chars.next() == Some('[') {
+                    for c in chars.by_ref() {
+                        if ('@'..='~').contains(&c) {
+                            break;
+                        }
+                    }
+                }
+            }
+            '\n' | '\r' => break,
+            c if c.is_control() => {}
+            c => out.push(c),
+        }
+    }
+    out.trim().to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// No segment of `{:#}` is repeated by a later one.
+    fn assert_each_cause_once(text: &str) {
+        let segments: Vec<&str> = text.split(": ").collect();
+        for (i, earlier) in segments.iter().enumerate() {
+            for later in &segments[i + 1..] {
+                assert!(!earlier.contains(later), "repeated cause in {text:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_missing_file_prints_its_reason_once() {
+        let Err(e) = crate::open("no/such/file.raw", &crate::OpenOptions::default()) else {
+            panic!("a missing file opened");
+        };
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert!(text.ends_with(" in no/such/file.raw"), "{text}");
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        assert_each_cause_once(&text);
+    }
+
+    #[test]
+    fn an_mcap_error_prints_its_reason_once() {
+        let e = Error::new(
+            ErrorKind::from_mcap(&mcap::McapError::BadMagic),
+            Location::Byte(8),
+            0,
+        )
+        .in_file("x.mcap");
+        let text = format!("{:#}", anyhow::Error::from(e));
+        assert_eq!(
+            text,
+            "mcap: Bad magic number at byte 8 (0 events decoded before it) in x.mcap"
+        );
+    }
+
+    #[test]
+    fn an_mcap_io_error_keeps_its_reason() {
+        let full = std::io::Error::from_raw_os_error(28);
+        let text = mcap_detail(&mcap::McapError::Io(full));
+        assert!(text.ends_with(": No space left on device (os error 28)"), "{text}");
+    }
+
+    #[test]
+    fn printable_lines_lose_escapes_and_what_follows_a_line_break() {
+        let text =
+            "\u{1b}[31mRecord parse failed\u{1b}[0m at 0x10\n  /home/u/.cargo/registry/src/x.rs:12";
+        assert_eq!(printable_line(text), "Record parse failed at 0x10");
     }
 }

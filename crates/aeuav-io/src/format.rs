@@ -146,7 +146,12 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
     }
     let extension = Format::from_extension(path);
     if head.starts_with(b"% ") {
-        let header = TextHeader::read(&mut &head[..]).unwrap_or_default();
+        // `head` may end inside a long header: only a header over its limits is an error here.
+        let header = match TextHeader::read(&mut &head[..]) {
+            Ok(header) => header,
+            Err(e) if matches!(e.kind, ErrorKind::OverLimit { .. }) => return Err(e),
+            Err(_) => TextHeader::default(),
+        };
         let evt = header.value("evt").map(str::trim);
         let format = header
             .value("format")
@@ -169,7 +174,7 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
                 Ok(Format::Dat)
             }
             (None, None) => {
-                let detail = "a `% ` header without `evt` or `format` key; pass the format (--format evt3|evt2|dat)".into();
+                let detail = "a `% ` header without `evt` or `format` key; pass the input format (--in-format evt3|evt2|dat)".into();
                 Err(Error::bare(ErrorKind::UnknownFormat { detail }))
             }
         };
@@ -192,6 +197,7 @@ fn looks_like_csv_header(head: &[u8]) -> bool {
     let Ok(line) = std::str::from_utf8(&head[..line_end]) else {
         return false;
     };
+    let line = line.strip_prefix(crate::columns::BOM).unwrap_or(line);
     let names: Vec<String> = line
         .split([',', ' ', '\t', ';'])
         .filter(|s| !s.is_empty())
@@ -203,5 +209,5 @@ fn looks_like_csv_header(head: &[u8]) -> bool {
             candidates.contains(&base)
         })
     };
-    names.len() >= 4 && has(&["x"]) && has(&["y"]) && has(crate::csv::TIME_NAMES)
+    names.len() >= 4 && has(&["x"]) && has(&["y"]) && has(crate::columns::TIME_NAMES)
 }

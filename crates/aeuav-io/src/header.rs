@@ -5,6 +5,10 @@
 //! by single spaces). Reading stops after a `% end` line or before the first line that does not
 //! start with `"% "`: binary data starts there. A header line that runs to end of file without a
 //! newline is a truncated file.
+//!
+//! Limits (real headers are 10 to 30 lines, under 2 KiB): a line of at most
+//! [`MAX_HEADER_LINE_BYTES`], at most [`MAX_HEADER_LINES`] lines and [`MAX_HEADER_BYTES`] in all;
+//! a header over any of them is refused at the byte where it went over, before it is kept.
 
 use std::io::{BufRead, Read};
 
@@ -14,6 +18,10 @@ use crate::error::{Error, ErrorKind, Location, Result};
 
 /// Longest header line accepted, bytes (real headers have lines under 100 bytes).
 pub const MAX_HEADER_LINE_BYTES: usize = 4096;
+/// Most header lines accepted.
+pub const MAX_HEADER_LINES: usize = 1024;
+/// Largest header accepted, bytes.
+pub const MAX_HEADER_BYTES: u64 = 64 * 1024;
 
 /// A parsed `% key value` header.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -28,11 +36,13 @@ impl TextHeader {
     /// Reads the header from the start of `source`, leaving it at the first data byte.
     ///
     /// # Errors
-    /// [`ErrorKind::Truncated`] when a header line has no newline, [`ErrorKind::BadHeader`] for a
-    /// line longer than [`MAX_HEADER_LINE_BYTES`] or not UTF-8, [`ErrorKind::Io`].
+    /// [`ErrorKind::Truncated`] when a header line has no newline, [`ErrorKind::OverLimit`] for a
+    /// header over one of the limits, [`ErrorKind::BadHeader`] for a line not UTF-8,
+    /// [`ErrorKind::Io`].
     pub fn read<R: BufRead>(source: &mut R) -> Result<Self> {
         let mut header = Self::default();
         let mut line = Vec::new();
+        let mut lines = 0;
         loop {
             let next = source.fill_buf()?;
             // Readers wrap files in a BufReader of at least 64 KiB, so fewer than two bytes here
@@ -40,15 +50,30 @@ impl TextHeader {
             if next.len() < 2 || &next[..2] != b"% " {
                 return Ok(header);
             }
+            let at = Location::Byte(header.len_bytes);
+            lines += 1;
+            if lines > MAX_HEADER_LINES {
+                let kind = ErrorKind::OverLimit {
+                    what: "a `% ` header".into(),
+                    claimed: lines as u64,
+                    limit: MAX_HEADER_LINES as u64,
+                    unit: "lines",
+                    limit_name: "aeuav_io::header::MAX_HEADER_LINES",
+                };
+                return Err(Error::new(kind, at, 0));
+            }
             line.clear();
             let n = Read::by_ref(source)
                 .take(MAX_HEADER_LINE_BYTES as u64 + 1)
                 .read_until(b'\n', &mut line)?;
-            let at = Location::Byte(header.len_bytes);
             if line.last() != Some(&b'\n') {
                 let kind = if n > MAX_HEADER_LINE_BYTES {
-                    ErrorKind::BadHeader {
-                        detail: format!("header line longer than {MAX_HEADER_LINE_BYTES} bytes"),
+                    ErrorKind::OverLimit {
+                        what: "a `% ` header line (no line break within the limit)".into(),
+                        claimed: n as u64,
+                        limit: MAX_HEADER_LINE_BYTES as u64,
+                        unit: "bytes",
+                        limit_name: "aeuav_io::header::MAX_HEADER_LINE_BYTES",
                     }
                 } else {
                     ErrorKind::Truncated {
@@ -58,6 +83,16 @@ impl TextHeader {
                 return Err(Error::new(kind, at, 0));
             }
             header.len_bytes += n as u64;
+            if header.len_bytes > MAX_HEADER_BYTES {
+                let kind = ErrorKind::OverLimit {
+                    what: "a `% ` header".into(),
+                    claimed: header.len_bytes,
+                    limit: MAX_HEADER_BYTES,
+                    unit: "bytes",
+                    limit_name: "aeuav_io::header::MAX_HEADER_BYTES",
+                };
+                return Err(Error::new(kind, at, 0));
+            }
             let text = std::str::from_utf8(&line[2..]).map_err(|_| {
                 let detail = "header line is not UTF-8 text".into();
                 Error::new(ErrorKind::BadHeader { detail }, at, 0)

@@ -402,8 +402,10 @@ pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn 
     let source: Option<Box<dyn ImuSource>> = if head.starts_with(MCAP_MAGIC) {
         // The summary at the end of the file lists the topics before any message is read.
         let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
-        let summary = crate::mcap::read_summary(&mut seekable).map_err(named)?;
-        crate::mcap::McapImuReader::new(reader, options, summary.as_ref())
+        let file_bytes = seekable.metadata().ok().map(|m| m.len());
+        // As for events: without a readable summary the file is read from the start.
+        let summary = crate::mcap::read_summary(&mut seekable).ok().flatten();
+        crate::mcap::McapImuReader::new(reader, options, summary.as_ref(), file_bytes)
             .map_err(named)?
             .map(|r| Box::new(r) as Box<dyn ImuSource>)
     } else {
@@ -427,7 +429,7 @@ pub fn open_imu_reader<R: BufRead + Send + 'static>(
 ) -> Result<Option<Box<dyn ImuSource>>> {
     let head = reader.fill_buf()?;
     Ok(if head.starts_with(MCAP_MAGIC) {
-        crate::mcap::McapImuReader::new(reader, options, None)?
+        crate::mcap::McapImuReader::new(reader, options, None, None)?
             .map(|r| Box::new(r) as Box<dyn ImuSource>)
     } else if head.starts_with(AEDAT4_MAGIC) {
         crate::aedat4::Aedat4ImuReader::new(reader, options)?

@@ -32,6 +32,7 @@
 //! ```
 
 pub mod aedat4;
+pub mod columns;
 pub mod csv;
 pub mod dat;
 pub mod ecf;
@@ -104,8 +105,16 @@ pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn Eve
         return Ok(Box::new(rosbag::Ros2BagSource::open(path, options)?));
     }
     let file = File::open(path).map_err(|e| named(e.into()))?;
-    let total = file.metadata().ok().map(|m| m.len());
+    let metadata = file.metadata().ok();
+    // A regular file's size; pipes and devices report 0 and are judged by their bytes.
+    let total = metadata
+        .as_ref()
+        .filter(|m| m.is_file())
+        .map(std::fs::Metadata::len);
     let mut reader = BufReader::with_capacity(READ_BUFFER_BYTES, file);
+    if reader.fill_buf().map_err(|e| named(e.into()))?.is_empty() {
+        return Err(named(Error::bare(ErrorKind::Empty)));
+    }
     let format = match options.format {
         Some(f) => f,
         None => {
@@ -118,10 +127,12 @@ pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn Eve
         // The index section at the end lists the topics before any message is read.
         Box::new(ros1bag::open(path, options)?)
     } else if format == Format::Mcap {
-        // The summary at the end of the file lists the topics before any message is read.
+        // The summary at the end of the file lists the topics before any message is read. A
+        // file without a readable one (a recording cut off before its summary) is read from
+        // the start: its intact messages come first, then the fault at its byte.
         let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
-        let summary = mcap::read_summary(&mut seekable).map_err(named)?;
-        Box::new(mcap::McapReader::new(reader, options, summary.as_ref()).map_err(named)?)
+        let summary = mcap::read_summary(&mut seekable).ok().flatten();
+        Box::new(mcap::McapReader::new(reader, options, summary.as_ref(), total).map_err(named)?)
     } else {
         let options = OpenOptions {
             format: Some(format),
@@ -144,15 +155,19 @@ pub fn open_reader<R: BufRead + Send + 'static>(
     name: &Path,
     options: &OpenOptions,
 ) -> Result<Box<dyn EventSource>> {
+    let head = reader.fill_buf()?;
+    if head.is_empty() {
+        return Err(Error::bare(ErrorKind::Empty));
+    }
     let format = match options.format {
         Some(f) => f,
-        None => format::detect(reader.fill_buf()?, name)?,
+        None => format::detect(head, name)?,
     };
     Ok(match format {
         Format::Evt3 | Format::Evt2 | Format::Dat => open_word_stream(reader, format, options)?,
         Format::Csv => Box::new(csv::CsvReader::new(reader, options.geometry)?),
         Format::Npy => Box::new(npy::NpyReader::new(reader, options.geometry)?),
-        Format::Mcap => Box::new(mcap::McapReader::new(reader, options, None)?),
+        Format::Mcap => Box::new(mcap::McapReader::new(reader, options, None, None)?),
         Format::Aedat4 => Box::new(aedat4::Aedat4Reader::new(reader, options.geometry)?),
         Format::Rosbag1 => Box::new(ros1bag::Ros1BagReader::new(reader, options, None)?),
         Format::Hdf5 => {

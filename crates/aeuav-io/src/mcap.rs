@@ -22,7 +22,9 @@
 //! stamp floored to µs and parses the CDR by hand like the event payloads.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, Seek, Write};
+use std::io::{BufRead, Read, Seek, Write};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use fsft_core::{EventBuffer, EventPacket, ImuSample, SensorGeometry};
 use serde::Serialize;
@@ -39,9 +41,30 @@ use crate::source::{EventSource, StreamInfo, TopicInfo, Trigger, WordDecoder};
 pub const EVENT_PACKET_SCHEMA: &str = "event_camera_msgs/msg/EventPacket";
 /// Channel metadata key for a time offset in µs (see the module docs).
 pub const TIME_OFFSET_METADATA_KEY: &str = "aeuav.time_offset_us";
+/// Channel metadata key for the sensor geometry, `WxH`: what a file without messages states
+/// (the messages' own width and height win).
+pub const GEOMETRY_METADATA_KEY: &str = "aeuav.sensor";
 /// Largest MCAP record (or decompressed chunk) accepted, bytes. Real files chunk at a few MB; a
 /// corrupt length field beyond this is an error instead of an attempt to allocate it.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// The record limit of a file is its own size (no record is longer than the file that holds
+/// it), but never below this, bytes: a record inside a compressed chunk may be longer than a
+/// small file.
+pub const MIN_RECORD_LIMIT_BYTES: usize = 1 << 20;
+/// How [`record_limit`] is named in errors.
+pub const RECORD_LIMIT_NAME: &str = "the MCAP record limit: the file's size, at least 1 MiB, at most aeuav_io::mcap::MAX_RECORD_BYTES";
+
+/// The longest record believed in a file of `file_bytes` (unknown for a stream): the file's
+/// size within [`MIN_RECORD_LIMIT_BYTES`]..=[`MAX_RECORD_BYTES`]. A 1 MB file claiming a 255 MB
+/// record is refused before anything is reserved for it.
+#[must_use]
+pub fn record_limit(file_bytes: Option<u64>) -> usize {
+    file_bytes.map_or(MAX_RECORD_BYTES, |n| {
+        usize::try_from(n)
+            .unwrap_or(usize::MAX)
+            .clamp(MIN_RECORD_LIMIT_BYTES, MAX_RECORD_BYTES)
+    })
+}
 
 /// Default topic written.
 pub const DEFAULT_TOPIC: &str = "/event_camera/events";
@@ -203,7 +226,7 @@ pub fn read_summary<R: std::io::Read + Seek>(file: &mut R) -> Result<Option<mcap
     let size = file.seek(std::io::SeekFrom::End(0))?;
     let options = mcap::sans_io::summary_reader::SummaryReaderOptions::default()
         .with_file_size(size)
-        .with_record_length_limit(MAX_RECORD_BYTES);
+        .with_record_length_limit(record_limit(Some(size)));
     let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event? {
@@ -246,6 +269,93 @@ pub fn topics_of(summary: &mcap::Summary) -> Vec<TopicInfo> {
     topics
 }
 
+/// A source that counts the bytes taken from it.
+struct Counted<R> {
+    inner: R,
+    taken: Arc<AtomicU64>,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.taken.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+}
+
+/// The `mcap` crate's message stream with this crate's guards: records limited by the file's
+/// size ([`record_limit`]), the bytes it has read counted so that each fault names the byte
+/// where the crate stopped, its errors made printable, and a panic of the crate on corrupt input
+/// turned into an error.
+struct Messages<R> {
+    reader: mcap::io::MessageReader<Counted<R>>,
+    taken: Arc<AtomicU64>,
+    limit: usize,
+}
+
+impl<R: Read> Messages<R> {
+    fn new(source: R, file_bytes: Option<u64>) -> Self {
+        let taken = Arc::new(AtomicU64::new(0));
+        let limit = record_limit(file_bytes);
+        let counted = Counted {
+            inner: source,
+            taken: Arc::clone(&taken),
+        };
+        Self {
+            reader: mcap::io::MessageReader::new_with_options(
+                counted,
+                mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(limit),
+            ),
+            taken,
+            limit,
+        }
+    }
+
+    /// The next message of any topic; a fault is its kind and the file byte where reading
+    /// stopped (the end of what the crate had read).
+    fn next(&mut self) -> std::result::Result<Option<mcap::Message<'static>>, (ErrorKind, u64)> {
+        let reader = &mut self.reader;
+        // A panic inside the crate on corrupt input (it has one: a record longer than its chunk
+        // underflows a count where overflow checks are on) becomes an error; the caller never
+        // reads this file again after an error.
+        let next = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| reader.next()));
+        let at = self.taken.load(Ordering::Relaxed);
+        match next {
+            Ok(None) => Ok(None),
+            Ok(Some(Ok(message))) => Ok(Some(message)),
+            Ok(Some(Err(e))) => Err((self.kind_of(&e, at), at)),
+            Err(_) => Err((
+                ErrorKind::BadMessage {
+                    detail: "the mcap library failed on a corrupt record or chunk".into(),
+                },
+                at,
+            )),
+        }
+    }
+
+    fn kind_of(&self, e: &mcap::McapError, at: u64) -> ErrorKind {
+        let over = |what: String, claimed: u64| ErrorKind::OverLimit {
+            what,
+            claimed,
+            limit: self.limit as u64,
+            unit: "bytes",
+            limit_name: RECORD_LIMIT_NAME,
+        };
+        match e {
+            mcap::McapError::UnexpectedEof => ErrorKind::Truncated {
+                detail: format!(
+                    "the file ends at byte {at} inside an MCAP record (a recording cut off there has no summary or footer)"
+                ),
+            },
+            mcap::McapError::RecordTooLarge { opcode, len } => {
+                over(format!("an MCAP record (opcode 0x{opcode:02x})"), *len)
+            }
+            mcap::McapError::ChunkTooLarge(len) => over("an MCAP chunk".into(), *len),
+            other => ErrorKind::from_mcap(other),
+        }
+    }
+}
+
 enum PayloadDecoder {
     Evt3(Evt3Decoder),
     LibcaerCmp(LibcaerCmpDecoder),
@@ -253,7 +363,7 @@ enum PayloadDecoder {
 
 /// A streaming reader of one event topic of an MCAP file.
 pub struct McapReader<R> {
-    messages: mcap::io::MessageReader<R>,
+    messages: Messages<R>,
     topic: Option<String>,
     pending: Option<mcap::Message<'static>>,
     decoder: Option<PayloadDecoder>,
@@ -268,11 +378,17 @@ pub struct McapReader<R> {
 impl<R: BufRead + Send> McapReader<R> {
     /// Prepares to read the event topic chosen by `options.topic`, or the only event topic.
     /// `summary` (from [`read_summary`], when the source is a seekable file) lists the topics up
-    /// front; without it the first event topic met is read.
+    /// front; without it the first event topic met is read. `file_bytes`, the file's size when
+    /// known, limits the records believed ([`record_limit`]).
     ///
     /// # Errors
     /// No event topic, several without a choice, a topic not in the file, MCAP faults.
-    pub fn new(source: R, options: &OpenOptions, summary: Option<&mcap::Summary>) -> Result<Self> {
+    pub fn new(
+        source: R,
+        options: &OpenOptions,
+        summary: Option<&mcap::Summary>,
+        file_bytes: Option<u64>,
+    ) -> Result<Self> {
         let mut info = StreamInfo::new(Format::Mcap);
         let mut topic = options.topic.clone();
         if let Some(summary) = summary {
@@ -314,11 +430,7 @@ impl<R: BufRead + Send> McapReader<R> {
             }
         }
         let mut reader = Self {
-            messages: mcap::io::MessageReader::new_with_options(
-                source,
-                mcap::sans_io::LinearReaderOptions::default()
-                    .with_record_length_limit(MAX_RECORD_BYTES),
-            ),
+            messages: Messages::new(source, file_bytes),
             topic,
             pending: None,
             decoder: None,
@@ -371,7 +483,19 @@ impl<R: BufRead + Send> McapReader<R> {
             None if reader.topic.is_none() => {
                 return Err(Error::bare(ErrorKind::NoEventTopic { topics: Vec::new() }));
             }
-            None => reader.info.event_topic.clone_from(&reader.topic),
+            None => {
+                reader.info.event_topic.clone_from(&reader.topic);
+                // No message to tell the geometry: the channel's metadata may.
+                let stated = summary.and_then(|summary| {
+                    let channel = summary
+                        .channels
+                        .values()
+                        .find(|c| Some(&c.topic) == reader.topic.as_ref())?;
+                    channel.metadata.get(GEOMETRY_METADATA_KEY)?.parse().ok()
+                });
+                reader.geometry = reader.geometry.or(stated);
+                reader.info.geometry = reader.geometry;
+            }
         }
         Ok(reader)
     }
@@ -381,22 +505,11 @@ impl<R: BufRead + Send> McapReader<R> {
         Error::new(kind, self.location(payload_byte), self.events_total)
     }
 
-    /// The next message of the `mcap` crate's reader. A panic inside that crate on corrupt input
-    /// (it has one: a record longer than its chunk underflows a count where overflow checks are
-    /// on) becomes an error here; the caller never reads this file again after an error.
+    /// The next message of the `mcap` crate's reader; its faults are errors at a file byte.
     fn next_raw(&mut self) -> Result<Option<mcap::Message<'static>>> {
-        let messages = &mut self.messages;
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| messages.next())) {
-            Ok(None) => Ok(None),
-            Ok(Some(Ok(message))) => Ok(Some(message)),
-            Ok(Some(Err(e))) => Err(self.error_at(ErrorKind::Mcap(e), 0)),
-            Err(_) => Err(self.error_at(
-                ErrorKind::BadMessage {
-                    detail: "the mcap library failed on a corrupt record or chunk".into(),
-                },
-                0,
-            )),
-        }
+        self.messages
+            .next()
+            .map_err(|(kind, at)| Error::new(kind, Location::Byte(at), self.events_total))
     }
 
     fn next_event_message(&mut self) -> Result<Option<mcap::Message<'static>>> {
@@ -702,7 +815,7 @@ pub const IMU_MESSAGES_PER_CHUNK: usize = 1024;
 
 /// A streaming reader of one `sensor_msgs/msg/Imu` topic of an MCAP file.
 pub struct McapImuReader<R> {
-    messages: mcap::io::MessageReader<R>,
+    messages: Messages<R>,
     topic: Option<String>,
     pending: Option<mcap::Message<'static>>,
     message_index: u64,
@@ -714,7 +827,8 @@ pub struct McapImuReader<R> {
 impl<R: BufRead + Send> McapImuReader<R> {
     /// Prepares to read the Imu topic chosen by `options.topic`, or the only one; `Ok(None)`
     /// when the file has none. `summary` (from [`read_summary`]) lists the topics up front;
-    /// without it the file is read up to its first Imu message.
+    /// without it the file is read up to its first Imu message. `file_bytes` limits the records
+    /// believed, as for [`McapReader::new`].
     ///
     /// # Errors
     /// Several Imu topics and none chosen, a topic that is not one, MCAP faults.
@@ -722,6 +836,7 @@ impl<R: BufRead + Send> McapImuReader<R> {
         source: R,
         options: &ImuReadOptions,
         summary: Option<&mcap::Summary>,
+        file_bytes: Option<u64>,
     ) -> Result<Option<Self>> {
         let mut topic = options.topic.clone();
         if let Some(summary) = summary {
@@ -754,11 +869,7 @@ impl<R: BufRead + Send> McapImuReader<R> {
             }
         }
         let mut reader = Self {
-            messages: mcap::io::MessageReader::new_with_options(
-                source,
-                mcap::sans_io::LinearReaderOptions::default()
-                    .with_record_length_limit(MAX_RECORD_BYTES),
-            ),
+            messages: Messages::new(source, file_bytes),
             topic,
             pending: None,
             message_index: 0,
@@ -802,18 +913,15 @@ impl<R: BufRead + Send> McapImuReader<R> {
         )
     }
 
-    /// The next message on the topic (see [`McapReader::next_raw`] for the panic guard).
+    /// The next message on the topic.
     fn next_imu_message(&mut self) -> Result<Option<mcap::Message<'static>>> {
         loop {
-            let messages = &mut self.messages;
-            let next = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| messages.next()));
-            let message = match next {
+            let message = match self.messages.next() {
                 Ok(None) => return Ok(None),
-                Ok(Some(Ok(message))) => message,
-                Ok(Some(Err(e))) => return Err(self.error_at(ErrorKind::Mcap(e), 0)),
-                Err(_) => {
-                    let detail = "the mcap library failed on a corrupt record or chunk".into();
-                    return Err(self.error_at(ErrorKind::BadMessage { detail }, 0));
+                Ok(Some(message)) => message,
+                Err((kind, at)) => {
+                    let accepted = self.checker.checks().accepted;
+                    return Err(Error::new(kind, Location::Byte(at), accepted));
                 }
             };
             let schema = message
@@ -935,6 +1043,7 @@ impl<W: Write + Seek> McapWriter<W> {
         if offset != 0 {
             metadata.insert(TIME_OFFSET_METADATA_KEY.to_owned(), offset.to_string());
         }
+        metadata.insert(GEOMETRY_METADATA_KEY.to_owned(), self.geometry.to_string());
         let channel = self
             .writer
             .add_channel(schema, &self.topic, "cdr", &metadata)?;
@@ -1150,6 +1259,10 @@ impl<W: Write + Seek> McapWriter<W> {
     /// # Errors
     /// MCAP faults.
     pub fn finish(mut self) -> Result<()> {
+        // A file without events still names its event topic and geometry: header-only.
+        if self.channel.is_none() {
+            self.open_channel(0)?;
+        }
         self.flush_message()?;
         self.writer.finish()?;
         Ok(())
@@ -1252,7 +1365,7 @@ mod tests {
         assert!(
             matches!(
                 error.kind,
-                ErrorKind::Mcap(_) | ErrorKind::BadMessage { .. }
+                ErrorKind::Mcap { .. } | ErrorKind::BadMessage { .. } | ErrorKind::OverLimit { .. }
             ),
             "{error:#}"
         );

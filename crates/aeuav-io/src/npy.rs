@@ -257,7 +257,7 @@ fn parse_header(text: &str) -> std::result::Result<Layout, String> {
         let (name, ty) = (parts[0].to_ascii_lowercase(), parts[1]);
         let size = if let Some(scalar) = Scalar::parse(ty) {
             let slot = match name.as_str() {
-                n if crate::csv::TIME_NAMES.contains(&n) => Some(0),
+                n if crate::columns::TIME_NAMES.contains(&n) => Some(0),
                 "x" => Some(1),
                 "y" => Some(2),
                 "p" | "pol" | "polarity" | "on" => Some(3),

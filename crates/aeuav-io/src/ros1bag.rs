@@ -1106,7 +1106,9 @@ mod tests {
                 Err(e) => {
                     let text = e.to_string();
                     assert!(
-                        text.contains("at byte") || text.contains("no event topic"),
+                        text.contains("at byte")
+                            || text.contains("no event topic")
+                            || (len == 0 && matches!(e.kind, ErrorKind::Empty)),
                         "cut at {len}: {text}"
                     );
                 }

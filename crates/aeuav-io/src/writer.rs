@@ -135,7 +135,7 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
             summary: WriteSummary::default(),
         }),
         Format::Csv => Box::new(PlainSink {
-            writer: Plain::Csv(CsvWriter::new(sink)?),
+            writer: Plain::Csv(CsvWriter::new(sink, options.geometry)?),
             summary: WriteSummary::default(),
         }),
         _ => Box::new(PlainSink {
