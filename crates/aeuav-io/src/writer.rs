@@ -139,7 +139,7 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
             summary: WriteSummary::default(),
         }),
         _ => Box::new(PlainSink {
-            writer: Plain::Npy(NpyWriter::new(sink)?),
+            writer: Plain::Npy(NpyWriter::new(sink, options.geometry)?),
             summary: WriteSummary::default(),
         }),
     };
