@@ -87,9 +87,11 @@ fn corrupt_words_and_unknown_formats_are_named() {
     assert!(matches!(err.kind, ErrorKind::UnknownFormat { .. }), "{err}");
     assert!(err.to_string().contains("mystery.bin"));
 
+    // 0 bytes is refused alike in every format (a header with no events is an empty stream).
     let path = write_temp(&dir, "empty.raw", b"");
-    let (events, _) = read_all(&path, &OpenOptions::default()).unwrap();
-    assert!(events.is_empty(), "an empty file is an empty stream");
+    let err = read_all(&path, &OpenOptions::default()).unwrap_err();
+    assert!(matches!(err.kind, ErrorKind::Empty), "{err}");
+    assert!(err.to_string().contains("empty.raw"), "{err}");
 }
 
 #[test]

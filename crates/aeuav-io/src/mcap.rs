@@ -47,21 +47,26 @@ pub const GEOMETRY_METADATA_KEY: &str = "aeuav.sensor";
 /// Largest MCAP record (or decompressed chunk) accepted, bytes. Real files chunk at a few MB; a
 /// corrupt length field beyond this is an error instead of an attempt to allocate it.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
-/// The record limit of a file is its own size (no record is longer than the file that holds
-/// it), but never below this, bytes: a record inside a compressed chunk may be longer than a
-/// small file.
+/// The record limit of a file never falls below this, bytes.
 pub const MIN_RECORD_LIMIT_BYTES: usize = 1 << 20;
+/// How many times its file's size a record may be: records inside compressed chunks are
+/// longer than the bytes that hold them (a written recording has had a 1.97 MB message in a
+/// 1.7 MB file); a top-level record longer than the file fails as a truncation.
+pub const RECORD_LIMIT_PER_FILE_BYTE: usize = 32;
 /// How [`record_limit`] is named in errors.
-pub const RECORD_LIMIT_NAME: &str = "the MCAP record limit: the file's size, at least 1 MiB, at most aeuav_io::mcap::MAX_RECORD_BYTES";
+pub const RECORD_LIMIT_NAME: &str = "the MCAP record limit: 32 times the file's size, at least 1 MiB, at most aeuav_io::mcap::MAX_RECORD_BYTES";
 
-/// The longest record believed in a file of `file_bytes` (unknown for a stream): the file's
-/// size within [`MIN_RECORD_LIMIT_BYTES`]..=[`MAX_RECORD_BYTES`]. A 1 MB file claiming a 255 MB
-/// record is refused before anything is reserved for it.
+/// The longest record believed in a file of `file_bytes` (unknown for a stream):
+/// [`RECORD_LIMIT_PER_FILE_BYTE`] times its size, within
+/// [`MIN_RECORD_LIMIT_BYTES`]..=[`MAX_RECORD_BYTES`]. A 1 MB file claiming a 255 MB record is
+/// refused before anything is reserved for it; what a claim can cost is proportional to the
+/// file.
 #[must_use]
 pub fn record_limit(file_bytes: Option<u64>) -> usize {
     file_bytes.map_or(MAX_RECORD_BYTES, |n| {
         usize::try_from(n)
             .unwrap_or(usize::MAX)
+            .saturating_mul(RECORD_LIMIT_PER_FILE_BYTE)
             .clamp(MIN_RECORD_LIMIT_BYTES, MAX_RECORD_BYTES)
     })
 }
@@ -343,9 +348,7 @@ impl<R: Read> Messages<R> {
         };
         match e {
             mcap::McapError::UnexpectedEof => ErrorKind::Truncated {
-                detail: format!(
-                    "the file ends at byte {at} inside an MCAP record (a recording cut off there has no summary or footer)"
-                ),
+                detail: "the file ends inside an MCAP record (a recording cut off there has no summary or footer)".into(),
             },
             mcap::McapError::RecordTooLarge { opcode, len } => {
                 over(format!("an MCAP record (opcode 0x{opcode:02x})"), *len)

@@ -221,7 +221,7 @@ fn an_mcap_record_claiming_more_than_the_file_is_refused_by_its_limit() {
     assert_over_limit(&err, "the MCAP record limit", &path);
     assert!(
         err.to_string()
-            .contains("is 267386880 bytes, over the limit of 1048576 bytes"),
+            .contains("is 267386880 bytes, over the limit of 33554432 bytes"),
         "{err}"
     );
 }
@@ -249,10 +249,11 @@ fn a_truncated_real_mcap_reads_its_intact_messages_then_names_the_cut() {
         let source = aeuav_io::open(&path, &OpenOptions::default()).unwrap();
         let (events, error) = drain(source);
         let err = error.expect("a cut file reads to an error");
+        assert_eq!(err.location, Location::Byte(cut as u64));
         let text = format!("{:#}", anyhow::Error::from(err));
         assert!(
             text.contains(&format!(
-                "the file ends at byte {cut} inside an MCAP record"
+                "the file ends inside an MCAP record (a recording cut off there has no summary or footer) at byte {cut}"
             )) && text.contains(&path.display().to_string()),
             "{text}"
         );

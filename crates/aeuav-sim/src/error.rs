@@ -40,16 +40,6 @@ pub enum SimError {
 mod tests {
     use super::*;
 
-    /// No segment of `{:#}` is repeated by a later one.
-    fn assert_each_cause_once(text: &str) {
-        let segments: Vec<&str> = text.split(": ").collect();
-        for (i, earlier) in segments.iter().enumerate() {
-            for later in &segments[i + 1..] {
-                assert!(!earlier.contains(later), "repeated cause in {text:?}");
-            }
-        }
-    }
-
     #[test]
     fn a_file_error_prints_its_reason_once() {
         let e = SimError::File {
@@ -57,7 +47,6 @@ mod tests {
             source: std::io::Error::from(std::io::ErrorKind::NotFound),
         };
         let text = format!("{:#}", anyhow::Error::from(e));
-        assert!(text.starts_with("out/scene.raw: "), "{text}");
-        assert_each_cause_once(&text);
+        assert_eq!(text, "out/scene.raw: entity not found");
     }
 }
