@@ -404,7 +404,10 @@ mod tests {
     fn an_mcap_io_error_keeps_its_reason() {
         let full = std::io::Error::from_raw_os_error(28);
         let text = mcap_detail(&mcap::McapError::Io(full));
-        assert!(text.ends_with(": No space left on device (os error 28)"), "{text}");
+        assert!(
+            text.ends_with(": No space left on device (os error 28)"),
+            "{text}"
+        );
     }
 
     #[test]
