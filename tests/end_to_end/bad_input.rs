@@ -142,7 +142,7 @@ fn an_mcap_record_claiming_exabytes_is_an_error_not_an_allocation() {
     bytes.extend_from_slice(aeuav_io::format::MCAP_MAGIC);
     let path = write_temp(&dir, "huge.mcap", &bytes);
     let err = read_all(&path, &OpenOptions::default()).unwrap_err();
-    assert!(matches!(err.kind, ErrorKind::OverLimit { .. }), "{err}");
+    assert!(matches!(err.kind, ErrorKind::OverLimit(_)), "{err}");
     let reader = std::io::Cursor::new(bytes);
     assert!(
         aeuav_io::open_reader(

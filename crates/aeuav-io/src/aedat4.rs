@@ -20,7 +20,7 @@ use std::io::{BufRead, Read};
 
 use fsft_core::{EventBuffer, ImuSample, SensorGeometry};
 
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 use crate::format::{AEDAT4_MAGIC, Format};
 use crate::imu::{
     ImuChecker, ImuChecks, ImuReadOptions, ImuSource, ImuStreamInfo, STANDARD_GRAVITY_M_PER_SEC2,
@@ -610,13 +610,13 @@ fn checked_size(size: i32, what: &str, at: u64, items_before: u64) -> Result<usi
         ));
     };
     if bytes > MAX_PACKET_BYTES {
-        let kind = ErrorKind::OverLimit {
+        let kind = ErrorKind::OverLimit(Box::new(Limit {
             what: what.to_owned(),
             claimed: bytes as u64,
             limit: MAX_PACKET_BYTES as u64,
             unit: "bytes",
             limit_name: "aeuav_io::aedat4::MAX_PACKET_BYTES",
-        };
+        }));
         return Err(Error::new(kind, Location::Byte(at), items_before));
     }
     Ok(bytes)

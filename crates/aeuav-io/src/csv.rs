@@ -19,7 +19,7 @@ use std::io::{BufRead, Read, Write};
 use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
 
 use crate::columns::{P_NAMES, TIME_NAMES, X_NAMES, Y_NAMES};
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 use crate::format::Format;
 use crate::source::{EventSource, StreamInfo, Trigger};
 
@@ -220,13 +220,13 @@ fn read_line<R: BufRead>(source: &mut R, line: &mut String, number: u64, at: u64
         .read_line(line)
         .map_err(|e| bad_text(e, number))?;
     if n > MAX_LINE_BYTES {
-        let kind = ErrorKind::OverLimit {
+        let kind = ErrorKind::OverLimit(Box::new(Limit {
             what: format!("CSV line {number} (no line break within the limit)"),
             claimed: n as u64,
             limit: MAX_LINE_BYTES as u64,
             unit: "bytes",
             limit_name: "aeuav_io::csv::MAX_LINE_BYTES",
-        };
+        }));
         return Err(Error::new(kind, Location::Byte(at), 0));
     }
     Ok(n)

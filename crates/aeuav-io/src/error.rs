@@ -197,19 +197,8 @@ pub enum ErrorKind {
     },
     /// A size the input claims (a line, a header, a packet, a record) beyond what this crate
     /// believes: refused before anything is reserved for it.
-    #[error("{what} is {claimed} {unit}, over the limit of {limit} {unit} ({limit_name})")]
-    OverLimit {
-        /// What claimed it.
-        what: String,
-        /// The size claimed (or read so far).
-        claimed: u64,
-        /// The limit.
-        limit: u64,
-        /// The unit of both: `bytes`, `lines`.
-        unit: &'static str,
-        /// The limit's name: the constant that sets it, or the rule.
-        limit_name: &'static str,
-    },
+    #[error("{0}")]
+    OverLimit(Box<Limit>),
     /// An input without a single byte: no header, no events.
     #[error("the file is empty (0 bytes): no header and no events")]
     Empty,
@@ -219,6 +208,22 @@ pub enum ErrorKind {
         /// Why.
         detail: String,
     },
+}
+
+/// A limit an input went over ([`ErrorKind::OverLimit`]); boxed, so that every error stays small.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what} is {claimed} {unit}, over the limit of {limit} {unit} ({limit_name})")]
+pub struct Limit {
+    /// What claimed it.
+    pub what: String,
+    /// The size claimed (or read so far).
+    pub claimed: u64,
+    /// The limit.
+    pub limit: u64,
+    /// The unit of both: `bytes`, `lines`.
+    pub unit: &'static str,
+    /// The limit's name: the constant that sets it, or the rule.
+    pub limit_name: &'static str,
 }
 
 /// A reader or writer fault: the problem, where it is, and how many events came before it.

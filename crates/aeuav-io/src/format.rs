@@ -149,7 +149,7 @@ pub fn detect(head: &[u8], path: &Path) -> Result<Format> {
         // `head` may end inside a long header: only a header over its limits is an error here.
         let header = match TextHeader::read(&mut &head[..]) {
             Ok(header) => header,
-            Err(e) if matches!(e.kind, ErrorKind::OverLimit { .. }) => return Err(e),
+            Err(e) if matches!(e.kind, ErrorKind::OverLimit(_)) => return Err(e),
             Err(_) => TextHeader::default(),
         };
         let evt = header.value("evt").map(str::trim);

@@ -14,7 +14,7 @@ use std::io::{BufRead, Read};
 
 use fsft_core::SensorGeometry;
 
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 
 /// Longest header line accepted, bytes (real headers have lines under 100 bytes).
 pub const MAX_HEADER_LINE_BYTES: usize = 4096;
@@ -53,13 +53,13 @@ impl TextHeader {
             let at = Location::Byte(header.len_bytes);
             lines += 1;
             if lines > MAX_HEADER_LINES {
-                let kind = ErrorKind::OverLimit {
+                let kind = ErrorKind::OverLimit(Box::new(Limit {
                     what: "a `% ` header".into(),
                     claimed: lines as u64,
                     limit: MAX_HEADER_LINES as u64,
                     unit: "lines",
                     limit_name: "aeuav_io::header::MAX_HEADER_LINES",
-                };
+                }));
                 return Err(Error::new(kind, at, 0));
             }
             line.clear();
@@ -68,13 +68,13 @@ impl TextHeader {
                 .read_until(b'\n', &mut line)?;
             if line.last() != Some(&b'\n') {
                 let kind = if n > MAX_HEADER_LINE_BYTES {
-                    ErrorKind::OverLimit {
+                    ErrorKind::OverLimit(Box::new(Limit {
                         what: "a `% ` header line (no line break within the limit)".into(),
                         claimed: n as u64,
                         limit: MAX_HEADER_LINE_BYTES as u64,
                         unit: "bytes",
                         limit_name: "aeuav_io::header::MAX_HEADER_LINE_BYTES",
-                    }
+                    }))
                 } else {
                     ErrorKind::Truncated {
                         detail: "file ends inside a header line".into(),
@@ -84,13 +84,13 @@ impl TextHeader {
             }
             header.len_bytes += n as u64;
             if header.len_bytes > MAX_HEADER_BYTES {
-                let kind = ErrorKind::OverLimit {
+                let kind = ErrorKind::OverLimit(Box::new(Limit {
                     what: "a `% ` header".into(),
                     claimed: header.len_bytes,
                     limit: MAX_HEADER_BYTES,
                     unit: "bytes",
                     limit_name: "aeuav_io::header::MAX_HEADER_BYTES",
-                };
+                }));
                 return Err(Error::new(kind, at, 0));
             }
             let text = std::str::from_utf8(&line[2..]).map_err(|_| {

@@ -30,7 +30,7 @@ use fsft_core::{EventBuffer, EventPacket, ImuSample, SensorGeometry};
 use serde::Serialize;
 
 use crate::OpenOptions;
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 use crate::evt3::{Evt3Decoder, Evt3Encoder, time_offset_for};
 use crate::format::Format;
 use crate::imu::{ImuChannel, ImuChecker, ImuChecks, ImuReadOptions, ImuSource, ImuStreamInfo};
@@ -328,7 +328,7 @@ impl<R: Read> Messages<R> {
         match next {
             Ok(None) => Ok(None),
             Ok(Some(Ok(message))) => Ok(Some(message)),
-            Ok(Some(Err(e))) => Err((self.kind_of(&e, at), at)),
+            Ok(Some(Err(e))) => Err((self.kind_of(&e), at)),
             Err(_) => Err((
                 ErrorKind::BadMessage {
                     detail: "the mcap library failed on a corrupt record or chunk".into(),
@@ -338,13 +338,15 @@ impl<R: Read> Messages<R> {
         }
     }
 
-    fn kind_of(&self, e: &mcap::McapError, at: u64) -> ErrorKind {
-        let over = |what: String, claimed: u64| ErrorKind::OverLimit {
-            what,
-            claimed,
-            limit: self.limit as u64,
-            unit: "bytes",
-            limit_name: RECORD_LIMIT_NAME,
+    fn kind_of(&self, e: &mcap::McapError) -> ErrorKind {
+        let over = |what: String, claimed: u64| {
+            ErrorKind::OverLimit(Box::new(Limit {
+                what,
+                claimed,
+                limit: self.limit as u64,
+                unit: "bytes",
+                limit_name: RECORD_LIMIT_NAME,
+            }))
         };
         match e {
             mcap::McapError::UnexpectedEof => ErrorKind::Truncated {
@@ -386,6 +388,7 @@ impl<R: BufRead + Send> McapReader<R> {
     ///
     /// # Errors
     /// No event topic, several without a choice, a topic not in the file, MCAP faults.
+    #[allow(clippy::too_many_lines)] // one pass: topics, then the first message's facts
     pub fn new(
         source: R,
         options: &OpenOptions,
@@ -1368,7 +1371,7 @@ mod tests {
         assert!(
             matches!(
                 error.kind,
-                ErrorKind::Mcap { .. } | ErrorKind::BadMessage { .. } | ErrorKind::OverLimit { .. }
+                ErrorKind::Mcap { .. } | ErrorKind::BadMessage { .. } | ErrorKind::OverLimit(_)
             ),
             "{error:#}"
         );

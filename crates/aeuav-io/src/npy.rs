@@ -31,7 +31,7 @@ use std::io::{BufRead, Seek, SeekFrom, Write};
 
 use fsft_core::{EventBuffer, EventPacket, SensorGeometry};
 
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 use crate::format::{Format, NPY_MAGIC};
 use crate::source::{EventSource, StreamInfo, Trigger};
 
@@ -181,13 +181,13 @@ impl<R: BufRead + Send> NpyReader<R> {
             }
         };
         if header_len > MAX_HEADER_BYTES {
-            let kind = ErrorKind::OverLimit {
+            let kind = ErrorKind::OverLimit(Box::new(Limit {
                 what: "the NPY header".into(),
                 claimed: header_len as u64,
                 limit: MAX_HEADER_BYTES as u64,
                 unit: "bytes",
                 limit_name: "aeuav_io::npy::MAX_HEADER_BYTES",
-            };
+            }));
             return Err(Error::new(kind, Location::Byte(8), 0));
         }
         let mut text = vec![0u8; header_len];
@@ -525,6 +525,7 @@ fn geometry_comment(text: &str) -> Option<SensorGeometry> {
 
 /// Parses the Python-literal header dict, e.g.
 /// `{'descr': [('x', '<u2'), ('y', '<u2'), ('p', '<i2'), ('t', '<i8')], 'fortran_order': False, 'shape': (5,), }`.
+#[allow(clippy::too_many_lines)] // one linear pass over the dict; splitting it hides the order of checks
 fn parse_header(text: &str) -> std::result::Result<Layout, String> {
     let mut parser = LiteralParser::new(text);
     let Literal::Dict(items) = parser.value(0)? else {

@@ -18,7 +18,7 @@ fn real(path: &str) -> PathBuf {
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
+    std::fs::write(&path, bytes).expect("a test file is written");
     path
 }
 
@@ -42,7 +42,7 @@ fn read(path: &Path) -> Result<EventBuffer, Error> {
 fn assert_over_limit(err: &Error, limit_name: &str, path: &Path) {
     let text = err.to_string();
     assert!(
-        matches!(err.kind, ErrorKind::OverLimit { .. }),
+        matches!(err.kind, ErrorKind::OverLimit(_)),
         "not a limit: {text}"
     );
     assert!(text.contains(limit_name), "limit not named: {text}");
