@@ -135,11 +135,11 @@ pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Box<dyn 
             summary: WriteSummary::default(),
         }),
         Format::Csv => Box::new(PlainSink {
-            writer: Plain::Csv(CsvWriter::new(sink)?),
+            writer: Plain::Csv(CsvWriter::new(sink, options.geometry)?),
             summary: WriteSummary::default(),
         }),
         _ => Box::new(PlainSink {
-            writer: Plain::Npy(NpyWriter::new(sink)?),
+            writer: Plain::Npy(NpyWriter::new(sink, options.geometry)?),
             summary: WriteSummary::default(),
         }),
     };
