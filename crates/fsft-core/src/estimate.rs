@@ -79,6 +79,12 @@ pub struct PacketDiagnostics {
     pub candidates: usize,
     /// Search radius used, px.
     pub search_radius_px: f32,
+    /// The event window's length this packet, µs (shorter than `fast_path.window_micros` for
+    /// a fast target, see the `speed` section).
+    pub window_micros: i64,
+    /// The speed of the events near the target on the packet before (the slope of their
+    /// positions on their times), px/s (0 with too few).
+    pub event_speed_px_per_sec: f32,
     /// Whether the direction estimate (plane or local gradient) gave the cone, rather than the
     /// Kalman velocity.
     pub direction_measured: bool,

@@ -167,7 +167,7 @@ impl<const N: usize> Kalman<N> {
     }
 
     /// Process noise `Q` for `dt` (see the module docs).
-    fn process_noise(&self, dt: f32) -> SMatrix<f32, N, N> {
+    fn process_noise(&self, dt: f32, noise_scale: f32) -> SMatrix<f32, N, N> {
         let m = Self::ORDERS;
         let mut g = [0.0f32; 8];
         for (k, gk) in g.iter_mut().enumerate().take(m) {
@@ -175,7 +175,8 @@ impl<const N: usize> Kalman<N> {
             let factorial: f32 = (1..=power).map(|i| i as f32).product();
             *gk = dt.powi(power as i32) / factorial;
         }
-        let q = self.noise_std * self.noise_std;
+        let std = self.noise_std * noise_scale;
+        let q = std * std;
         let mut out = SMatrix::zeros();
         for a in 0..m {
             for b in 0..m {
@@ -188,7 +189,15 @@ impl<const N: usize> Kalman<N> {
     }
 
     /// Predicts `dt_secs` ahead (negative or non-finite `dt` is treated as zero).
+    #[cfg(test)]
     pub fn predict(&mut self, dt_secs: f32) {
+        self.predict_scaled(dt_secs, 1.0);
+    }
+
+    /// Predicts `dt_secs` ahead (negative or non-finite `dt` is treated as zero) with the
+    /// process noise's standard deviation multiplied by `noise_scale` for this step (a target
+    /// that moves faster may turn harder).
+    pub fn predict_scaled(&mut self, dt_secs: f32, noise_scale: f32) {
         let dt = if dt_secs.is_finite() {
             dt_secs.max(0.0)
         } else {
@@ -196,7 +205,7 @@ impl<const N: usize> Kalman<N> {
         };
         let f = Self::transition(dt);
         self.state = f * self.state;
-        self.covariance = f * self.covariance * f.transpose() + self.process_noise(dt);
+        self.covariance = f * self.covariance * f.transpose() + self.process_noise(dt, noise_scale);
         self.symmetrize();
     }
 
@@ -277,6 +286,17 @@ impl MotionFilter {
         both!(self, k => k.reset(position_px, (0.0, 0.0), stds));
     }
 
+    /// Restarts at `position_px` moving at `velocity_px_per_s`, with the initial standard
+    /// deviations `stds`.
+    pub fn reset_moving(
+        &mut self,
+        position_px: (f32, f32),
+        velocity_px_per_s: (f32, f32),
+        stds: &[f32],
+    ) {
+        both!(self, k => k.reset(position_px, velocity_px_per_s, stds));
+    }
+
     /// See [`Kalman::reset_position`].
     pub fn reset_position(&mut self, position_px: (f32, f32), position_std_px: f32) {
         both!(self, k => k.reset_position(position_px, position_std_px));
@@ -302,9 +322,9 @@ impl MotionFilter {
         both!(self, k => k.clamp_position(x, y));
     }
 
-    /// See [`Kalman::predict`].
-    pub fn predict(&mut self, dt_secs: f32) {
-        both!(self, k => k.predict(dt_secs));
+    /// See [`Kalman::predict_scaled`].
+    pub fn predict_scaled(&mut self, dt_secs: f32, noise_scale: f32) {
+        both!(self, k => k.predict_scaled(dt_secs, noise_scale));
     }
 
     /// See [`Kalman::update`].
@@ -361,7 +381,7 @@ mod tests {
     fn the_noise_matches_the_textbook_blocks() {
         // Constant velocity: σ²·[dt⁴/4, dt³/2; dt³/2, dt²] per axis.
         let kf = ConstantVelocityKalman::new((0.0, 0.0), 1.0, 1.0, 2.0, 1.0);
-        let q = kf.process_noise(0.1);
+        let q = kf.process_noise(0.1, 1.0);
         let close = |a: f32, b: f32| (a - b).abs() < 1e-7;
         assert!(close(q[(0, 0)], 4.0 * 1e-4 / 4.0) && close(q[(0, 2)], 4.0 * 1e-3 / 2.0));
         assert!(close(q[(2, 2)], 4.0 * 1e-2) && close(q[(1, 3)], q[(0, 2)]));

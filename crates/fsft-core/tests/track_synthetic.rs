@@ -245,3 +245,35 @@ fn a_lost_target_is_reacquired_by_the_slow_pathway() {
     let worst = errors.iter().copied().fold(0.0f32, f32::max);
     assert!(worst < 6.0, "worst error {worst} px after re-acquisition");
 }
+
+#[test]
+fn a_fast_square_is_kept_at_1_khz_with_the_window_following_its_speed() {
+    // 6,000 px/s: it crosses its own 12 px in 2 ms. The constant 12 ms window smears it over
+    // 72 px and the centroid lags by about 36 px; the window that follows the speed (half a
+    // side of motion, 1 ms) keeps it.
+    let scene = MovingSquare {
+        side_px: 12.0,
+        start_center_in_sensor: Point2::new(100.0, 360.0),
+        velocity_px_per_sec: fsft_core::Velocity::new(6000.0, 0.0),
+        step_micros: 50,
+        ..MovingSquare::default()
+    };
+    let duration = 150_000;
+    let adapted = track(TrackerConfig::default(), &scene, duration, 1000.0);
+    let constant = track(
+        TrackerConfig::variant(Variant::WithoutSpeedAdaptation),
+        &scene,
+        duration,
+        1000.0,
+    );
+    let (mean, worst) = mean_and_worst_after(&adapted, 50_000);
+    let (constant_mean, _) = mean_and_worst_after(&constant, 50_000);
+    assert!(
+        mean < 4.0 && worst < 10.0,
+        "adapted: mean {mean} px, worst {worst} px"
+    );
+    assert!(
+        constant_mean > 3.0 * mean,
+        "the constant window should lag: {constant_mean} px against {mean} px"
+    );
+}

@@ -36,6 +36,7 @@ fn label(variant: Variant) -> &'static str {
         Variant::Origin => "Origin",
         Variant::WithoutEgoMotion => "FSFT w/o ego-motion",
         Variant::WithoutDriftAwareness => "FSFT w/o drift awareness",
+        Variant::WithoutSpeedAdaptation => "FSFT w/o speed adaptation",
         Variant::Paper => "FSFT (paper)",
     }
 }

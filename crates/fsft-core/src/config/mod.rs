@@ -11,12 +11,15 @@ mod evidence;
 mod fast_path;
 mod kalman;
 mod slow_path;
+mod speed;
 
 pub use ego_motion::{EgoMotionConfig, EgoMotionSource};
 pub use evidence::EvidenceConfig;
 pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
 pub use kalman::{KalmanConfig, MotionModel};
 pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
+pub(crate) use speed::SpeedAdapted;
+pub use speed::SpeedConfig;
 
 use crate::error::ConfigError;
 
@@ -44,6 +47,9 @@ pub struct Ablation {
     /// the box from the target's events, the widening search while not tracking (the evidence
     /// stage). This project's addition. Default on.
     pub drift_awareness: bool,
+    /// Speed adaptation: the window, the process noise and the search reach follow the
+    /// target's measured speed (the `speed` section). This project's addition. Default on.
+    pub speed_adaptation: bool,
 }
 
 impl Default for Ablation {
@@ -55,6 +61,7 @@ impl Default for Ablation {
             event_filter: true,
             ego_motion: true,
             drift_awareness: true,
+            speed_adaptation: true,
         }
     }
 }
@@ -92,6 +99,8 @@ pub struct TrackerConfig {
     pub ego_motion: EgoMotionConfig,
     /// Drift awareness and the box from the target's events.
     pub evidence: EvidenceConfig,
+    /// The window, process noise and reach that follow the target's speed.
+    pub speed: SpeedConfig,
     /// Component switches.
     pub ablation: Ablation,
 }
@@ -118,6 +127,8 @@ pub enum Variant {
     WithoutEgoMotion,
     /// No drift awareness.
     WithoutDriftAwareness,
+    /// No speed adaptation (the constant window, process noise and reach).
+    WithoutSpeedAdaptation,
     /// The paper's method as its text gives it: every departure of this project off (see
     /// [`TrackerConfig::paper`]).
     Paper,
@@ -125,7 +136,7 @@ pub enum Variant {
 
 impl Variant {
     /// Every variant: the paper's table order, then this project's components.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Full,
         Self::WithoutDirection,
         Self::WithoutKalman,
@@ -133,6 +144,7 @@ impl Variant {
         Self::Origin,
         Self::WithoutEgoMotion,
         Self::WithoutDriftAwareness,
+        Self::WithoutSpeedAdaptation,
         Self::Paper,
     ];
 
@@ -147,6 +159,7 @@ impl Variant {
             Self::Origin => "origin",
             Self::WithoutEgoMotion => "without-ego-motion",
             Self::WithoutDriftAwareness => "without-drift-awareness",
+            Self::WithoutSpeedAdaptation => "without-speed-adaptation",
             Self::Paper => "paper",
         }
     }
@@ -162,11 +175,11 @@ impl TrackerConfig {
     /// The paper's FSFT as its text describes it: the one-plane normal-flow direction, a cone
     /// of half the disc (90° half-angle: "reduces the search area by approximately 50 %"), the
     /// plain magnitude spectrum (no Hann window) and no mean-shift refinement; a valid
-    /// detection resets the Kalman state and sets the target's scale; no ego-motion stage and
-    /// no drift awareness. What stays of this project: the event filter (the paper's, after
-    /// eFFT), the adaptive search radius, and the detection mode chosen over the first two
-    /// activations (the paper chooses it "based on initial template characteristics" and does
-    /// not say how).
+    /// detection resets the Kalman state and sets the target's scale; no ego-motion stage, no
+    /// drift awareness and no speed adaptation. What stays of this project: the event filter
+    /// (the paper's, after eFFT), the adaptive search radius, and the detection mode chosen
+    /// over the first two activations (the paper chooses it "based on initial template
+    /// characteristics" and does not say how).
     #[must_use]
     pub fn paper() -> Self {
         Self::default().with_variant(Variant::Paper)
@@ -185,8 +198,9 @@ impl TrackerConfig {
             Variant::Origin => (a.kalman, a.direction, a.correction) = (false, false, false),
             Variant::WithoutEgoMotion => a.ego_motion = false,
             Variant::WithoutDriftAwareness => a.drift_awareness = false,
+            Variant::WithoutSpeedAdaptation => a.speed_adaptation = false,
             Variant::Paper => {
-                (a.ego_motion, a.drift_awareness) = (false, false);
+                (a.ego_motion, a.drift_awareness, a.speed_adaptation) = (false, false, false);
                 let f = &mut self.fast_path;
                 f.direction_method = DirectionMethod::Plane;
                 f.cone_half_angle_deg = 90.0;
@@ -199,6 +213,18 @@ impl TrackerConfig {
         self
     }
 
+    /// The largest search radius the fast pathway can use, px: `fast_path.max_search_radius_px`,
+    /// or `speed.max_reach_px` when the speed adaptation runs and reaches further.
+    #[must_use]
+    pub fn max_search_radius_px(&self) -> f32 {
+        let base = self.fast_path.max_search_radius_px;
+        if self.ablation.speed_adaptation {
+            base.max(self.speed.max_reach_px)
+        } else {
+            base
+        }
+    }
+
     /// Checks every number.
     ///
     /// # Errors
@@ -208,7 +234,8 @@ impl TrackerConfig {
         self.fast_path.validate()?;
         self.slow_path.validate()?;
         self.ego_motion.validate()?;
-        self.evidence.validate()
+        self.evidence.validate()?;
+        self.speed.validate()
     }
 }
 

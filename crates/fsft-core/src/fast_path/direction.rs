@@ -195,6 +195,58 @@ impl GradientFit {
     }
 }
 
+/// Running moments of the events near the target over one packet, for the regression of their
+/// positions on their times: for a target of constant shape, every edge moves at the target's
+/// velocity, so the slope of `x` (and `y`) on `t` over all its events is the velocity, whatever
+/// the shape. Events uniform in time (noise, a static flicker) pull the slope towards zero, never
+/// above the target's speed. Nothing allocates.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MotionMoments {
+    n: f64,
+    t: f64,
+    tt: f64,
+    x: f64,
+    xt: f64,
+    y: f64,
+    yt: f64,
+}
+
+/// Fewest events [`MotionMoments::velocity`] answers with.
+const MIN_MOMENT_EVENTS: f64 = 32.0;
+
+impl MotionMoments {
+    /// Adds an event at pixel `(x, y)`, `dt_micros` after the packet's start.
+    #[inline]
+    pub fn add(&mut self, x: u16, y: u16, dt_micros: i64) {
+        let t = dt_micros as f64 * 1e-6;
+        let (x, y) = (f64::from(x), f64::from(y));
+        self.n += 1.0;
+        self.t += t;
+        self.tt += t * t;
+        self.x += x;
+        self.xt += x * t;
+        self.y += y;
+        self.yt += y * t;
+    }
+
+    /// The slope of the positions on the times, px/s (`None` below 32 events or without a
+    /// spread of times).
+    #[must_use]
+    pub fn velocity(&self) -> Option<(f32, f32)> {
+        if self.n < MIN_MOMENT_EVENTS {
+            return None;
+        }
+        let n = self.n;
+        let var_t = self.tt / n - (self.t / n).powi(2);
+        if !(var_t.is_finite() && var_t > 1e-12) {
+            return None;
+        }
+        let vx = (self.xt / n - self.x / n * self.t / n) / var_t;
+        let vy = (self.yt / n - self.y / n * self.t / n) / var_t;
+        (vx.is_finite() && vy.is_finite()).then_some((vx as f32, vy as f32))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -260,6 +312,37 @@ mod tests {
         let p = plane.solve().unwrap();
         assert!(p.confidence < 0.3, "one plane over both edges: {p:?}");
         assert!(GradientFit::default().solve().is_none(), "no pairs");
+    }
+
+    #[test]
+    fn the_moments_recover_the_velocity_of_a_bar_with_both_edges() {
+        // A 10 px bar moving at (6000, -2000) px/s: its leading and trailing edges fire
+        // over the packet; the slope of position on time is the bar's velocity.
+        let (vx, vy) = (6000.0f64, -2000.0f64);
+        let mut m = MotionMoments::default();
+        // Over 5 ms: 30 px along x, 10 px along y, rounded to pixels.
+        for step in 0..100i64 {
+            let t = step as f64 * 50e-6;
+            for edge in [0.0, 10.0] {
+                for k in 0..8 {
+                    let x = 100.0 + edge + vx * t;
+                    let y = 100.0 + f64::from(k) + vy * t;
+                    m.add(x.round() as u16, y.round() as u16, step * 50);
+                }
+            }
+        }
+        let (ex, ey) = m.velocity().unwrap();
+        assert!(
+            (ex - 6000.0).abs() < 120.0 && (ey + 2000.0).abs() < 60.0,
+            "{ex} {ey}"
+        );
+        let mut still = MotionMoments::default();
+        for step in 0..100i64 {
+            still.add(50, 60, step * 10);
+        }
+        let (sx, sy) = still.velocity().unwrap();
+        assert!(sx.abs() < 1e-3 && sy.abs() < 1e-3, "{sx} {sy}");
+        assert!(MotionMoments::default().velocity().is_none());
     }
 
     #[test]

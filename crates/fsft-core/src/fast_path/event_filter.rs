@@ -74,6 +74,16 @@ impl EventWindow {
         }
     }
 
+    /// The window's length, µs.
+    pub fn window_micros(&self) -> i64 {
+        self.window_micros
+    }
+
+    /// Sets the window's length from the next packet on, µs (positive).
+    pub fn set_window_micros(&mut self, window_micros: i64) {
+        self.window_micros = window_micros.max(1);
+    }
+
     /// Forgets every event (reuses the planes).
     pub fn clear(&mut self) {
         self.last_micros.fill(NEVER);

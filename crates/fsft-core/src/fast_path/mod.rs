@@ -26,7 +26,7 @@ use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::EventPacket;
 use crate::region::{PixelRegion, SCAN_BLOCK, select};
-use direction::{GradientFit, PlaneFit};
+use direction::{GradientFit, MotionMoments, PlaneFit};
 use event_filter::{EventWindow, FilterStats, Leaving};
 use patch::PatchSampler;
 use region_image::RegionImage;
@@ -93,6 +93,11 @@ pub(crate) struct FastPath {
     best_patch: Vec<f32>,
     template: Template,
     candidates: Vec<(f32, f32)>,
+    /// Side the patches span in the region image, px (samples times bin).
+    patch_span: usize,
+    /// The velocity of the events near the prediction over the last packet, px/s (the slope of
+    /// their positions on their times; `None` with too few).
+    event_velocity: Option<(f32, f32)>,
     /// Whether the template was built (the first packet with enough events at the box).
     initialized: bool,
 }
@@ -100,12 +105,14 @@ pub(crate) struct FastPath {
 impl FastPath {
     /// Sizes the patches for `init_box` (`patch_scale` times its larger side, clamped to
     /// `patch_px_range`, sampled every `bin` px past `max_fft_size`), plans the FFT and
-    /// allocates every buffer. `config` is valid.
+    /// allocates every buffer, the region's for a search radius up to `max_reach_px` (the
+    /// speed adaptation's largest). `config` is valid.
     pub(crate) fn new(
         config: FastPathConfig,
         ablation: Ablation,
         sensor: SensorGeometry,
         init_box: BoundingBox,
+        max_reach_px: f32,
     ) -> Self {
         let f = &config;
         let side = (init_box.w.max(init_box.h) * f.patch_scale).ceil() as usize;
@@ -113,11 +120,12 @@ impl FastPath {
         // A patch wider than the largest FFT is sampled every `bin` px.
         let bin = side.div_ceil(f.max_fft_size).max(1);
         let n = fast_fft_size(side.div_ceil(bin));
-        let max_radius = f.max_search_radius_px.max(f.fixed_search_radius_px).ceil() as usize;
-        let region_side = n * bin + 2 * max_radius + 4;
+        let patch_span = n * bin;
+        let region_side = Self::region_side(patch_span, &config, f.max_search_radius_px);
+        let max_side = Self::region_side(patch_span, &config, max_reach_px);
         Self {
             window: EventWindow::new(sensor, f.window_micros),
-            region: RegionImage::new(region_side, bin),
+            region: RegionImage::with_max_side(region_side, max_side, bin),
             sampler: PatchSampler::new(n, f.spectral_window),
             fft: Fft2d::new(n),
             patch: vec![0.0; n * n],
@@ -125,6 +133,8 @@ impl FastPath {
             best_patch: vec![0.0; n * n],
             template: Template::with_len(n * n),
             candidates: Vec::with_capacity(f.max_candidates),
+            patch_span,
+            event_velocity: None,
             initialized: false,
             config,
             ablation,
@@ -132,11 +142,52 @@ impl FastPath {
         }
     }
 
+    /// The region image's side for a search radius up to `max_radius_px`: the patch, the
+    /// radius (or the fixed one without the filter, whichever is larger) on each side and 2 px
+    /// to spare.
+    fn region_side(patch_span: usize, config: &FastPathConfig, max_radius_px: f32) -> usize {
+        let radius = max_radius_px.max(config.fixed_search_radius_px).ceil() as usize;
+        patch_span + 2 * radius + 4
+    }
+
     /// Forgets the window and the template (reuses every buffer).
     pub(crate) fn reset(&mut self) {
         self.window.clear();
+        self.window.set_window_micros(self.config.window_micros);
+        self.region.set_side(Self::region_side(
+            self.patch_span,
+            &self.config,
+            self.config.max_search_radius_px,
+        ));
         self.template.clear();
+        self.event_velocity = None;
         self.initialized = false;
+    }
+
+    /// The speed adaptation's choice for the next packet: the window's length, µs, and the
+    /// search radius cap, px (the region image grows with it, up to the allocated side).
+    pub(crate) fn adapt(&mut self, window_micros: i64, max_radius_px: f32) {
+        self.window.set_window_micros(window_micros);
+        self.region.set_side(Self::region_side(
+            self.patch_span,
+            &self.config,
+            max_radius_px,
+        ));
+    }
+
+    /// The window's length this packet, µs.
+    pub(crate) fn window_micros(&self) -> i64 {
+        self.window.window_micros()
+    }
+
+    /// The velocity of the last packet's events near the prediction, px/s, when it had enough.
+    pub(crate) fn event_velocity(&self) -> Option<(f32, f32)> {
+        self.event_velocity
+    }
+
+    /// Keeps the velocity [`FastIngest::finish`] measured.
+    pub(crate) fn set_event_velocity(&mut self, velocity: Option<(f32, f32)>) {
+        self.event_velocity = velocity;
     }
 
     /// Side of the FFT patches, samples.
@@ -154,8 +205,9 @@ impl FastPath {
         self.initialized
     }
 
-    /// Starts this packet's share of the scan: the window's region around the prediction and,
-    /// with the plane direction method, the plane fit's region.
+    /// Starts this packet's share of the scan: the window's region around the prediction,
+    /// with the plane direction method the plane fit's region, and with the speed adaptation
+    /// the motion moments of the events within the same reach.
     pub(crate) fn begin_scan(&mut self, packet: &EventPacket<'_>, prior: &Prior) -> FastIngest<'_> {
         let predicted = prior.predicted;
         let half = (self.region.side() / 2) as f32;
@@ -166,9 +218,15 @@ impl FastPath {
             && self.config.direction_method == DirectionMethod::Plane)
             .then(|| PlaneFit::new(predicted, packet.start_micros()));
         // Pixel centres within `reach` of the prediction, with a pixel to spare for rounding.
-        let fit_region = fit.map_or(PixelRegion::EMPTY, |_| {
+        let moments = self
+            .ablation
+            .speed_adaptation
+            .then(|| (MotionMoments::default(), packet.start_micros()));
+        let fit_region = if fit.is_some() || moments.is_some() {
             PixelRegion::around(predicted.0, predicted.1, reach + 1.0, self.sensor)
-        });
+        } else {
+            PixelRegion::EMPTY
+        };
         let leaving = self.window.begin_packet(packet);
         FastIngest {
             window: &mut self.window,
@@ -177,6 +235,7 @@ impl FastPath {
             filtered: self.ablation.event_filter,
             stats: FilterStats::default(),
             fit,
+            moments,
             fit_region,
             predicted,
             reach,
@@ -365,6 +424,8 @@ pub(crate) struct FastIngest<'a> {
     filtered: bool,
     stats: FilterStats,
     fit: Option<PlaneFit>,
+    /// The motion moments and the packet's start, µs.
+    moments: Option<(MotionMoments, i64)>,
     fit_region: PixelRegion,
     predicted: (f32, f32),
     reach: f32,
@@ -394,28 +455,40 @@ impl FastIngest<'_> {
                 self.window.offer_unfiltered(x, y, t, &mut self.stats);
             }
         }
-        if let Some(fit) = &mut self.fit {
-            let (predicted, reach) = (self.predicted, self.reach);
-            let near = |k: usize| {
-                let dx = f32::from(xs[k]) + 0.5 - predicted.0;
-                let dy = f32::from(ys[k]) + 0.5 - predicted.1;
-                (dx.abs() <= reach) & (dy.abs() <= reach)
-            };
-            for &k in select(inside, near, spare) {
-                let k = usize::from(k);
+        if self.fit.is_none() && self.moments.is_none() {
+            return;
+        }
+        let (predicted, reach) = (self.predicted, self.reach);
+        let near = |k: usize| {
+            let dx = f32::from(xs[k]) + 0.5 - predicted.0;
+            let dy = f32::from(ys[k]) + 0.5 - predicted.1;
+            (dx.abs() <= reach) & (dy.abs() <= reach)
+        };
+        for &k in select(inside, near, spare) {
+            let k = usize::from(k);
+            if let Some(fit) = &mut self.fit {
                 fit.add(xs[k], ys[k], ts[k]);
+            }
+            if let Some((moments, start)) = &mut self.moments {
+                moments.add(xs[k], ys[k], ts[k] - *start);
             }
         }
     }
 
     /// The filter's counts over a packet of `total` events of which `skipped` near the target
-    /// were left out by the budget, and the plane fit.
-    pub(crate) fn finish(self, total: usize, skipped: usize) -> (FilterStats, Option<PlaneFit>) {
+    /// were left out by the budget, the plane fit, and the velocity of the events near the
+    /// prediction (with the speed adaptation).
+    pub(crate) fn finish(
+        self,
+        total: usize,
+        skipped: usize,
+    ) -> (FilterStats, Option<PlaneFit>, Option<(f32, f32)>) {
         let mut stats = self.stats;
         stats.skipped = skipped as u32;
         stats.outside =
             (total as u32) - stats.accepted - stats.repeated - stats.reactivated - stats.skipped;
-        (stats, self.fit)
+        let velocity = self.moments.and_then(|(m, _)| m.velocity());
+        (stats, self.fit, velocity)
     }
 }
 

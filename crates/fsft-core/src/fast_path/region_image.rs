@@ -5,11 +5,13 @@
 
 use crate::fast_path::event_filter::EventWindow;
 
-/// Occupancy of the search region, row-major, `side²`, and its block sums.
+/// Occupancy of the search region, row-major, `side²`, and its block sums. The planes are
+/// allocated for the largest side; [`RegionImage::set_side`] chooses the side of each packet.
 #[derive(Clone, Debug)]
 pub(crate) struct RegionImage {
     pixels: Vec<f32>,
     side: usize,
+    max_side: usize,
     /// Region pixels per patch sample along each axis (1 unless the patch is wider than
     /// `max_fft_size`).
     bin: usize,
@@ -21,11 +23,20 @@ pub(crate) struct RegionImage {
 
 impl RegionImage {
     /// A `side × side` image for patches sampled every `bin` px (allocates its planes).
+    #[cfg(test)]
     pub(crate) fn new(side: usize, bin: usize) -> Self {
-        let binned_len = if bin > 1 { side * side } else { 0 };
+        Self::with_max_side(side, side, bin)
+    }
+
+    /// A `side × side` image that [`Self::set_side`] may grow up to `max_side × max_side`, for
+    /// patches sampled every `bin` px (allocates its planes for `max_side`).
+    pub(crate) fn with_max_side(side: usize, max_side: usize, bin: usize) -> Self {
+        let max_side = max_side.max(side);
+        let binned_len = if bin > 1 { max_side * max_side } else { 0 };
         Self {
-            pixels: vec![0.0; side * side],
+            pixels: vec![0.0; max_side * max_side],
             side,
+            max_side,
             bin,
             binned: vec![0.0; binned_len],
             binned_rows: vec![0.0; binned_len],
@@ -37,6 +48,11 @@ impl RegionImage {
         self.side
     }
 
+    /// Sets the side of the next fills, px (at most the allocated one).
+    pub(crate) fn set_side(&mut self, side: usize) {
+        self.side = side.min(self.max_side);
+    }
+
     /// Pixels per patch sample.
     pub(crate) fn bin(&self) -> usize {
         self.bin
@@ -44,12 +60,17 @@ impl RegionImage {
 
     /// The occupancy, row-major.
     pub(crate) fn pixels(&self) -> &[f32] {
-        &self.pixels
+        &self.pixels[..self.side * self.side]
     }
 
     /// The block sums (empty unless `bin > 1`).
     pub(crate) fn block_sums(&self) -> &[f32] {
-        &self.binned
+        let n = if self.bin > 1 {
+            self.side * self.side
+        } else {
+            0
+        };
+        &self.binned[..n]
     }
 
     /// The sensor pixel at the top-left corner of the image centred at `center`.
@@ -64,17 +85,18 @@ impl RegionImage {
     /// Fills the image with the window's occupancy around `center` at time `now`.
     pub(crate) fn fill(&mut self, window: &EventWindow, center: (f32, f32), now: i64) {
         let side = self.side;
+        let n = side * side;
         let (x0, y0) = self.origin(center);
-        for (r, row) in self.pixels.chunks_exact_mut(side).enumerate() {
+        for (r, row) in self.pixels[..n].chunks_exact_mut(side).enumerate() {
             window.occupancy_row(x0, y0 + r as i32, now, row);
         }
         if self.bin > 1 {
             block_sums(
-                &self.pixels,
+                &self.pixels[..n],
                 side,
                 self.bin,
-                &mut self.binned_rows,
-                &mut self.binned,
+                &mut self.binned_rows[..n],
+                &mut self.binned[..n],
             );
         }
     }

@@ -44,6 +44,10 @@ pub(crate) struct TargetState {
     pub lost: bool,
     /// What the ROI's side grows by while the target is not observed, px (drift awareness).
     pub search_growth_px: f32,
+    /// The events an activation accumulates span this far back, µs (`accumulation_micros`
+    /// scaled with the fast pathway's window under the speed adaptation, `time_surface_tau_micros`
+    /// with it).
+    pub accumulation_micros: i64,
 }
 
 /// What one activation did (for the packet's diagnostics).
@@ -146,8 +150,13 @@ impl SlowPath {
             .unwrap_or((position, (0.0, 0.0)));
         let side = self.roi_side(target);
         let region = square_roi(center, side, self.sensor);
-        self.detector
-            .begin(&self.history, region, now, &self.config);
+        let mut config = self.config;
+        if target.accumulation_micros < config.accumulation_micros {
+            let scale = target.accumulation_micros as f32 / config.accumulation_micros as f32;
+            config.accumulation_micros = target.accumulation_micros.max(1);
+            config.time_surface_tau_micros *= scale;
+        }
+        self.detector.begin(&self.history, region, now, &config);
         side
     }
 

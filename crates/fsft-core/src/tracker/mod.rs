@@ -27,7 +27,7 @@
 //! event history and the detector's planes; and the scan's index blocks); [`Tracker::process`]
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::{EgoMotionSource, TrackerConfig};
+use crate::config::{EgoMotionSource, SpeedAdapted, TrackerConfig};
 use crate::ego_motion::{EgoMotion, image_velocity};
 use crate::error::ConfigError;
 use crate::estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus};
@@ -125,7 +125,13 @@ impl Tracker {
         Ok(Self {
             kalman: config.kalman.filter((init_box.cx, init_box.cy)),
             scan: RegionScan::default(),
-            fast: FastPath::new(config.fast_path, config.ablation, sensor, init_box),
+            fast: FastPath::new(
+                config.fast_path,
+                config.ablation,
+                sensor,
+                init_box,
+                config.max_search_radius_px(),
+            ),
             slow: SlowPath::new(config.slow_path, config.ablation.correction, sensor),
             ego: EgoMotion::new(config.ego_motion, sensor),
             gyro: Box::new(GyroRing::new()),
@@ -282,6 +288,7 @@ impl Tracker {
         let fit = self.scan_packet(packet, &prior);
         self.fast.fill_region(prior.predicted, end);
         if !self.fast.is_initialized() {
+            self.start_moving(&prior);
             self.fast.try_initialize(prior.predicted);
             self.position = prior.predicted;
             self.slow.record(end, prior.predicted);
@@ -291,7 +298,9 @@ impl Tracker {
         let measurement = self.fast.locate(&prior, fit, &mut located);
         self.diagnostics.candidates = located.candidates;
         self.diagnostics.direction_measured = located.direction_measured;
-        let judged = measurement.and_then(|m| self.judge(m, &prior));
+        let judged = measurement
+            .and_then(|m| self.judge(m, &prior))
+            .map(|(m, confidence)| (self.lead(m, &prior), confidence));
         let (confidence, status) = match judged {
             Some((m, confidence)) => {
                 self.position = if self.config.ablation.kalman {
@@ -338,29 +347,38 @@ impl Tracker {
         }
     }
 
-    /// Step 1: the Kalman prediction over `dt_secs` and the search radius (the last position
-    /// and the fixed radius without the filter).
+    /// Step 1: the window, process noise and reach for the target's speed; the Kalman
+    /// prediction over `dt_secs` and the search radius (the last position and the fixed radius
+    /// without the filter).
     fn predict(&mut self, dt_secs: f32, now_micros: i64) -> Prior {
+        let adapted = self.speed_adapted(dt_secs);
+        self.fast
+            .adapt(adapted.window_micros, adapted.max_radius_px);
         let fast = &self.config.fast_path;
         let use_kalman = self.config.ablation.kalman;
         if use_kalman {
-            self.kalman.predict(dt_secs);
+            self.kalman.predict_scaled(dt_secs, adapted.noise_scale);
             if let Some((vx, vy)) = self.compensation() {
                 self.kalman.shift_position((vx * dt_secs, vy * dt_secs));
             }
         }
         let (predicted, radius) = if use_kalman {
-            let radius = self.kalman.search_radius_px(
-                fast.search_radius_base_px,
-                fast.search_radius_gain_per_px,
-                fast.max_search_radius_px,
-            );
+            let radius = self
+                .kalman
+                .search_radius_px(
+                    fast.search_radius_base_px,
+                    fast.search_radius_gain_per_px,
+                    adapted.max_radius_px,
+                )
+                .max(adapted.min_radius_px);
             (self.kalman.position_px(), radius)
         } else {
             (self.position, fast.fixed_search_radius_px)
         };
         self.diagnostics = PacketDiagnostics {
             search_radius_px: radius,
+            window_micros: adapted.window_micros,
+            event_speed_px_per_sec: self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y)),
             ..PacketDiagnostics::default()
         };
         Prior {
@@ -424,7 +442,8 @@ impl Tracker {
                 slow.take(block, inside, spare);
                 fast.take(block, inside, spare);
             });
-        let (stats, fit) = fast.finish(xs.len(), skipped);
+        let (stats, fit, event_velocity) = fast.finish(xs.len(), skipped);
+        self.fast.set_event_velocity(event_velocity);
         self.diagnostics.filter = stats;
         if let Some(ego) = ego {
             self.diagnostics.ego_motion = ego.finish();
@@ -497,6 +516,16 @@ impl Tracker {
             } else {
                 0.0
             },
+            accumulation_micros: {
+                let slow = self.config.slow_path.accumulation_micros;
+                let base = self.config.fast_path.window_micros;
+                let window = self.fast.window_micros();
+                if window < base {
+                    (slow as f64 * window as f64 / base as f64) as i64
+                } else {
+                    slow
+                }
+            },
         }
     }
 
@@ -567,6 +596,81 @@ impl Tracker {
         }
         self.diagnostics.evidence = evidence;
         Some((m, e.confidence(contrast, m.rho)))
+    }
+
+    /// Before the template is first built, with the speed adaptation: when the events at the
+    /// box already move fast enough for a shorter window (a target that crosses its size in
+    /// milliseconds), the window is shortened before the template is cut from it and the
+    /// Kalman filter starts at the events' velocity, with a velocity uncertainty of half its
+    /// speed (a slow target starts at rest, as without it).
+    fn start_moving(&mut self, prior: &Prior) {
+        if !self.config.ablation.speed_adaptation {
+            return;
+        }
+        let Some((vx, vy)) = self.fast.event_velocity() else {
+            return;
+        };
+        let adapted = self.speed_adapted(prior.dt_secs);
+        if adapted.window_micros >= self.config.fast_path.window_micros {
+            return;
+        }
+        self.fast
+            .adapt(adapted.window_micros, adapted.max_radius_px);
+        self.fast.fill_region(prior.predicted, prior.now_micros);
+        if self.config.ablation.kalman {
+            let mut stds = self.config.kalman.initial_stds();
+            stds[1] = stds[1].max(0.5 * vx.hypot(vy));
+            self.kalman.reset_moving(prior.predicted, (vx, vy), &stds);
+        }
+        self.diagnostics.window_micros = adapted.window_micros;
+    }
+
+    /// With the speed adaptation and a window it shortened: the measurement moved forward by
+    /// the predicted velocity over half the window. The window's on pixels stand for its middle
+    /// time, so the measurement lags by `speed × window / 2`; the shortened window holds that
+    /// lead to a quarter of the box side (`speed.window_blur_box_sides / 2`), so it cannot run
+    /// away with the velocity (the constant 12 ms window's lead could, see `Refinement`).
+    fn lead(&self, m: Measurement, prior: &Prior) -> Measurement {
+        let window = self.fast.window_micros();
+        if !self.config.ablation.speed_adaptation || window >= self.config.fast_path.window_micros {
+            return m;
+        }
+        let Some((vx, vy)) = prior.velocity else {
+            return m;
+        };
+        let half = 0.5e-6 * window as f32;
+        Measurement {
+            position: (m.position.0 + vx * half, m.position.1 + vy * half),
+            ..m
+        }
+    }
+
+    /// The speed adaptation for a packet of `dt_secs`: from the larger of the Kalman speed and
+    /// the speed of the last packet's events near the target (the constants without it).
+    fn speed_adapted(&self, dt_secs: f32) -> SpeedAdapted {
+        let f = &self.config.fast_path;
+        if !self.config.ablation.speed_adaptation {
+            return SpeedAdapted {
+                window_micros: f.window_micros,
+                noise_scale: 1.0,
+                min_radius_px: 0.0,
+                max_radius_px: f.max_search_radius_px,
+            };
+        }
+        let (vx, vy) = self.velocity();
+        let events = self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y));
+        let speed = vx.hypot(vy).max(events);
+        let side = self.box_size.0.max(self.box_size.1);
+        self.config.speed.adapt(
+            speed,
+            side,
+            dt_secs,
+            (
+                f.window_micros,
+                self.config.kalman.acceleration_std_px_per_s2,
+                f.max_search_radius_px,
+            ),
+        )
     }
 
     /// The Kalman velocity, px/s (zero without the filter).
