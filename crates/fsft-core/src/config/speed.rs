@@ -187,8 +187,8 @@ mod tests {
         assert!((a.noise_scale - 10_000.0 * 10_000.0 / 100.0 / 1500.0).abs() < 1e-2);
         assert_eq!((a.min_radius_px, a.max_radius_px), (10.0, 32.0));
         let slow_rate = SpeedConfig::default().adapt(10_000.0, 12.0, 1.0 / 100.0, BASE);
-        assert_eq!(
-            slow_rate.max_radius_px, 64.0,
+        assert!(
+            (slow_rate.max_radius_px - 64.0).abs() < 1e-6,
             "100 px capped at max_reach_px"
         );
         let faster = SpeedConfig::default().adapt(50_000.0, 12.0, 1e-3, BASE);
@@ -197,19 +197,25 @@ mod tests {
 
     #[test]
     fn bad_numbers_are_named() {
-        let mut c = SpeedConfig::default();
-        c.min_turn_radius_px = f32::NAN;
+        let nan = SpeedConfig {
+            min_turn_radius_px: f32::NAN,
+            ..SpeedConfig::default()
+        };
         assert!(
-            c.validate()
+            nan.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("speed.min_turn_radius_px")
         );
-        let mut c = SpeedConfig::default();
-        c.max_reach_px = 1e9;
-        assert!(c.validate().is_err());
-        let mut c = SpeedConfig::default();
-        c.min_window_micros = 0;
-        assert!(c.validate().is_err());
+        let far = SpeedConfig {
+            max_reach_px: 1e9,
+            ..SpeedConfig::default()
+        };
+        assert!(far.validate().is_err());
+        let instant = SpeedConfig {
+            min_window_micros: 0,
+            ..SpeedConfig::default()
+        };
+        assert!(instant.validate().is_err());
     }
 }
