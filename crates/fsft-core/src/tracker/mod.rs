@@ -27,22 +27,23 @@
 //! event history and the detector's planes; and the scan's index blocks); [`Tracker::process`]
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::{EgoMotionSource, TrackerConfig};
-use crate::ego_motion::{EgoMotion, image_velocity};
+use crate::config::TrackerConfig;
+use crate::ego_motion::EgoMotion;
 use crate::error::ConfigError;
 use crate::estimate::{Estimate, PacketDiagnostics, TrackStatus};
 use crate::fast_path::{FastPath, LocateStats, Prior};
 use crate::geometry::{BoundingBox, SensorGeometry, Velocity};
-use crate::imu::{GyroRing, ImuCalibration, ImuRejected, ImuSample};
+use crate::imu::GyroRing;
 use crate::kalman::MotionFilter;
 use crate::packet::EventPacket;
-use crate::region::PixelRegion;
-use crate::region::{RegionScan, SCAN_BLOCK};
+use crate::region::RegionScan;
 use crate::slow_path::{SlowPath, TargetState};
 use deferred::Deferred;
 
 mod deferred;
+mod ego;
 mod judge;
+mod scan;
 mod speed;
 
 /// The tracker: one target, one sensor, every buffer allocated by [`Tracker::new`].
@@ -182,32 +183,6 @@ impl Tracker {
         self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
-    }
-
-    /// Gives the tracker the observer's IMU: the camera its rotation is seen through, the
-    /// IMU's mounting and its clock offset. Forgets the samples pushed before. From then on,
-    /// unless `ego_motion.source` is `events`, a packet that [`Self::push_imu`]'s samples cover
-    /// takes the background's image motion from the gyro instead of the events.
-    pub fn set_imu_calibration(&mut self, calibration: ImuCalibration) {
-        self.gyro.set_calibration(calibration);
-    }
-
-    /// One IMU sample, in time order; push the samples up to a packet's end before
-    /// [`Self::process`] takes it. The tracker keeps the latest 256 in a fixed ring (no
-    /// allocation).
-    ///
-    /// # Errors
-    /// Without a calibration ([`Self::set_imu_calibration`]), for a NaN or infinite gyro value,
-    /// or a time (after the calibration's offset) that is not after the previous sample's; the
-    /// sample is then not taken and the tracker is unchanged.
-    pub fn push_imu(&mut self, sample: &ImuSample) -> Result<(), ImuRejected> {
-        self.gyro.push(sample)
-    }
-
-    /// The IMU calibration [`Self::set_imu_calibration`] gave, if any.
-    #[must_use]
-    pub fn imu_calibration(&self) -> Option<&ImuCalibration> {
-        self.gyro.calibration()
     }
 
     /// The sensor the tracker was made for.
@@ -394,65 +369,6 @@ impl Tracker {
         }
     }
 
-    /// Step 2: the one pass over the packet's events, over the union of the regions the two
-    /// pathways' shares need; past `max_events_near_target` events in it, one in `s` of them
-    /// (an even subsample, counted). Returns the plane fit, when the direction is estimated so.
-    fn scan_packet(
-        &mut self,
-        packet: &EventPacket<'_>,
-        prior: &Prior,
-    ) -> Option<crate::fast_path::direction::PlaneFit> {
-        let target = self.target_state();
-        let imu = self.imu_velocity(packet, prior.predicted);
-        let initialized = self.fast.is_initialized();
-        let mut slow = self
-            .slow
-            .begin_scan(packet, initialized, prior.predicted, &target);
-        let mut fast = self.fast.begin_scan(packet, prior);
-        let union = slow.region().union(fast.region());
-        let mut ego = self.config.ablation.ego_motion.then(|| {
-            let side = self.box_size.0.max(self.box_size.1);
-            let exclude = PixelRegion::around(
-                prior.predicted.0,
-                prior.predicted.1,
-                0.5 * self.config.ego_motion.exclusion_box_scale * side,
-                self.sensor,
-            );
-            let secs = (packet.end_micros() - packet.start_micros()) as f32 * 1e-6;
-            let use_events = self.config.ego_motion.source != EgoMotionSource::Imu;
-            self.ego.begin_scan(imu, use_events, exclude, union, secs)
-        });
-        let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
-        let budget = self.config.fast_path.max_events_near_target;
-        let (stride, skipped) = if xs.len() > budget {
-            let near = RegionScan::count_inside(xs, ys, union);
-            let stride = near.div_ceil(budget).max(1);
-            (stride, near - near.div_ceil(stride))
-        } else {
-            (1, 0)
-        };
-        // Block by block, each share narrows the block's indices to its own regions without a
-        // branch, then runs on those: the regions overlap in no pattern a predictor could learn.
-        self.scan
-            .for_each_block_inside_every(xs, ys, union, stride, |base, inside, spare| {
-                let end = (base + SCAN_BLOCK).min(xs.len());
-                let block = (&xs[base..end], &ys[base..end], &ts[base..end]);
-                let inside = match &mut ego {
-                    Some(ego) => ego.take(block, inside),
-                    None => inside,
-                };
-                slow.take(block, inside, spare);
-                fast.take(block, inside, spare);
-            });
-        let (stats, fit, event_velocity) = fast.finish(xs.len(), skipped);
-        self.fast.set_event_velocity(event_velocity);
-        self.diagnostics.filter = stats;
-        if let Some(ego) = ego {
-            self.diagnostics.ego_motion = ego.finish();
-        }
-        fit
-    }
-
     /// No match this packet: the estimate is the prediction, the velocity decays
     /// (`coast_velocity_tau_micros`); lost after `lost_after_packets` misses.
     fn coast(&mut self, prior: &Prior) -> TrackStatus {
@@ -529,35 +445,6 @@ impl Tracker {
                 }
             },
         }
-    }
-
-    /// The background's image velocity the prediction moves with, px/s (the one the last
-    /// packet's ego-motion test used), when the ego-motion stage runs and
-    /// `ego_motion.compensate_prediction` is on.
-    fn compensation(&self) -> Option<(f32, f32)> {
-        let on = self.config.ablation.ego_motion && self.config.ego_motion.compensate_prediction;
-        on.then(|| self.ego.last_velocity()).flatten()
-    }
-
-    /// The image velocity the observer's rotation gives the background at `at` over the
-    /// packet, px/s, from the gyro samples that cover it (`None`: no IMU, a gap, or
-    /// `ego_motion.source = events`).
-    fn imu_velocity(&self, packet: &EventPacket<'_>, at: (f32, f32)) -> Option<(f32, f32)> {
-        if self.config.ego_motion.source == EgoMotionSource::Events {
-            return None;
-        }
-        let camera = self.gyro.calibration()?.camera;
-        let omega = self.gyro.mean_rate(
-            packet.start_micros(),
-            packet.end_micros(),
-            self.config.ego_motion.imu_max_gap_micros,
-        )?;
-        Some(image_velocity(
-            camera.focal_px as f32,
-            (camera.principal_px.0 as f32, camera.principal_px.1 as f32),
-            at,
-            omega,
-        ))
     }
 
     /// The Kalman velocity, px/s (zero without the filter).
