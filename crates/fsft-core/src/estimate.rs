@@ -108,6 +108,19 @@ pub struct EvidenceDiagnostics {
     pub extent: bool,
 }
 
+/// What the identity gate made of the packet's measurement.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IdentityDiagnostics {
+    /// The measurement's distance from the prediction, standard deviations of the innovation
+    /// (0 without a measurement or without the gate).
+    pub innovation_sigmas: f32,
+    /// Whether it lay outside the gate and the target was sought again from the prediction,
+    /// within the gate.
+    pub reseeked: bool,
+    /// Whether it lay outside the gate and so did the second look: the packet coasts.
+    pub refused: bool,
+}
+
 /// Per-packet diagnostics (for benches, tests and the CLI's summary).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PacketDiagnostics {
@@ -132,4 +145,6 @@ pub struct PacketDiagnostics {
     pub ego_motion: EgoMotionDiagnostics,
     /// The drift awareness's view of the measurement.
     pub evidence: EvidenceDiagnostics,
+    /// The identity gate's view of the measurement.
+    pub identity: IdentityDiagnostics,
 }

@@ -225,6 +225,23 @@ impl<const N: usize> Kalman<N> {
         self.symmetrize();
     }
 
+    /// The distance of `measured_px` from the predicted position in standard deviations of the
+    /// innovation, `√(νᵀ S⁻¹ ν)` with `S = H P Hᵀ + R` (the Mahalanobis distance an update would
+    /// see); `None` when `S` is singular.
+    #[must_use]
+    pub fn innovation_sigmas(&self, measured_px: (f32, f32)) -> Option<f32> {
+        let r = self.measurement_std_px * self.measurement_std_px;
+        let s = Matrix2::new(
+            self.covariance[(0, 0)] + r,
+            self.covariance[(0, 1)],
+            self.covariance[(1, 0)],
+            self.covariance[(1, 1)] + r,
+        );
+        let s_inv = s.try_inverse()?;
+        let nu = Vector2::new(measured_px.0 - self.state[0], measured_px.1 - self.state[1]);
+        Some((nu.transpose() * s_inv * nu)[(0, 0)].max(0.0).sqrt())
+    }
+
     fn symmetrize(&mut self) {
         self.covariance = (self.covariance + self.covariance.transpose()) * 0.5;
     }
@@ -295,6 +312,12 @@ impl MotionFilter {
         stds: &[f32],
     ) {
         both!(self, k => k.reset(position_px, velocity_px_per_s, stds));
+    }
+
+    /// See [`Kalman::innovation_sigmas`].
+    #[must_use]
+    pub fn innovation_sigmas(&self, measured_px: (f32, f32)) -> Option<f32> {
+        both!(self, k => k.innovation_sigmas(measured_px))
     }
 
     /// See [`Kalman::reset_position`].
@@ -425,6 +448,20 @@ mod tests {
         kf.predict(0.05);
         assert!(kf.search_radius_px(4.0, 0.1, 1e9) > r0);
         assert!((kf.search_radius_px(4.0, 0.1, 10.0) - 10.0).abs() < f32::EPSILON);
+    }
+
+    #[test]
+    fn the_innovation_is_measured_in_its_own_standard_deviations() {
+        // Position std 3 px and measurement std 4 px: S = 25 px² per axis, σ = 5 px.
+        let kf = ConstantVelocityKalman::new((10.0, 20.0), 3.0, 100.0, 200.0, 4.0);
+        let at = |dx: f32, dy: f32| kf.innovation_sigmas((10.0 + dx, 20.0 + dy)).unwrap();
+        assert!(at(0.0, 0.0).abs() < 1e-6);
+        assert!((at(15.0, 0.0) - 3.0).abs() < 1e-4, "{}", at(15.0, 0.0));
+        assert!((at(-3.0, 4.0) - 1.0).abs() < 1e-4);
+        // Coasting widens it: the same offset is fewer standard deviations away.
+        let mut coasting = kf.clone();
+        coasting.predict(0.1);
+        assert!(coasting.innovation_sigmas((25.0, 20.0)).unwrap() < at(15.0, 0.0));
     }
 
     fn stays_spd<const N: usize>(

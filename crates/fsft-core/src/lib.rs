@@ -113,12 +113,15 @@ pub(crate) mod tracker;
 pub use camera::{CameraIntrinsics, IMX636_PIXEL_PITCH_M};
 pub use config::{
     Ablation, DetectionMode, DirectionMethod, EgoMotionConfig, EgoMotionSource, EvidenceConfig,
-    FastPathConfig, KalmanConfig, MAX_EXTRAPOLATION_POSITIONS, MotionModel, Refinement,
-    SlowPathConfig, SpectralWindow, TrackerConfig, Variant,
+    FastPathConfig, IdentityConfig, KalmanConfig, MAX_EXTRAPOLATION_POSITIONS, MotionModel,
+    Refinement, SlowPathConfig, SpectralWindow, SpeedConfig, TrackerConfig, Variant,
 };
 pub use ego_motion::{EgoMotionDiagnostics, image_velocity};
 pub use error::{ConfigError, GeometryError, PacketError};
-pub use estimate::{Estimate, EvidenceDiagnostics, PacketDiagnostics, TrackStatus, UnknownStatus};
+pub use estimate::{
+    Estimate, EvidenceDiagnostics, IdentityDiagnostics, PacketDiagnostics, TrackStatus,
+    UnknownStatus,
+};
 pub use event::{Event, Polarity};
 pub use fast_path::event_filter::FilterStats;
 pub use geometry::{BoundingBox, MAX_SENSOR_SIDE_PX, Point2, SensorGeometry, Velocity, iou_cxcywh};

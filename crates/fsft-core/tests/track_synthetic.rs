@@ -277,3 +277,69 @@ fn a_fast_square_is_kept_at_1_khz_with_the_window_following_its_speed() {
         "the constant window should lag: {constant_mean} px against {mean} px"
     );
 }
+
+/// The target square (24 px, 60 px/s), and a look-alike of side `side` px with no background
+/// noise of its own whose closest approach, at 1 s, is `miss` px below the target's centre,
+/// moving `speed` px/s along x: the two scenes' events merged in time order.
+fn crossing_scene_with(miss: f32, side: f32, speed: f32) -> (MovingSquare, EventBuffer, i64) {
+    let target = MovingSquare {
+        start_center_in_sensor: Point2::new(400.0, 360.0),
+        velocity_px_per_sec: fsft_core::Velocity::new(60.0, 0.0),
+        ..MovingSquare::default()
+    };
+    let look_alike = MovingSquare {
+        side_px: side,
+        start_center_in_sensor: Point2::new(460.0 - speed, 360.0 + miss),
+        velocity_px_per_sec: fsft_core::Velocity::new(speed, 0.0),
+        noise_events_per_sec: 0.0,
+        seed: 2,
+        ..MovingSquare::default()
+    };
+    let duration = 1_800_000;
+    let (mut a, mut b) = (EventBuffer::default(), EventBuffer::default());
+    target.render(duration, &mut a);
+    look_alike.render(duration, &mut b);
+    let mut all: Vec<_> = a.as_packet().iter().chain(b.as_packet().iter()).collect();
+    all.sort_by_key(|e| e.timestamp_micros);
+    let mut events = EventBuffer::default();
+    for e in all {
+        events.push(e);
+    }
+    (target, events, duration)
+}
+
+/// The centre error at the end of the crossing scene.
+fn crossing_scene() -> (MovingSquare, EventBuffer, i64) {
+    crossing_scene_with(32.0, 40.0, 300.0)
+}
+
+fn final_error(config: TrackerConfig) -> f32 {
+    let (scene, events, duration) = crossing_scene();
+    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
+    let mut last = None;
+    for packet in events.packets_at_rate(60.0, 0, duration) {
+        last = Some(tracker.process(&packet));
+    }
+    let last = last.expect("packets");
+    let truth = scene.truth_at(last.timestamp_micros);
+    (last.bbox.cx - truth.cx).hypot(last.bbox.cy - truth.cy)
+}
+
+#[test]
+fn a_look_alike_that_crosses_near_the_target_does_not_take_the_track() {
+    // A 40 px look-alike whose edge grazes the target's at 300 px/s. Without the gate the
+    // refinement follows its larger mass; with it the measurements that jump to it are sought
+    // again from the prediction. (A look-alike that overlaps the target for longer, crossing at
+    // 160 px/s, takes the track with the gate too: the gate holds identity through a pass, not
+    // through an occlusion.)
+    let kept = final_error(TrackerConfig::default());
+    assert!(
+        kept < 6.0,
+        "with the identity gate: {kept} px from the target at the end"
+    );
+    let taken = final_error(TrackerConfig::variant(Variant::WithoutIdentity));
+    assert!(
+        taken > 60.0,
+        "without it the look-alike should take the track: {taken} px from the target"
+    );
+}

@@ -40,6 +40,7 @@ fn label(variant: Variant) -> &'static str {
         Variant::WithoutEgoMotion => "FSFT w/o ego-motion",
         Variant::WithoutDriftAwareness => "FSFT w/o drift awareness",
         Variant::WithoutSpeedAdaptation => "FSFT w/o speed adaptation",
+        Variant::WithoutIdentity => "FSFT w/o identity",
         Variant::Paper => "FSFT (paper)",
     }
 }

@@ -9,6 +9,7 @@ mod check;
 mod ego_motion;
 mod evidence;
 mod fast_path;
+mod identity;
 mod kalman;
 mod slow_path;
 mod speed;
@@ -16,6 +17,7 @@ mod speed;
 pub use ego_motion::{EgoMotionConfig, EgoMotionSource};
 pub use evidence::EvidenceConfig;
 pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
+pub use identity::IdentityConfig;
 pub use kalman::{KalmanConfig, MotionModel};
 pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
 pub(crate) use speed::SpeedAdapted;
@@ -50,6 +52,10 @@ pub struct Ablation {
     /// Speed adaptation: the window, the process noise and the search reach follow the
     /// target's measured speed (the `speed` section). This project's addition. Default on.
     pub speed_adaptation: bool,
+    /// Identity: a fast-pathway measurement the motion model cannot explain is sought again
+    /// from the prediction or refused (the `identity` section). This project's addition.
+    /// Default on.
+    pub identity: bool,
 }
 
 impl Default for Ablation {
@@ -62,6 +68,7 @@ impl Default for Ablation {
             ego_motion: true,
             drift_awareness: true,
             speed_adaptation: true,
+            identity: true,
         }
     }
 }
@@ -101,6 +108,8 @@ pub struct TrackerConfig {
     pub evidence: EvidenceConfig,
     /// The window, process noise and reach that follow the target's speed.
     pub speed: SpeedConfig,
+    /// The gate that keeps the target's identity through a crossing.
+    pub identity: IdentityConfig,
     /// Component switches.
     pub ablation: Ablation,
 }
@@ -129,6 +138,8 @@ pub enum Variant {
     WithoutDriftAwareness,
     /// No speed adaptation (the constant window, process noise and reach).
     WithoutSpeedAdaptation,
+    /// No identity gate.
+    WithoutIdentity,
     /// The paper's method as its text gives it: every departure of this project off (see
     /// [`TrackerConfig::paper`]).
     Paper,
@@ -136,7 +147,7 @@ pub enum Variant {
 
 impl Variant {
     /// Every variant: the paper's table order, then this project's components.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Full,
         Self::WithoutDirection,
         Self::WithoutKalman,
@@ -145,6 +156,7 @@ impl Variant {
         Self::WithoutEgoMotion,
         Self::WithoutDriftAwareness,
         Self::WithoutSpeedAdaptation,
+        Self::WithoutIdentity,
         Self::Paper,
     ];
 
@@ -160,6 +172,7 @@ impl Variant {
             Self::WithoutEgoMotion => "without-ego-motion",
             Self::WithoutDriftAwareness => "without-drift-awareness",
             Self::WithoutSpeedAdaptation => "without-speed-adaptation",
+            Self::WithoutIdentity => "without-identity",
             Self::Paper => "paper",
         }
     }
@@ -176,7 +189,7 @@ impl TrackerConfig {
     /// of half the disc (90° half-angle: "reduces the search area by approximately 50 %"), the
     /// plain magnitude spectrum (no Hann window) and no mean-shift refinement; a valid
     /// detection resets the Kalman state and sets the target's scale; no ego-motion stage, no
-    /// drift awareness and no speed adaptation. What stays of this project: the event filter
+    /// drift awareness, no speed adaptation and no identity gate. What stays of this project: the event filter
     /// (the paper's, after eFFT), the adaptive search radius, and the detection mode chosen
     /// over the first two activations (the paper chooses it "based on initial template
     /// characteristics" and does not say how).
@@ -199,8 +212,12 @@ impl TrackerConfig {
             Variant::WithoutEgoMotion => a.ego_motion = false,
             Variant::WithoutDriftAwareness => a.drift_awareness = false,
             Variant::WithoutSpeedAdaptation => a.speed_adaptation = false,
+            Variant::WithoutIdentity => a.identity = false,
             Variant::Paper => {
-                (a.ego_motion, a.drift_awareness, a.speed_adaptation) = (false, false, false);
+                a.ego_motion = false;
+                a.drift_awareness = false;
+                a.speed_adaptation = false;
+                a.identity = false;
                 let f = &mut self.fast_path;
                 f.direction_method = DirectionMethod::Plane;
                 f.cone_half_angle_deg = 90.0;
@@ -235,7 +252,8 @@ impl TrackerConfig {
         self.slow_path.validate()?;
         self.ego_motion.validate()?;
         self.evidence.validate()?;
-        self.speed.validate()
+        self.speed.validate()?;
+        self.identity.validate()
     }
 }
 

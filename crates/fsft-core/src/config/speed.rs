@@ -12,8 +12,11 @@
 //! The speed `s` is the larger of the Kalman velocity's magnitude and the velocity of the
 //! events near the target on the previous packet: the slope of their positions on their times
 //! (every edge of a target of constant shape moves at its velocity, so the slope is the
-//! target's velocity whatever the shape; noise pulls it towards zero). It is there from the
-//! first packet, before the filter has learnt the velocity. Then, per packet of length `dt`:
+//! target's velocity whatever the shape; noise pulls it towards zero; a slope within three
+//! standard errors of zero is not used). It is there from the first packet, before the filter
+//! has learnt the velocity (a target already fast then starts with the filter at that
+//! velocity); once the template is built it counts up to `max_event_speed_ratio` times the
+//! Kalman speed, so another object passing through the neighbourhood cannot pass for speed. Then, per packet of length `dt`:
 //! - window `W = clamp(blur · side / s, min_window, fast_path.window_micros)`, with `side` the
 //!   box's larger side: the window holds at most `blur` box sides of motion;
 //! - acceleration noise `σ_a = max(kalman.acceleration_std_px_per_s2, s² / R)`: a target at
@@ -56,6 +59,12 @@ pub struct SpeedConfig {
     pub reach_packets: f32,
     /// Largest search radius the speed can give, px (sizes the region buffers). Default 64.
     pub max_reach_px: f32,
+    /// Once the template is built, the events' speed counts up to this many times the Kalman
+    /// speed. Another object's events entering the target's neighbourhood during a packet
+    /// shift the events' mean position with time, a slope of its offset over the packet
+    /// (1,600 px/s for a look-alike 26 px away at 60 Hz), which would inflate the process noise
+    /// and open the search and the identity gate to it. Default 2.
+    pub max_event_speed_ratio: f32,
 }
 
 impl Default for SpeedConfig {
@@ -66,6 +75,7 @@ impl Default for SpeedConfig {
             min_turn_radius_px: 100.0,
             reach_packets: 1.0,
             max_reach_px: 64.0,
+            max_event_speed_ratio: 2.0,
         }
     }
 }
@@ -135,6 +145,7 @@ impl SpeedConfig {
         positive("speed.min_turn_radius_px", self.min_turn_radius_px)?;
         positive("speed.reach_packets", self.reach_packets)?;
         positive("speed.max_reach_px", self.max_reach_px)?;
+        positive("speed.max_event_speed_ratio", self.max_event_speed_ratio)?;
         if self.max_reach_px > 512.0 {
             return Err(ConfigError::OutOfRange {
                 name: "speed.max_reach_px",

@@ -206,13 +206,20 @@ pub struct MotionMoments {
     t: f64,
     tt: f64,
     x: f64,
+    xx: f64,
     xt: f64,
     y: f64,
+    yy: f64,
     yt: f64,
 }
 
 /// Fewest events [`MotionMoments::velocity`] answers with.
 const MIN_MOMENT_EVENTS: f64 = 32.0;
+/// The slope [`MotionMoments::velocity`] answers with lies at least this many of its standard
+/// errors from zero (on one axis at least): below it the times explain too little of the positions (a slow target
+/// whose edges cross pixel boundaries all at once, or a handful of noise events) and the
+/// slope is noise, however large.
+const MIN_SLOPE_STANDARD_ERRORS: f64 = 3.0;
 
 impl MotionMoments {
     /// Adds an event at pixel `(x, y)`, `dt_micros` after the packet's start.
@@ -224,26 +231,41 @@ impl MotionMoments {
         self.t += t;
         self.tt += t * t;
         self.x += x;
+        self.xx += x * x;
         self.xt += x * t;
         self.y += y;
+        self.yy += y * y;
         self.yt += y * t;
     }
 
-    /// The slope of the positions on the times, px/s (`None` below 32 events or without a
-    /// spread of times).
+    /// The slope of the positions on the times, px/s: `None` below 32 events, without a
+    /// spread of times, or when on both axes the slope lies within three standard errors of
+    /// zero (the scatter of the positions about the line, over `n − 2` degrees of freedom).
     #[must_use]
     pub fn velocity(&self) -> Option<(f32, f32)> {
         if self.n < MIN_MOMENT_EVENTS {
             return None;
         }
         let n = self.n;
-        let var_t = self.tt / n - (self.t / n).powi(2);
+        let (mt, mx, my) = (self.t / n, self.x / n, self.y / n);
+        let var_t = self.tt / n - mt * mt;
         if !(var_t.is_finite() && var_t > 1e-12) {
             return None;
         }
-        let vx = (self.xt / n - self.x / n * self.t / n) / var_t;
-        let vy = (self.yt / n - self.y / n * self.t / n) / var_t;
-        (vx.is_finite() && vy.is_finite()).then_some((vx as f32, vy as f32))
+        let vx = (self.xt / n - mx * mt) / var_t;
+        let vy = (self.yt / n - my * mt) / var_t;
+        if !(vx.is_finite() && vy.is_finite()) {
+            return None;
+        }
+        // Per axis, the slope over its standard error: `v / √(scatter / ((n − 2)·var(t)))`,
+        // with the scatter about the line `var(x) − v²·var(t)`; either axis may carry the
+        // motion.
+        let significant = |v: f64, moment: f64, mean: f64| {
+            let scatter = (moment / n - mean * mean - v * v * var_t).max(0.0);
+            v * v * var_t * (n - 2.0) >= MIN_SLOPE_STANDARD_ERRORS.powi(2) * scatter
+        };
+        (significant(vx, self.xx, mx) || significant(vy, self.yy, my))
+            .then_some((vx as f32, vy as f32))
     }
 }
 
@@ -343,6 +365,24 @@ mod tests {
         let (sx, sy) = still.velocity().unwrap();
         assert!(sx.abs() < 1e-3 && sy.abs() < 1e-3, "{sx} {sy}");
         assert!(MotionMoments::default().velocity().is_none());
+    }
+
+    #[test]
+    fn edges_that_fire_at_unrelated_times_have_no_velocity() {
+        // A slow 24 px square: its two edge columns cross a pixel boundary within the same
+        // millisecond, each event at a time that has nothing to do with its column. The raw
+        // slope is thousands of px/s; it is noise.
+        let mut m = MotionMoments::default();
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for x in [388u16, 412] {
+            for y in 348..372u16 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                m.add(x, y, 5_000 + (state % 1_000) as i64);
+            }
+        }
+        assert!(m.velocity().is_none(), "{:?}", m.velocity());
     }
 
     #[test]

@@ -12,6 +12,7 @@
 //! - `region_image`, `patch`, `template`, `refine`: the occupancy around the prediction, the
 //!   apodised patches cut from it, the template and the mean-shift refinement.
 
+mod blobs;
 pub(crate) mod candidates;
 pub(crate) mod direction;
 pub(crate) mod event_filter;
@@ -26,6 +27,7 @@ use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::EventPacket;
 use crate::region::{PixelRegion, SCAN_BLOCK, select};
+use blobs::Blobs;
 use direction::{GradientFit, MotionMoments, PlaneFit};
 use event_filter::{EventWindow, FilterStats, Leaving};
 use patch::PatchSampler;
@@ -67,6 +69,9 @@ pub(crate) struct Measurement {
     pub position: (f32, f32),
     /// The best spectral correlation.
     pub rho: f32,
+    /// Whether the best candidate's patch belongs to this position, so the template may learn
+    /// from it ([`FastPath::learn`]); not when the position was sought again elsewhere.
+    pub learnable: bool,
 }
 
 /// What [`FastPath::locate`] reports for the packet's diagnostics.
@@ -86,6 +91,8 @@ pub(crate) struct FastPath {
     sensor: SensorGeometry,
     window: EventWindow,
     region: RegionImage,
+    /// The target's blob in the region image (with the identity gate).
+    blobs: Blobs,
     sampler: PatchSampler,
     fft: Fft2d,
     patch: Vec<f32>,
@@ -126,6 +133,7 @@ impl FastPath {
         Self {
             window: EventWindow::new(sensor, f.window_micros),
             region: RegionImage::with_max_side(region_side, max_side, bin),
+            blobs: Blobs::new(if ablation.identity { max_side } else { 0 }),
             sampler: PatchSampler::new(n, f.spectral_window),
             fft: Fft2d::new(n),
             patch: vec![0.0; n * n],
@@ -212,7 +220,13 @@ impl FastPath {
         let predicted = prior.predicted;
         let half = (self.region.side() / 2) as f32;
         let region = PixelRegion::around(predicted.0, predicted.1, half, self.sensor);
-        let reach = prior.direction_reach();
+        // Before the first template the target's speed is unknown: the moments take the
+        // events of the whole region, so a fast target's first packet is measured whole.
+        let reach = if self.initialized {
+            prior.direction_reach()
+        } else {
+            half
+        };
         let fit = (self.initialized
             && self.ablation.direction
             && self.config.direction_method == DirectionMethod::Plane)
@@ -303,16 +317,33 @@ impl FastPath {
             // towards the nearer edges.
             let grow = fast.patch_scale;
             let half = (grow * prior.box_size.0 / 2.0, grow * prior.box_size.1 / 2.0);
-            if let Some(refined) =
-                refine::mean_shift(&self.region, p, (q.0 + delta.0, q.1 + delta.1), half)
-            {
+            let blob = self.ablation.identity.then(|| {
+                self.blobs.select(&self.region, p, p, prior.box_size);
+                &self.blobs
+            });
+            let start = (q.0 + delta.0, q.1 + delta.1);
+            if let Some(refined) = refine::mean_shift(&self.region, p, start, half, blob) {
                 measured = refined;
             }
         }
         Some(Measurement {
             position: measured,
             rho,
+            learnable: true,
         })
+    }
+
+    /// The mean-shift refinement from `start` with a window of half sides `half` px, over the
+    /// region image centred at `predicted` (the target's blob only, when the locate before
+    /// found it); `None` when the window holds no on pixel.
+    pub(crate) fn refine_from(
+        &self,
+        predicted: (f32, f32),
+        start: (f32, f32),
+        half: (f32, f32),
+    ) -> Option<(f32, f32)> {
+        let blob = self.ablation.identity.then_some(&self.blobs);
+        refine::mean_shift(&self.region, predicted, start, half, blob)
     }
 
     /// The contrast of the box of size `box_size` at `at` in the region image centred at
@@ -346,9 +377,9 @@ impl FastPath {
     }
 
     /// Step 6's template update after an accepted measurement: above `τ_conf` the template
-    /// moves towards the best patch (EMA with rate `η`).
-    pub(crate) fn learn(&mut self, rho: f32) {
-        if rho > self.config.confidence_threshold {
+    /// moves towards the best patch (EMA with rate `η`), when that patch is the measurement's.
+    pub(crate) fn learn(&mut self, m: &Measurement) {
+        if m.learnable && m.rho > self.config.confidence_threshold {
             self.template.blend(
                 &self.best_patch,
                 self.config.learning_rate,

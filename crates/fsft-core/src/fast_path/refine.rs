@@ -5,6 +5,7 @@
 //! [`MEAN_SHIFT_TOLERANCE_PX`]. Unweighted, so the window's own position does not bias the
 //! result.
 
+use crate::fast_path::blobs::Blobs;
 use crate::fast_path::region_image::RegionImage;
 
 /// Most mean-shift steps of the centroid refinement.
@@ -13,13 +14,16 @@ pub(crate) const MEAN_SHIFT_ITERATIONS: usize = 4;
 pub(crate) const MEAN_SHIFT_TOLERANCE_PX: f32 = 0.25;
 
 /// Refines `start` (sensor px) over `region` (centred at `region_center`) with a window of half
-/// sides `half_size` px; `None` when the window holds no on pixel.
+/// sides `half_size` px, counting only the target's blob's pixels when `blob` is given (and
+/// found one); `None` when the window holds no such pixel.
 pub(crate) fn mean_shift(
     region: &RegionImage,
     region_center: (f32, f32),
     start: (f32, f32),
     half_size: (f32, f32),
+    blob: Option<&Blobs>,
 ) -> Option<(f32, f32)> {
+    let blob = blob.filter(|b| b.found());
     let side = region.side();
     let pixels = region.pixels();
     let (x0, y0) = region.origin(region_center);
@@ -42,10 +46,20 @@ pub(crate) fn mean_shift(
         let (mut count, mut sx2, mut sy2) = (0u64, 0u64, 0u64);
         for r in r0..r1 {
             let (mut row_count, mut row_sx2) = (0u32, 0u32);
-            for (c, &v) in (c0..c1).zip(&pixels[r * side + c0..r * side + c1]) {
-                let on = u32::from(v > 0.0);
-                row_count += on;
-                row_sx2 += on * (2 * c as u32 + 1);
+            let row = (c0..c1).zip(&pixels[r * side + c0..r * side + c1]);
+            if let Some(blob) = blob {
+                let mask = blob.row_mask(r);
+                for (c, &v) in row {
+                    let on = u32::from(v > 0.0) * mask(c);
+                    row_count += on;
+                    row_sx2 += on * (2 * c as u32 + 1);
+                }
+            } else {
+                for (c, &v) in row {
+                    let on = u32::from(v > 0.0);
+                    row_count += on;
+                    row_sx2 += on * (2 * c as u32 + 1);
+                }
             }
             count += u64::from(row_count);
             sx2 += u64::from(row_sx2);

@@ -82,6 +82,15 @@ impl RegionImage {
         )
     }
 
+    /// Sets each pixel to 1 where `on(x, y)`, else 0 (block sums are not updated).
+    #[cfg(test)]
+    pub(crate) fn set_pixels_for_test(&mut self, on: impl Fn(usize, usize) -> bool) {
+        let side = self.side;
+        for (i, v) in self.pixels[..side * side].iter_mut().enumerate() {
+            *v = f32::from(u8::from(on(i % side, i / side)));
+        }
+    }
+
     /// Fills the image with the window's occupancy around `center` at time `now`.
     pub(crate) fn fill(&mut self, window: &EventWindow, center: (f32, f32), now: i64) {
         let side = self.side;

@@ -162,14 +162,15 @@ impl SlowPath {
 
     /// The second half of the activation [`Self::begin`] started (ROI side `side`): the mode's
     /// features, the segmentation and the choice. Returns the detection to correct with, when
-    /// one is valid and, while `tracking`, within `max_jump_box_sides` of the current box; the
-    /// positions then restart from it.
+    /// one is valid and `accept` takes it, and while `tracking` within `max_jump_box_sides` of
+    /// the current box; the positions then restart from it.
     pub(crate) fn finish(
         &mut self,
         now: i64,
         target: &TargetState,
-        tracking: bool,
         side: usize,
+        accept: impl Fn(&BoundingBox) -> bool,
+        tracking: bool,
     ) -> (Option<BoundingBox>, CorrectionDiagnostics) {
         let current = target.bbox;
         let (detection, activation) = self.mode.detect(
@@ -187,7 +188,7 @@ impl SlowPath {
         let accepted = detection.filter(|d| {
             let box_side = current.w.max(current.h);
             let jump = (d.bbox.cx - current.cx).hypot(d.bbox.cy - current.cy) / box_side;
-            !tracking || jump <= self.config.max_jump_box_sides
+            (!tracking || jump <= self.config.max_jump_box_sides) && accept(&d.bbox)
         });
         self.mode.record(accepted.is_some());
         let Some(detection) = accepted else {

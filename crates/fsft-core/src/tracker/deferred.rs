@@ -5,6 +5,7 @@
 //! its own step, so every packet starts from the same state in all three ways.
 
 use super::Tracker;
+use super::identity::Gate;
 use crate::estimate::{Estimate, TrackStatus};
 
 /// An activation due after a packet's fast step: what its halves need from that packet.
@@ -47,7 +48,20 @@ impl Tracker {
         };
         self.deferred = None;
         let tracking = deferred.status == TrackStatus::Tracking;
-        let (detection, diagnostics) = self.slow.finish(deferred.now, &target, tracking, side);
+        // Until the target is lost, the detection must keep its identity: its centre within the
+        // gate of the current estimate (which widens with the filter's uncertainty while the
+        // target is not observed). A lost target's detection is a re-acquisition; a fast
+        // target's is not gated (see `keep_identity`).
+        let fast_target = self.kalman_says_fast();
+        let gate = Gate::new(&self.config, &self.kalman, self.position, self.box_size)
+            .filter(|_| deferred.status != TrackStatus::Lost && !fast_target);
+        let (detection, diagnostics) = self.slow.finish(
+            deferred.now,
+            &target,
+            side,
+            |d| gate.as_ref().is_none_or(|g| g.admits((d.cx, d.cy))),
+            tracking,
+        );
         self.diagnostics.correction = Some(diagnostics);
         let d = detection?;
         self.correct(d, deferred.predicted);

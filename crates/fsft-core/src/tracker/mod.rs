@@ -42,6 +42,7 @@ use deferred::Deferred;
 
 mod deferred;
 mod ego;
+mod identity;
 mod judge;
 mod scan;
 mod speed;
@@ -265,8 +266,13 @@ impl Tracker {
         let fit = self.scan_packet(packet, &prior);
         self.fast.fill_region(prior.predicted, end);
         if !self.fast.is_initialized() {
-            self.start_moving(&prior);
-            self.fast.try_initialize(prior.predicted);
+            let moving = self.start_moving(&prior);
+            if !self.fast.try_initialize(prior.predicted) && moving {
+                // No template yet: the filter waits at rest where it is, so a velocity measured
+                // on a packet too sparse to build one cannot carry the box away.
+                let k = &self.config.kalman;
+                self.kalman.reset(prior.predicted, &k.initial_stds());
+            }
             self.position = prior.predicted;
             self.slow.record(end, prior.predicted);
             return self.estimate(end, 0.0, TrackStatus::Initializing);
@@ -276,6 +282,7 @@ impl Tracker {
         self.diagnostics.candidates = located.candidates;
         self.diagnostics.direction_measured = located.direction_measured;
         let judged = measurement
+            .and_then(|m| self.keep_identity(m, &prior))
             .and_then(|m| self.judge(m, &prior))
             .map(|(m, confidence)| (self.lead(m, &prior), confidence));
         let (confidence, status) = match judged {
@@ -288,7 +295,7 @@ impl Tracker {
                 };
                 self.misses = 0;
                 self.unobserved_secs = 0.0;
-                self.fast.learn(m.rho);
+                self.fast.learn(&m);
                 (confidence, TrackStatus::Tracking)
             }
             None => (0.0, self.coast(&prior)),
@@ -436,9 +443,9 @@ impl Tracker {
             },
             accumulation_micros: {
                 let slow = self.config.slow_path.accumulation_micros;
-                let base = self.config.fast_path.window_micros;
-                let window = self.fast.window_micros();
-                if window < base {
+                if self.window_shortened() {
+                    let base = self.config.fast_path.window_micros;
+                    let window = self.fast.window_micros();
                     (slow as f64 * window as f64 / base as f64) as i64
                 } else {
                     slow

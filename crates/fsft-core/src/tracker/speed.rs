@@ -11,17 +11,17 @@ impl Tracker {
     /// box already move fast enough for a shorter window (a target that crosses its size in
     /// milliseconds), the window is shortened before the template is cut from it and the
     /// Kalman filter starts at the events' velocity, with a velocity uncertainty of half its
-    /// speed (a slow target starts at rest, as without it).
-    pub(super) fn start_moving(&mut self, prior: &Prior) {
+    /// speed (a slow target starts at rest, as without it). Returns whether it did.
+    pub(super) fn start_moving(&mut self, prior: &Prior) -> bool {
         if !self.config.ablation.speed_adaptation {
-            return;
+            return false;
         }
         let Some((vx, vy)) = self.fast.event_velocity() else {
-            return;
+            return false;
         };
         let adapted = self.speed_adapted(prior.dt_secs);
         if adapted.window_micros >= self.config.fast_path.window_micros {
-            return;
+            return false;
         }
         self.fast
             .adapt(adapted.window_micros, adapted.max_radius_px);
@@ -32,6 +32,7 @@ impl Tracker {
             self.kalman.reset_moving(prior.predicted, (vx, vy), &stds);
         }
         self.diagnostics.window_micros = adapted.window_micros;
+        true
     }
 
     /// With the speed adaptation and a window it shortened: the measurement moved forward by
@@ -40,22 +41,48 @@ impl Tracker {
     /// lead to a quarter of the box side (`speed.window_blur_box_sides / 2`), so it cannot run
     /// away with the velocity (the constant 12 ms window's lead could, see `Refinement`).
     pub(super) fn lead(&self, m: Measurement, prior: &Prior) -> Measurement {
-        let window = self.fast.window_micros();
-        if !self.config.ablation.speed_adaptation || window >= self.config.fast_path.window_micros {
-            return m;
-        }
-        let Some((vx, vy)) = prior.velocity else {
-            return m;
-        };
-        let half = 0.5e-6 * window as f32;
+        let (dx, dy) = self.lead_px(prior);
         Measurement {
-            position: (m.position.0 + vx * half, m.position.1 + vy * half),
+            position: (m.position.0 + dx, m.position.1 + dy),
             ..m
         }
     }
 
+    /// The lead [`Self::lead`] adds, px (zero unless the speed adaptation shortened the window).
+    pub(super) fn lead_px(&self, prior: &Prior) -> (f32, f32) {
+        if !self.window_shortened() {
+            return (0.0, 0.0);
+        }
+        let window = self.fast.window_micros();
+        let Some((vx, vy)) = prior.velocity else {
+            return (0.0, 0.0);
+        };
+        let half = 0.5e-6 * window as f32;
+        (vx * half, vy * half)
+    }
+
+    /// Whether the speed adaptation shortened this packet's window (a fast target).
+    pub(super) fn window_shortened(&self) -> bool {
+        self.config.ablation.speed_adaptation
+            && self.fast.window_micros() < self.config.fast_path.window_micros
+    }
+
+    /// Whether the Kalman speed alone makes the target fast: fast enough for the speed
+    /// adaptation to shorten the window (the events' speed may say so for a packet when
+    /// another object passes through the neighbourhood; the filter's speed is the target's).
+    pub(super) fn kalman_says_fast(&self) -> bool {
+        let (vx, vy) = self.velocity();
+        let side = self.box_size.0.max(self.box_size.1);
+        let f = &self.config.fast_path;
+        self.config.ablation.speed_adaptation
+            && vx.hypot(vy) * f.window_micros as f32 * 1e-6
+                > self.config.speed.window_blur_box_sides * side
+    }
+
     /// The speed adaptation for a packet of `dt_secs`: from the larger of the Kalman speed and
-    /// the speed of the last packet's events near the target (the constants without it).
+    /// the speed of the last packet's events near the target, which once the template is built
+    /// counts up to `speed.max_event_speed_ratio` times the Kalman speed (the constants
+    /// without it).
     pub(super) fn speed_adapted(&self, dt_secs: f32) -> SpeedAdapted {
         let f = &self.config.fast_path;
         if !self.config.ablation.speed_adaptation {
@@ -67,8 +94,12 @@ impl Tracker {
             };
         }
         let (vx, vy) = self.velocity();
-        let events = self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y));
-        let speed = vx.hypot(vy).max(events);
+        let kalman = vx.hypot(vy);
+        let mut events = self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y));
+        if self.fast.is_initialized() {
+            events = events.min(self.config.speed.max_event_speed_ratio * kalman);
+        }
+        let speed = kalman.max(events);
         let side = self.box_size.0.max(self.box_size.1);
         self.config.speed.adapt(
             speed,

@@ -1,0 +1,191 @@
+//! The target's blob in the region image (the identity gate's view of the refinement): the
+//! on pixels connected to the predicted box, so a separate object that comes within the
+//! refinement's window does not pull the centroid towards it.
+//!
+//! The region image is cut into square cells of about a sixth of the box side
+//! ([`cell_px`]); a cell is occupied when it holds an on pixel. The target's blob is every
+//! occupied cell 8-connected, through occupied cells, to one that overlaps the predicted box
+//! (half its size around the prediction, so the box's own outline seeds it). A look-alike a
+//! cell or more away from the target and outside that box is another blob; one that touches
+//! the target, or clutter that joins them, is part of it, as without the gate. With no occupied
+//! cell in the predicted box there is no blob, and the refinement sees every on pixel.
+//!
+//! The planes are allocated by [`Blobs::new`] for the largest region; [`Blobs::select`]
+//! allocates nothing.
+
+use crate::fast_path::region_image::RegionImage;
+
+/// Cells per box side (the larger side), about.
+const CELLS_PER_BOX_SIDE: f32 = 6.0;
+/// Smallest and largest cell, px.
+const CELL_PX: (usize, usize) = (2, 8);
+
+/// The cell side for a box of larger side `side_px`, px.
+pub(crate) fn cell_px(side_px: f32) -> usize {
+    ((side_px / CELLS_PER_BOX_SIDE).round() as usize).clamp(CELL_PX.0, CELL_PX.1)
+}
+
+/// The occupied cells of the region image and the target's blob among them.
+#[derive(Clone, Debug)]
+pub(crate) struct Blobs {
+    /// Whether each cell is occupied, then whether it is the target's (1: occupied, 2: the
+    /// target's), row-major, `cells × cells`.
+    state: Vec<u8>,
+    /// The flood's queue of cell indices.
+    queue: Vec<u32>,
+    /// For each column of the region image, its cell column.
+    column_cell: Vec<u16>,
+    cells: usize,
+    cell: usize,
+    /// Whether [`Self::select`] found the target's blob.
+    found: bool,
+}
+
+/// Cell states.
+const OCCUPIED: u8 = 1;
+const TARGET: u8 = 2;
+
+impl Blobs {
+    /// Planes for a region image of side up to `max_side` px and cells down to the smallest.
+    pub(crate) fn new(max_side: usize) -> Self {
+        let max_cells = max_side.div_ceil(CELL_PX.0);
+        Self {
+            state: vec![0; max_cells * max_cells],
+            queue: vec![0; max_cells * max_cells],
+            column_cell: vec![0; max_side],
+            cells: 0,
+            cell: CELL_PX.0,
+            found: false,
+        }
+    }
+
+    /// Finds the target's blob in `region` (centred at `region_center`) for a box of
+    /// `box_size` predicted at `predicted`; returns whether there is one.
+    pub(crate) fn select(
+        &mut self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        predicted: (f32, f32),
+        box_size: (f32, f32),
+    ) -> bool {
+        let side = region.side();
+        let cell = cell_px(box_size.0.max(box_size.1));
+        let cells = side.div_ceil(cell);
+        self.cell = cell;
+        self.cells = cells;
+        for (c, slot) in self.column_cell[..side].iter_mut().enumerate() {
+            *slot = (c / cell) as u16;
+        }
+        let state = &mut self.state[..cells * cells];
+        state.fill(0);
+        let pixels = region.pixels();
+        for (r, row) in pixels.chunks_exact(side).enumerate() {
+            let cells_row = &mut state[(r / cell) * cells..(r / cell + 1) * cells];
+            for (&v, &cc) in row.iter().zip(&self.column_cell[..side]) {
+                cells_row[usize::from(cc)] |= u8::from(v > 0.0);
+            }
+        }
+        // Seeds: the occupied cells that overlap the predicted box (half its size each way).
+        let (x0, y0) = region.origin(region_center);
+        let to_cell = |v: f32, origin: i32| -> usize {
+            ((v - origin as f32).max(0.0) as usize / cell).min(cells - 1)
+        };
+        let (hw, hh) = (box_size.0 / 2.0, box_size.1 / 2.0);
+        let (c0, c1) = (to_cell(predicted.0 - hw, x0), to_cell(predicted.0 + hw, x0));
+        let (r0, r1) = (to_cell(predicted.1 - hh, y0), to_cell(predicted.1 + hh, y0));
+        let mut len = 0;
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let k = r * cells + c;
+                if state[k] == OCCUPIED {
+                    state[k] = TARGET;
+                    self.queue[len] = k as u32;
+                    len += 1;
+                }
+            }
+        }
+        self.found = len > 0;
+        // The flood, 8-connected through occupied cells.
+        let mut head = 0;
+        while head < len {
+            let k = self.queue[head] as usize;
+            head += 1;
+            let (r, c) = (k / cells, k % cells);
+            for nr in r.saturating_sub(1)..=(r + 1).min(cells - 1) {
+                for nc in c.saturating_sub(1)..=(c + 1).min(cells - 1) {
+                    let n = nr * cells + nc;
+                    if state[n] == OCCUPIED {
+                        state[n] = TARGET;
+                        self.queue[len] = n as u32;
+                        len += 1;
+                    }
+                }
+            }
+        }
+        self.found
+    }
+
+    /// Whether the last [`Self::select`] found the target's blob.
+    pub(crate) fn found(&self) -> bool {
+        self.found
+    }
+
+    /// For row `r` of the region image: a function of the column that is 1 in the target's
+    /// blob, else 0 (meaningful after a [`Self::select`] that found it).
+    pub(crate) fn row_mask(&self, r: usize) -> impl Fn(usize) -> u32 + '_ {
+        let row = &self.state[(r / self.cell) * self.cells..(r / self.cell + 1) * self.cells];
+        move |c: usize| u32::from(row[usize::from(self.column_cell[c])] == TARGET)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_follow_the_box_side() {
+        assert_eq!(cell_px(6.0), 2);
+        assert_eq!(cell_px(24.0), 4);
+        assert_eq!(cell_px(200.0), 8);
+    }
+
+    /// A region image of `side` with the given on pixels.
+    fn region_with(side: usize, on: &[(usize, usize)]) -> RegionImage {
+        let mut region = RegionImage::new(side, 1);
+        region.set_pixels_for_test(|x, y| on.contains(&(x, y)));
+        region
+    }
+
+    #[test]
+    fn a_separate_object_is_not_the_target_and_a_touching_one_is() {
+        let side = 64;
+        let square = |cx: usize, cy: usize, half: usize| {
+            let mut v = Vec::new();
+            for y in cy - half..cy + half {
+                for x in cx - half..cx + half {
+                    v.push((x, y));
+                }
+            }
+            v
+        };
+        // The target at the centre (12 px), another 12 px square 20 px to its right.
+        let mut on = square(32, 32, 6);
+        on.extend(square(52, 32, 6));
+        let region = region_with(side, &on);
+        let center = (32.0, 32.0);
+        let mut blobs = Blobs::new(side);
+        assert!(blobs.select(&region, center, center, (12.0, 12.0)));
+        assert_eq!(blobs.row_mask(32)(32), 1, "the target");
+        assert_eq!(blobs.row_mask(32)(52), 0, "the other square");
+        // Touching: the two are one blob.
+        let mut on = square(32, 32, 6);
+        on.extend(square(44, 32, 6));
+        let region = region_with(side, &on);
+        assert!(blobs.select(&region, center, center, (12.0, 12.0)));
+        assert_eq!(blobs.row_mask(32)(47), 1);
+        // Nothing in the predicted box: no blob.
+        let region = region_with(side, &square(52, 32, 6));
+        assert!(!blobs.select(&region, center, center, (12.0, 12.0)));
+        assert!(!blobs.found());
+    }
+}
