@@ -66,24 +66,76 @@ pub fn write_track_csv(
     estimates: &[Estimate],
     latencies_ns: &[u64],
 ) -> std::io::Result<()> {
-    let mut writer = csv::WriterBuilder::new()
-        .has_headers(false)
-        .from_writer(out);
-    writer.write_record(TRACK_CSV_COLUMNS)?;
+    let mut writer = TrackCsvWriter::new(out)?;
     for (e, &ns) in estimates.iter().zip(latencies_ns) {
-        let b = e.bbox;
-        writer.serialize(TrackCsvRow {
-            t_us: e.timestamp_micros,
+        writer.row(e, ns)?;
+    }
+    writer.flush()
+}
+
+/// The track CSV written row by row, as a run goes ([`write_track_csv`] in one call): the
+/// header on creation, then one [`row`](Self::row) per estimate.
+pub struct TrackCsvWriter<W: Write> {
+    writer: csv::Writer<W>,
+    rows: u64,
+}
+
+impl<W: Write> TrackCsvWriter<W> {
+    /// Writes the header to `out`.
+    ///
+    /// # Errors
+    /// I/O faults of `out`.
+    pub fn new(out: W) -> std::io::Result<Self> {
+        let mut writer = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(out);
+        writer.write_record(TRACK_CSV_COLUMNS)?;
+        Ok(Self { writer, rows: 0 })
+    }
+
+    /// Appends the row of `estimate`, which took the tracker `latency_ns`.
+    ///
+    /// # Errors
+    /// I/O faults of the output.
+    pub fn row(&mut self, estimate: &Estimate, latency_ns: u64) -> std::io::Result<()> {
+        let b = estimate.bbox;
+        self.writer.serialize(TrackCsvRow {
+            t_us: estimate.timestamp_micros,
             cx: Fixed(b.cx),
             cy: Fixed(b.cy),
             w: Fixed(b.w),
             h: Fixed(b.h),
-            confidence: Fixed(e.confidence),
-            status: e.status.name(),
-            latency_us: Fixed(ns as f64 * 1e-3),
+            confidence: Fixed(estimate.confidence),
+            status: estimate.status.name(),
+            latency_us: Fixed(latency_ns as f64 * 1e-3),
         })?;
+        self.rows += 1;
+        Ok(())
     }
-    writer.flush()
+
+    /// Rows written so far.
+    #[must_use]
+    pub const fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flushes the rows written so far to the output.
+    ///
+    /// # Errors
+    /// I/O faults of the output.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.writer.flush()
+    }
+
+    /// Flushes and returns the output.
+    ///
+    /// # Errors
+    /// I/O faults of the output.
+    pub fn into_inner(self) -> std::io::Result<W> {
+        self.writer
+            .into_inner()
+            .map_err(csv::IntoInnerError::into_error)
+    }
 }
 
 /// Writes a track to `path` (atomically): `.json`, the estimates; anything else, the track CSV

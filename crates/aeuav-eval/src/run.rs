@@ -81,6 +81,8 @@ pub struct Step<'a, 'p> {
     pub trackers: &'a [Tracker],
     /// Each tracker's estimate for the packet.
     pub estimates: &'a [Estimate],
+    /// Each tracker's time on the packet, ns.
+    pub latencies_ns: &'a [u64],
 }
 
 /// What a caller does with each packet of a run.
@@ -176,6 +178,7 @@ where
 {
     let mut runs = vec![TrackerRun::default(); trackers.len()];
     let mut estimates = Vec::with_capacity(trackers.len());
+    let mut latencies_ns = Vec::with_capacity(trackers.len());
     let (mut events, mut read, mut count) = (0u64, Duration::ZERO, 0usize);
     let started = Instant::now();
     loop {
@@ -189,18 +192,22 @@ where
             })?;
         }
         estimates.clear();
+        latencies_ns.clear();
         for (tracker, run) in trackers.iter_mut().zip(&mut runs) {
             let t0 = Instant::now();
             let estimate = tracker.process(&packet);
-            run.latencies_ns.push(t0.elapsed().as_nanos() as u64);
+            let ns = t0.elapsed().as_nanos() as u64;
+            run.latencies_ns.push(ns);
             run.estimates.push(estimate);
             estimates.push(estimate);
+            latencies_ns.push(ns);
         }
         events += packet.len() as u64;
         observer.packet(&Step {
             packet: &packet,
             trackers,
             estimates: &estimates,
+            latencies_ns: &latencies_ns,
         })?;
         count += 1;
         if count.is_multiple_of(PROGRESS_EVERY_PACKETS)

@@ -248,6 +248,25 @@ impl SuiteOptions {
 /// # Errors
 /// A file that cannot be written, an invalid scene config (named by sequence).
 pub fn write_suite(dir: &Path, options: &SuiteOptions) -> Result<Manifest, SimError> {
+    write_suite_with_progress(dir, options, &|_| {})
+}
+
+/// The number of sequences [`write_suite`] renders for `family`.
+#[must_use]
+pub fn sequence_count(family: Family) -> usize {
+    family.scenarios().len()
+}
+
+/// [`write_suite`], calling `done(name)` as each sequence is written (from the rendering
+/// threads, in any order).
+///
+/// # Errors
+/// As [`write_suite`].
+pub fn write_suite_with_progress(
+    dir: &Path,
+    options: &SuiteOptions,
+    done: &(dyn Fn(&str) + Sync),
+) -> Result<Manifest, SimError> {
     let SuiteOptions {
         duration_s,
         seed,
@@ -287,6 +306,7 @@ pub fn write_suite(dir: &Path, options: &SuiteOptions) -> Result<Manifest, SimEr
                 ..SceneConfig::new(*scenario)
             };
             let summary = write_scene(config, &outputs)?;
+            done(&name);
             let relative = |p: &Path| {
                 p.file_name()
                     .map(|n| n.to_string_lossy().into_owned())
