@@ -16,6 +16,16 @@ use crate::values::{
 #[derive(Debug, Parser)]
 #[command(name = "aeuav-cli", version, about, after_help = OUTPUTS_HELP)]
 pub struct Cli {
+    /// Print the command's summary on stdout as one JSON object instead of text (the shapes:
+    /// docs/CLI.md).
+    #[arg(long, global = true)]
+    pub json: bool,
+    /// No progress bars and no notes on stderr (errors still print).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// More detail on stderr (what was opened, how it is read, each run as it ends).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
     /// The command.
     #[command(subcommand)]
     pub command: Command,
@@ -98,9 +108,6 @@ pub struct DatasetInfoArgs {
     /// annotator derives from its keyframes: decodes every event.
     #[arg(long)]
     pub labels: bool,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
     /// How to read the tree.
     #[command(flatten)]
     pub layout: DatasetLayoutArgs,
@@ -370,7 +377,8 @@ pub struct RenderArgs {
 /// Arguments of `track`.
 #[derive(Debug, Args)]
 pub struct TrackArgs {
-    /// The event file (any supported format).
+    /// The event file (any supported format), or `-` for stdin (the format told by its first
+    /// bytes, else `--in-format`).
     pub file: PathBuf,
     /// Initial box `cx,cy,w,h` in sensor pixels, or `auto`: the slow pathway's detector over
     /// the whole view (or `--search-region`) finds the target in the first packets.
@@ -415,7 +423,10 @@ pub struct TrackArgs {
     pub variant: fsft_core::Variant,
     /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or
     /// `.mcap` (Foxglove-ready: the events, frames every 1/15 s with the boxes, the estimates).
-    /// Written beside and renamed into place when complete; the input itself is refused.
+    /// Written beside and renamed into place when complete; the input itself is refused. CSV
+    /// rows are written as each packet is tracked: a read error late in the file keeps the rows
+    /// before it (the file put in place, the error saying where it stopped). Without `-o` (or
+    /// with `-o -`) the CSV rows go to stdout as they are tracked.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// The observer's IMU.
@@ -596,11 +607,9 @@ pub struct ImuInputArgs {
 /// Arguments of `info`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// The event file.
+    /// The event file, or `-` for stdin (the format told by its first bytes, else
+    /// `--in-format`).
     pub file: PathBuf,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
     /// How to read the input.
     #[command(flatten)]
     pub input: InputArgs,
@@ -609,11 +618,13 @@ pub struct InfoArgs {
 /// Arguments of `convert`.
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// The event file to read.
+    /// The event file to read, or `-` for stdin (read as it arrives; the format told by its
+    /// first bytes, else `--in-format`).
     pub input: PathBuf,
     /// The file to write; its extension picks the format unless --format is given. Written
     /// beside and renamed into place when complete: a failed or interrupted run leaves the
-    /// previous file. The input itself is refused.
+    /// previous file. The input itself is refused. `-` writes to stdout: EVT 3.0, or CSV with
+    /// `--format csv` (MCAP, NPY and HDF5 need a file).
     pub output: PathBuf,
     /// Output format (evt3, mcap, csv, npy, hdf5).
     #[arg(long, value_name = "FORMAT", ignore_case = true, value_parser = named::<aeuav_io::Format>())]

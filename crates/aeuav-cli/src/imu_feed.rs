@@ -39,6 +39,8 @@ impl ImuFeed {
         let options = ImuReadOptions::default();
         let source = match &args.imu {
             ImuChoice::None => return Ok(None),
+            // A stream has no sidecar and is read once: only `--imu FILE` gives it an IMU.
+            ImuChoice::Auto if crate::stdio::is_dash(events) => return Ok(None),
             ImuChoice::Auto => aeuav_io::imu::find_imu(events, &options)
                 .with_context(|| format!("looking for the IMU stream of {}", events.display()))?,
             ImuChoice::File(path) => {

@@ -3,12 +3,24 @@
 #![forbid(unsafe_code)] // unsafe lives only in aeuav-io (the EVT 3.0 AVX2 block loop)
 
 /// `eprintln!` that cannot panic: a failing stderr (`2>/dev/full`, a closed pipe) loses the
-/// message, not the run.
+/// message, not the run. Silent under `-q`.
 #[macro_export]
 macro_rules! note {
     ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stderr(), $($arg)*);
+        if !$crate::ui::get().quiet {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), $($arg)*);
+        }
+    }};
+}
+
+/// A [`note!`] printed only under `-v`.
+#[macro_export]
+macro_rules! detail {
+    ($($arg:tt)*) => {{
+        if $crate::ui::get().verbose > 0 {
+            $crate::note!($($arg)*);
+        }
     }};
 }
 
@@ -18,6 +30,9 @@ mod imu_feed;
 mod resolve;
 mod shared;
 mod stats;
+mod stdio;
+mod summary;
+mod ui;
 mod values;
 
 use std::process::ExitCode;
@@ -26,6 +41,11 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
+    ui::set(ui::Ui {
+        json: cli.json,
+        quiet: cli.quiet,
+        verbose: cli.verbose,
+    });
     match commands::run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
@@ -42,7 +62,9 @@ fn main() -> ExitCode {
             if broken_pipe {
                 return ExitCode::SUCCESS;
             }
-            note!("error: {err:#}");
+            // Not `note!`: `-q` keeps errors.
+            let _ =
+                std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("error: {err:#}\n"));
             ExitCode::FAILURE
         }
     }

@@ -4,15 +4,14 @@
 use std::path::Path;
 
 use aeuav_eval::run::PacketStream;
-use anyhow::Context;
 use fsft_core::EventPacket;
 
 /// A byte progress bar on stderr for inputs large enough to take a moment; hidden when stderr is
-/// not a terminal.
+/// not a terminal, and under `-q`.
 pub fn progress_bar(total_bytes: Option<u64>) -> indicatif::ProgressBar {
     const SHOW_ABOVE_BYTES: u64 = 32 << 20;
     match total_bytes {
-        Some(total) if total > SHOW_ABOVE_BYTES => {
+        Some(total) if total > SHOW_ABOVE_BYTES && !crate::ui::get().quiet => {
             let bar = indicatif::ProgressBar::with_draw_target(
                 Some(total),
                 indicatif::ProgressDrawTarget::stderr(),
@@ -29,7 +28,26 @@ pub fn progress_bar(total_bytes: Option<u64>) -> indicatif::ProgressBar {
     }
 }
 
-/// The packets of a file, each read error saying `reading FILE`.
+/// A bar counting `total` units of work (`what`: "runs", "sequences") on stderr, with the
+/// item in hand as its message; hidden when stderr is not a terminal, and under `-q`.
+pub fn count_bar(total: usize, what: &str) -> indicatif::ProgressBar {
+    if crate::ui::get().quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(total as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let template = format!("{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}} eta {{eta}} {{msg}}");
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// The packets of a file, each read error naming it once (aeuav-io's `in FILE`, added here only
+/// where the reader has not).
 pub struct FilePackets<'a, P> {
     /// The packetizer.
     pub packets: &'a mut P,
@@ -39,8 +57,7 @@ pub struct FilePackets<'a, P> {
 
 impl<P> PacketStream for FilePackets<'_, P>
 where
-    P: PacketStream,
-    P::Error: std::error::Error + Send + Sync + 'static,
+    P: PacketStream<Error = aeuav_io::Error>,
 {
     type Error = anyhow::Error;
 
@@ -48,7 +65,7 @@ where
         let path = self.path;
         self.packets
             .next_packet()
-            .with_context(|| format!("reading {}", path.display()))
+            .map_err(|e| e.in_file(path).into())
     }
 
     fn bytes_read(&self) -> Option<u64> {

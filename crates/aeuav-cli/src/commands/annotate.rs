@@ -11,11 +11,54 @@ use aeuav_annotate::{
     AeuavLayout, BoxConvention, Extrapolation, FitOptions, Keyframe, LabelCounts, Labeller,
     PiecewiseConstant, Trajectory, fit, frames,
 };
-use anyhow::Context;
+use anyhow::{Context, bail};
 use fsft_core::EventBuffer;
+use serde::Serialize;
 
 use crate::cli::AnnotateArgs;
 use crate::values::{KeyframeFormat, Method};
+
+/// What `annotate --json` prints (docs/CLI.md).
+#[derive(Debug, Default, Serialize)]
+struct AnnotateSummary {
+    keyframes: usize,
+    span_micros: [i64; 2],
+    lambda_s3: f64,
+    control_points: usize,
+    fit_ms: f64,
+    method: &'static str,
+    frames: Option<FramesSummary>,
+    labels: Option<LabelsSummary>,
+    truth: Vec<TruthComparison>,
+}
+
+/// The frame-level truth written, in `annotate --json`.
+#[derive(Debug, Serialize)]
+struct FramesSummary {
+    hz: f64,
+    rows: usize,
+    output: String,
+}
+
+/// The per-event labels written, in `annotate --json`.
+#[derive(Debug, Serialize)]
+struct LabelsSummary {
+    output: String,
+    events: u64,
+    on_target: u64,
+    outside_span: u64,
+    decode_s: f64,
+    labelling_s: f64,
+}
+
+/// Mean IoU against dense truth at one rate, in `annotate --json` (`null`: no frames in common).
+#[derive(Debug, Serialize)]
+struct TruthComparison {
+    hz: f64,
+    frames: Option<usize>,
+    bspline_iou: Option<f64>,
+    linear_iou: Option<f64>,
+}
 
 /// Runs `annotate`.
 pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
@@ -27,6 +70,11 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
     let inputs: Vec<_> = inputs.into_iter().flatten().collect();
     for output in [&args.output, &args.labels].into_iter().flatten() {
         aeuav_io::output::ensure_not_input(&inputs, output)?;
+    }
+    if crate::ui::json() && args.frames.is_some() && args.output.is_none() {
+        bail!(
+            "--json prints the summary on stdout, where the frames go without -o; give -o gt.csv"
+        );
     }
     let keyframes = read_keyframes(args)?;
     let extrapolation = if args.clamp {
@@ -45,6 +93,18 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
     let fit_ms = started.elapsed().as_secs_f64() * 1e3;
     let baseline = PiecewiseConstant::new(&keyframes)?.with_extrapolation(extrapolation);
     let (start, end) = spline.span_micros();
+    let mut summary = AnnotateSummary {
+        keyframes: keyframes.len(),
+        span_micros: [start, end],
+        lambda_s3: args.lambda,
+        control_points: spline.control_points().len(),
+        fit_ms,
+        method: match args.method {
+            Method::Bspline => "bspline",
+            Method::Linear => "linear",
+        },
+        ..AnnotateSummary::default()
+    };
     crate::note!(
         "{} keyframes over [{start}, {end}] µs; cubic B-spline, λ = {} s³, {} control points, fitted in {fit_ms:.3} ms",
         keyframes.len(),
@@ -64,34 +124,61 @@ pub fn run(args: &AnnotateArgs) -> anyhow::Result<()> {
                 })
                 .with_context(|| format!("writing {}", path.display()))?;
                 crate::note!("{} frames at {hz} Hz → {}", rows.len(), path.display());
+                summary.frames = Some(FramesSummary {
+                    hz,
+                    rows: rows.len(),
+                    output: path.display().to_string(),
+                });
             }
             None => frames::write_frames_csv(std::io::stdout().lock(), &rows)
                 .context("writing the frames to stdout")?,
         }
     }
     if let (Some(events), Some(labels)) = (&args.events, &args.labels) {
-        label(args, trajectory, events, labels)?;
+        summary.labels = Some(label(args, trajectory, events, labels)?);
     }
     if let Some(path) = &args.truth {
         let truth =
             aeuav_annotate::frames::DenseTruth::new(read_csv_file(path, BoxConvention::Center)?)
                 .with_context(|| format!("dense truth {}", path.display()))?;
+        summary.truth = compare_truth(args, path, &truth, &spline, &baseline)?;
+    }
+    crate::ui::print_json(&summary)?;
+    Ok(())
+}
+
+/// The mean IoU of the spline and the baseline against dense truth at each `--compare-hz`.
+fn compare_truth(
+    args: &AnnotateArgs,
+    path: &Path,
+    truth: &aeuav_annotate::frames::DenseTruth,
+    spline: &dyn Trajectory,
+    baseline: &dyn Trajectory,
+) -> anyhow::Result<Vec<TruthComparison>> {
+    let mut out = Vec::new();
+    {
         for &hz in &args.compare_hz {
-            let mean = |t: &dyn Trajectory| -> anyhow::Result<String> {
-                Ok(match frames::mean_iou(t, &truth, hz)? {
-                    Some((iou, n)) => format!("{iou:.4} over {n} frames"),
-                    None => "no frames in common".to_owned(),
-                })
+            let bspline = frames::mean_iou(spline, truth, hz)?;
+            let linear = frames::mean_iou(baseline, truth, hz)?;
+            let text = |m: Option<(f64, usize)>| match m {
+                Some((iou, n)) => format!("{iou:.4} over {n} frames"),
+                None => "no frames in common".to_owned(),
             };
             crate::note!(
                 "mean IoU against {} at {hz} Hz: B-spline {}, piecewise-constant {}",
                 path.display(),
-                mean(&spline)?,
-                mean(&baseline)?
+                text(bspline),
+                text(linear)
             );
+            out.push(TruthComparison {
+                hz,
+                frames: bspline.map(|(_, n)| n),
+                bspline_iou: bspline.map(|(iou, _)| iou),
+                linear_iou: linear.map(|(iou, _)| iou),
+            });
         }
     }
-    Ok(())
+    Ok(out)
 }
 
 fn read_keyframes(args: &AnnotateArgs) -> anyhow::Result<Vec<Keyframe>> {
@@ -133,7 +220,7 @@ fn label(
     trajectory: &dyn Trajectory,
     events_path: &Path,
     labels_path: &Path,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<LabelsSummary> {
     let options = crate::resolve::open_options(&args.input);
     let mut source = aeuav_io::open(events_path, &options)?;
     let (output, file) = aeuav_io::output::AtomicOutput::create(labels_path)
@@ -145,9 +232,7 @@ fn label(
     let (mut decode_s, mut labelling_s) = (0.0f64, 0.0f64);
     loop {
         let t0 = Instant::now();
-        let more = source
-            .read_chunk(&mut events, &mut triggers)
-            .with_context(|| format!("reading {}", events_path.display()))?;
+        let more = source.read_chunk(&mut events, &mut triggers)?; // aeuav-io's error names the file
         decode_s += t0.elapsed().as_secs_f64();
         if !more {
             break;
@@ -179,5 +264,12 @@ fn label(
         rate(decode_s),
         rate(labelling_s),
     );
-    Ok(())
+    Ok(LabelsSummary {
+        output: labels_path.display().to_string(),
+        events: counts.events,
+        on_target: counts.target,
+        outside_span: counts.outside_span,
+        decode_s,
+        labelling_s,
+    })
 }

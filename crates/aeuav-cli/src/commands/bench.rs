@@ -19,10 +19,30 @@ use aeuav_eval::{Report, SpeedRecord, TrackerResult};
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::Context;
 use fsft_core::{BoundingBox, SensorGeometry, Tracker, TrackerConfig, Variant};
+use serde::Serialize;
 
 use crate::cli::{BenchArgs, ImuInputArgs};
 use crate::imu_feed::ImuFeed;
 use crate::resolve::{self, BenchInput, BenchSet};
+use crate::summary::TrackerScores;
+
+/// What `bench --json` prints (docs/CLI.md).
+#[derive(Debug, Serialize)]
+struct BenchSummary {
+    output: String,
+    tables: String,
+    sequences: usize,
+    runs: Vec<BenchRun>,
+}
+
+/// One configuration's scores in `bench --json`.
+#[derive(Debug, Serialize)]
+struct BenchRun {
+    variant: &'static str,
+    packet_hz: f64,
+    #[serde(flatten)]
+    scores: TrackerScores,
+}
 
 /// Whether two rates (Hz, as typed on the command line) are the same.
 fn same_rate(a: f64, b: f64) -> bool {
@@ -72,6 +92,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let pred_root = args.output.join("pred");
     let mut done: Vec<Config> = Vec::new();
     let mut reliability: HashMap<String, Reliability> = HashMap::new();
+    let bar = crate::shared::count_bar(rates.len() * set.inputs.len(), "runs");
     for &hz in &rates {
         let mut configs = Vec::new();
         if args.hz.iter().any(|&r| same_rate(r, hz)) || same_rate(hz, args.ablation_hz) {
@@ -90,6 +111,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         for input in &set.inputs {
             let name = &input.sequence.name;
+            bar.set_message(format!("{name} at {hz} Hz"));
             let timing = run_sequence(
                 input,
                 &configs,
@@ -99,7 +121,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 &mut reliability,
             )
             .with_context(|| format!("{name} at {hz} Hz"))?;
-            crate::note!("{name} at {hz} Hz: {timing}");
+            bar.inc(1);
+            if bar.is_hidden() {
+                crate::note!("{name} at {hz} Hz: {timing}");
+            } else {
+                bar.println(format!("{name} at {hz} Hz: {timing}"));
+            }
         }
         done.extend(configs);
     }
@@ -113,8 +140,28 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         })?;
         results.push((*config, result));
     }
-    write_tables(args, &set, &results)?;
+    bar.finish_and_clear();
+    let tables = write_tables(args, &set, &results)?;
     write_reliability(&args.output, &done, &reliability)?;
+    let summary = BenchSummary {
+        output: args.output.display().to_string(),
+        tables: args.output.join("tables.md").display().to_string(),
+        sequences: sequences.len(),
+        runs: results
+            .iter()
+            .map(|(c, r)| BenchRun {
+                variant: c.variant.name(),
+                packet_hz: c.hz,
+                scores: TrackerScores::from(r),
+            })
+            .collect(),
+    };
+    if !crate::ui::print_json(&summary)? {
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        out.write_all(tables.as_bytes())?;
+        out.flush()?;
+    }
     Ok(())
 }
 
@@ -302,11 +349,12 @@ fn paired_ablation(at_ref: &[&(Config, TrackerResult)]) -> Vec<PairedComparison>
         .collect()
 }
 
+/// Writes the reports and `tables.md`; returns the tables' text.
 fn write_tables(
     args: &BenchArgs,
     set: &BenchSet,
     results: &[(Config, TrackerResult)],
-) -> anyhow::Result<()> {
+) -> anyhow::Result<String> {
     let protocol = resolve::eval_options(&args.scoring, args.ablation_hz)?;
     let full: Vec<&(Config, TrackerResult)> = results
         .iter()
@@ -400,6 +448,5 @@ fn write_tables(
     let path = args.output.join("tables.md");
     aeuav_io::output::write_atomically(&path, &md)
         .with_context(|| format!("writing {}", path.display()))?;
-    print!("{md}");
-    Ok(())
+    Ok(md)
 }

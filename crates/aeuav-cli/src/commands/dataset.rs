@@ -71,7 +71,7 @@ fn info(args: &DatasetInfoArgs) -> anyhow::Result<()> {
         };
         rows.push((*record, facts, agreement));
     }
-    let out = if args.json {
+    let out = if crate::ui::json() {
         let value = json(&dataset, &selection, &rows, &args.layout);
         format!("{}\n", serde_json::to_string_pretty(&value)?)
     } else {

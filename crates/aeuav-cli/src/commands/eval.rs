@@ -6,9 +6,23 @@ use std::path::{Path, PathBuf};
 use aeuav_eval::Report;
 use aeuav_eval::suite::{self, SuiteSequence};
 use anyhow::{Context, bail};
+use serde::Serialize;
 
 use crate::cli::EvalArgs;
 use crate::resolve;
+use crate::summary::TrackerScores;
+
+/// What `eval --json` prints (docs/CLI.md).
+#[derive(Debug, Serialize)]
+struct EvalSummary {
+    output: String,
+    hz: f64,
+    compat: &'static str,
+    sequences: usize,
+    trackers: Vec<TrackerScores>,
+    /// The first tracker against each other one (as `paired.json`); empty with one tracker.
+    paired: Vec<aeuav_eval::PairedComparison>,
+}
 
 /// The trackers under `--pred` dirs: a directory holding results is one tracker (named after
 /// it); one holding only directories holds one tracker per sub-directory.
@@ -90,19 +104,35 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         trackers: results,
     };
     report.write(&args.output)?;
-    print!("{}", aeuav_eval::report::overall_table(&report.trackers));
+    let mut text = aeuav_eval::report::overall_table(&report.trackers);
     // With several trackers, the first against each other one, paired by sequence.
+    let mut paired = Vec::new();
     if let [first, others @ ..] = report.trackers.as_slice()
         && !others.is_empty()
     {
-        let paired: Vec<_> = others
+        paired = others
             .iter()
             .filter_map(|other| aeuav_eval::compare(first, other))
             .collect();
         let path = args.output.join("paired.json");
         aeuav_io::output::write_atomically(&path, serde_json::to_string_pretty(&paired)?)
             .with_context(|| format!("writing {}", path.display()))?;
-        print!("\n{}", aeuav_eval::compare::paired_table(&paired));
+        text.push('\n');
+        text.push_str(&aeuav_eval::compare::paired_table(&paired));
+    }
+    let summary = EvalSummary {
+        output: args.output.display().to_string(),
+        hz,
+        compat: options.protocol.compat.name(),
+        sequences: sequences.len(),
+        trackers: report.trackers.iter().map(TrackerScores::from).collect(),
+        paired,
+    };
+    if !crate::ui::print_json(&summary)? {
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes())?;
+        out.flush()?;
     }
     crate::note!(
         "{} sequences at {hz} Hz, {} conventions → {}",

@@ -16,28 +16,29 @@ use crate::stats::StreamStats;
 /// Runs `info`.
 pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
     let imu_options = ImuReadOptions::default();
-    if is_imu_csv(&args.file)? {
+    let from_stdin = crate::stdio::is_dash(&args.file);
+    if !from_stdin && is_imu_csv(&args.file)? {
         let mut source = aeuav_io::open_imu(&args.file, &imu_options)?
             .with_context(|| format!("{} holds no IMU samples", args.file.display()))?;
         let report = imu_report(source.as_mut(), None)
             .with_context(|| format!("reading {}", args.file.display()))?;
-        return print(args, &report, &report.to_text());
+        return print(&report, &report.to_text());
     }
     let options = crate::resolve::open_options(&args.input);
     // HDF5: the groups, datasets, types and filters, shown whether or not a layout fits.
-    let hdf5_objects = if aeuav_io::hdf5::is_hdf5_file(&args.file) {
+    let hdf5_objects = if !from_stdin && aeuav_io::hdf5::is_hdf5_file(&args.file) {
         Some(aeuav_io::hdf5::inventory(&args.file)?)
     } else {
         None
     };
-    let mut source = match aeuav_io::open(&args.file, &options) {
+    let mut source = match crate::stdio::open_events(&args.file, &options) {
         Ok(source) => source,
         Err(e) => {
             if let Some(objects) = &hdf5_objects {
                 println!("hdf5 contents of {}:", args.file.display());
                 print!("{}", aeuav_io::hdf5::listing_text(objects));
             }
-            return Err(e.into());
+            return Err(e);
         }
     };
     let bar = crate::shared::progress_bar(source.info().total_bytes);
@@ -59,10 +60,15 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
         }
     };
     bar.finish_and_clear();
-    outcome.with_context(|| format!("reading {}", args.file.display()))?;
+    outcome?; // aeuav-io's error names the file
     let info = source.info();
     let report = stats.report(info);
-    let imu = match find_imu(&args.file, &imu_options)? {
+    let sidecar = if from_stdin {
+        None
+    } else {
+        find_imu(&args.file, &imu_options)?
+    };
+    let imu = match sidecar {
         Some(mut imu) => {
             Some(imu_report(imu.as_mut(), first.zip(last)).context("reading the IMU stream")?)
         }
@@ -88,7 +94,6 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
             .collect()
     });
     print(
-        args,
         &Full {
             report,
             imu,
@@ -109,9 +114,9 @@ struct Full<R> {
     hdf5_objects: Option<Vec<serde_json::Value>>,
 }
 
-fn print(args: &InfoArgs, json: &impl Serialize, text: &str) -> anyhow::Result<()> {
+fn print(json: &impl Serialize, text: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
-    if args.json {
+    if crate::ui::json() {
         writeln!(out, "{}", serde_json::to_string_pretty(json)?)?;
     } else {
         write!(out, "{text}")?;

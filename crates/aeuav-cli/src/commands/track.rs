@@ -1,32 +1,224 @@
 //! `aeuav-cli track FILE --init cx,cy,w,h`: packetize any event file and run FSFT on it.
 
+use std::io::{BufWriter, Write as _};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use aeuav_eval::results::TrackCsvWriter;
 use aeuav_eval::run::{Observer, Step, run_tracker};
+use aeuav_io::output::{AtomicOutput, OutputFile};
 use aeuav_io::{PacketSpan, Packetizer};
 use anyhow::{Context, bail};
-use fsft_core::{Acquirer, BoundingBox, PixelRegion, SensorGeometry, Tracker, TrackerConfig};
+use fsft_core::{
+    Acquirer, BoundingBox, Estimate, PixelRegion, SensorGeometry, Tracker, TrackerConfig,
+};
+use serde::Serialize;
 
 use crate::cli::TrackArgs;
 use crate::imu_feed::ImuFeed;
 use crate::resolve;
 use crate::shared::{self, FilePackets};
+use crate::stdio::{STDIN_NAME, is_dash};
 use crate::values::InitBox;
 
-/// Refuses `-o` when it names one of the inputs, before anything is written.
+/// Refuses `-o` when it names one of the inputs, and `--json` when the rows go to stdout,
+/// before anything is read or written.
 fn refuse_an_input_as_output(args: &TrackArgs) -> anyhow::Result<()> {
-    if let Some(output) = &args.output {
-        let inputs = [
-            Some(&args.file),
-            args.config.as_ref(),
-            args.init_from.as_ref(),
-        ];
-        aeuav_io::output::ensure_not_input(
-            &inputs.into_iter().flatten().collect::<Vec<_>>(),
-            output,
-        )?;
-    }
+    let Some(output) = args.output.as_ref().filter(|o| !is_dash(o)) else {
+        if crate::ui::json() {
+            bail!(
+                "--json prints the summary on stdout, where the rows go without -o; give -o track.csv"
+            );
+        }
+        return Ok(());
+    };
+    let inputs = [
+        Some(&args.file).filter(|f| !is_dash(f)),
+        args.config.as_ref(),
+        args.init_from.as_ref(),
+    ];
+    aeuav_io::output::ensure_not_input(&inputs.into_iter().flatten().collect::<Vec<_>>(), output)?;
     Ok(())
+}
+
+/// Where the track goes.
+enum TrackOutput {
+    /// CSV rows written as each packet is tracked: to a file put in place at the end (also when
+    /// a read error stops the run, with the rows before it), or to stdout.
+    Rows(Box<RowSink>),
+    /// `.json` (one array, written after the run).
+    Json(PathBuf),
+    /// `.mcap`: the Foxglove writer in the observer.
+    Foxglove(PathBuf),
+}
+
+/// The CSV rows' destination.
+enum RowSink {
+    File {
+        rows: TrackCsvWriter<BufWriter<OutputFile>>,
+        output: AtomicOutput,
+        path: PathBuf,
+    },
+    Stdout {
+        rows: TrackCsvWriter<BufWriter<std::io::Stdout>>,
+        /// Flush every row (a live stream's reader sees each as it is tracked).
+        flush_each: bool,
+    },
+}
+
+impl RowSink {
+    fn open(args: &TrackArgs) -> anyhow::Result<Self> {
+        match args.output.as_ref().filter(|o| !is_dash(o)) {
+            None => Ok(Self::Stdout {
+                rows: TrackCsvWriter::new(BufWriter::new(std::io::stdout()))?,
+                flush_each: is_dash(&args.file),
+            }),
+            Some(path) => {
+                let (output, file) = AtomicOutput::create(path)
+                    .with_context(|| format!("creating {}", path.display()))?;
+                let rows = TrackCsvWriter::new(BufWriter::with_capacity(1 << 20, file))
+                    .with_context(|| format!("writing {}", path.display()))?;
+                Ok(Self::File {
+                    rows,
+                    output,
+                    path: path.clone(),
+                })
+            }
+        }
+    }
+
+    fn row(&mut self, estimate: &Estimate, latency_ns: u64) -> anyhow::Result<()> {
+        match self {
+            Self::File { rows, path, .. } => rows
+                .row(estimate, latency_ns)
+                .with_context(|| format!("writing {}", path.display())),
+            Self::Stdout { rows, flush_each } => {
+                rows.row(estimate, latency_ns)?;
+                if *flush_each {
+                    rows.flush()?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn rows(&self) -> u64 {
+        match self {
+            Self::File { rows, .. } => rows.rows(),
+            Self::Stdout { rows, .. } => rows.rows(),
+        }
+    }
+
+    /// Flushes the rows and puts a file in place.
+    fn finish(self) -> anyhow::Result<()> {
+        match self {
+            Self::File { rows, output, path } => {
+                let mut out = rows
+                    .into_inner()
+                    .with_context(|| format!("writing {}", path.display()))?;
+                out.flush()
+                    .with_context(|| format!("writing {}", path.display()))?;
+                drop(out);
+                output.commit()?;
+            }
+            Self::Stdout { rows, .. } => {
+                rows.into_inner()?.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn name(&self) -> String {
+        match self {
+            Self::File { path, .. } => path.display().to_string(),
+            Self::Stdout { .. } => "<stdout>".to_owned(),
+        }
+    }
+}
+
+impl TrackOutput {
+    fn open(
+        args: &TrackArgs,
+        sensor: SensorGeometry,
+    ) -> anyhow::Result<(Self, Option<aeuav_viz::FoxgloveMcap>)> {
+        let extension = |path: &Path, ext: &str| {
+            path.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+        };
+        Ok(match args.output.as_ref().filter(|o| !is_dash(o)) {
+            Some(path) if extension(path, "mcap") => (
+                Self::Foxglove(path.clone()),
+                Some(aeuav_viz::FoxgloveMcap::create(
+                    path,
+                    sensor,
+                    MCAP_IMAGE_HZ,
+                    MCAP_IMAGE_SCALE,
+                )?),
+            ),
+            Some(path) if extension(path, "json") => (Self::Json(path.clone()), None),
+            _ => (Self::Rows(Box::new(RowSink::open(args)?)), None),
+        })
+    }
+}
+
+/// What `track --json` prints (docs/CLI.md).
+#[derive(Debug, Serialize)]
+struct TrackSummary {
+    input: String,
+    output: String,
+    sensor: String,
+    variant: String,
+    packets: usize,
+    tracking_packets: usize,
+    events: u64,
+    packets_per_sec: f64,
+    mega_events_per_sec: f64,
+    latency_us: Percentiles,
+    wall_s: f64,
+    corrections: Option<CorrectionSummary>,
+    imu_packets: Option<usize>,
+}
+
+/// What `track --stream-chunk-us --json` prints (docs/CLI.md).
+#[derive(Debug, Serialize)]
+struct StreamSummary {
+    input: String,
+    output: String,
+    sensor: String,
+    chunk_us: u32,
+    push_calls: usize,
+    packets: u64,
+    estimates: usize,
+    events: u64,
+    overflow_dropped: u64,
+    push_us: StreamPercentiles,
+    wall_s: f64,
+}
+
+/// Percentiles of one `push` call, µs.
+#[derive(Debug, Serialize)]
+struct StreamPercentiles {
+    p50: f64,
+    p99: f64,
+    p999: f64,
+    max: f64,
+}
+
+/// Latency percentiles, µs.
+#[derive(Debug, Serialize)]
+struct Percentiles {
+    p50: f64,
+    p99: f64,
+    max: f64,
+}
+
+/// The slow pathway's activity, in `track --json`.
+#[derive(Debug, Serialize)]
+struct CorrectionSummary {
+    activations: usize,
+    accepted: usize,
+    density_mode: usize,
+    mean_events: f64,
 }
 
 /// The packetizer over the opened file.
@@ -41,13 +233,23 @@ const MCAP_IMAGE_SCALE: f32 = 0.5;
 pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     refuse_an_input_as_output(args)?;
     let options = resolve::open_options(&args.input);
-    let mut source = aeuav_io::open(&args.file, &options)?;
+    let mut source = crate::stdio::open_events(&args.file, &options)?;
     let sensor = source.info().geometry.unwrap_or(SensorGeometry::EVK4_HD);
     sensor
         .validate_for_tracking()
         .with_context(|| format!("tracking {}", args.file.display()))?;
     let config = resolve::tracker_config(args.config.as_deref(), args.variant)?;
     let span = packet_span(args)?;
+    crate::detail!(
+        "reading {} as {} on the {sensor} sensor, packets {span:?}, variant {}, output {}",
+        input_name(args).display(),
+        source.info().format,
+        args.variant.name(),
+        args.output
+            .as_ref()
+            .filter(|o| !is_dash(o))
+            .map_or_else(|| "<stdout>".to_owned(), |p| p.display().to_string())
+    );
     let total_bytes = source.info().total_bytes;
     let bar = shared::progress_bar(total_bytes);
     let mut packets = Packetizer::new(source.as_mut(), span)?;
@@ -62,53 +264,62 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     if let Some(imu) = &imu {
         trackers[0].set_imu_calibration(imu.calibration());
     }
+    let (output, foxglove) = TrackOutput::open(args, sensor)?;
+    let (output, rows) = match output {
+        TrackOutput::Rows(rows) => (None, Some(*rows)),
+        other => (Some(other), None),
+    };
     let mut watch = Watch {
-        foxglove: foxglove_output(args, sensor)?,
+        foxglove,
+        rows,
         corrections: Corrections::default(),
         packets_with_imu: 0,
         tracking_packets: 0,
+        last_micros: None,
         bar: &bar,
     };
     let outcome = run_tracker(
         &mut FilePackets {
             packets: &mut packets,
-            path: &args.file,
+            path: &input_name(args),
         },
         &mut trackers,
         imu.as_mut()
             .map(|i| i as &mut dyn aeuav_eval::run::ImuInput<anyhow::Error>),
         &mut watch,
-    )?;
+    );
     bar.finish_and_clear();
+    let outcome = match outcome {
+        Ok(outcome) => outcome,
+        Err(e) => return Err(keep_the_rows(e, &mut watch)),
+    };
     let wall = outcome.wall.as_secs_f64();
     let [run] = <[_; 1]>::try_from(outcome.trackers).map_err(|_| anyhow::anyhow!("one tracker"))?;
     let (estimates, mut latencies_ns) = (run.estimates, run.latencies_ns);
-    match (watch.foxglove, &args.output) {
-        (Some(foxglove), Some(path)) => {
-            let images = foxglove.finish()?.images;
-            crate::note!(
-                "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
-                path.display(),
-                estimates.len()
-            );
-        }
-        (None, Some(path)) => aeuav_eval::write_track(path, &estimates, &latencies_ns)?,
-        _ => {}
+    let output_name = finish_output(&mut watch, output, &estimates, &latencies_ns)?;
+    let mut summary = summarize(
+        args,
+        sensor,
+        output_name,
+        &mut latencies_ns,
+        outcome.events,
+        &watch,
+        imu.is_some(),
+    );
+    summary.wall_s = wall;
+    if crate::ui::print_json(&summary)? {
+        return Ok(());
     }
-    let busy_ns: u128 = latencies_ns.iter().map(|&ns| u128::from(ns)).sum();
-    latencies_ns.sort_unstable();
-    let percentile = |q: f64| percentile_us(&latencies_ns, q);
-    let busy = busy_ns as f64 * 1e-9;
     crate::note!(
         "{} packets ({} tracking), {} events; tracker {:.0} packets/s, {:.2} Mev/s; latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
-        estimates.len(),
-        watch.tracking_packets,
-        outcome.events,
-        estimates.len() as f64 / busy.max(1e-9),
-        outcome.events as f64 / busy.max(1e-9) * 1e-6,
-        percentile(0.5),
-        percentile(0.99),
-        percentile(1.0),
+        summary.packets,
+        summary.tracking_packets,
+        summary.events,
+        summary.packets_per_sec,
+        summary.mega_events_per_sec,
+        summary.latency_us.p50,
+        summary.latency_us.p99,
+        summary.latency_us.max,
         wall
     );
     if watch.corrections.activations > 0 {
@@ -120,13 +331,115 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What `track` does with each packet besides keeping its estimate: the Foxglove output, the
-/// slow pathway's and the IMU's activity, the progress bar.
+/// Completes the track's output: the rows flushed (the file put in place), the Foxglove MCAP
+/// finished, or the JSON written; returns its name.
+fn finish_output(
+    watch: &mut Watch<'_>,
+    output: Option<TrackOutput>,
+    estimates: &[Estimate],
+    latencies_ns: &[u64],
+) -> anyhow::Result<String> {
+    Ok(match (watch.rows.take(), watch.foxglove.take(), output) {
+        (Some(rows), _, _) => {
+            let name = rows.name();
+            rows.finish()?;
+            name
+        }
+        (None, Some(foxglove), Some(TrackOutput::Foxglove(path))) => {
+            let images = foxglove.finish()?.images;
+            crate::note!(
+                "{} (Foxglove): the events, {images} frames with their boxes, {} estimates",
+                path.display(),
+                estimates.len()
+            );
+            path.display().to_string()
+        }
+        (None, None, Some(TrackOutput::Json(path))) => {
+            aeuav_eval::write_track(&path, estimates, latencies_ns)?;
+            path.display().to_string()
+        }
+        _ => bail!("internal: the track output and its writer disagree"),
+    })
+}
+
+/// The run's summary (`wall_s` left 0 for the caller); sorts `latencies_ns`.
+fn summarize(
+    args: &TrackArgs,
+    sensor: SensorGeometry,
+    output: String,
+    latencies_ns: &mut [u64],
+    events: u64,
+    watch: &Watch<'_>,
+    with_imu: bool,
+) -> TrackSummary {
+    let packets = latencies_ns.len();
+    let busy_ns: u128 = latencies_ns.iter().map(|&ns| u128::from(ns)).sum();
+    latencies_ns.sort_unstable();
+    let percentile = |q: f64| percentile_us(latencies_ns, q);
+    let busy = busy_ns as f64 * 1e-9;
+    let corrections = &watch.corrections;
+    TrackSummary {
+        input: input_name(args).display().to_string(),
+        output,
+        sensor: sensor.to_string(),
+        variant: args.variant.name().to_owned(),
+        packets,
+        tracking_packets: watch.tracking_packets,
+        events,
+        packets_per_sec: packets as f64 / busy.max(1e-9),
+        mega_events_per_sec: events as f64 / busy.max(1e-9) * 1e-6,
+        latency_us: Percentiles {
+            p50: percentile(0.5),
+            p99: percentile(0.99),
+            max: percentile(1.0),
+        },
+        wall_s: 0.0,
+        corrections: (corrections.activations > 0).then(|| CorrectionSummary {
+            activations: corrections.activations,
+            accepted: corrections.accepted,
+            density_mode: corrections.density,
+            mean_events: corrections.events as f64 / corrections.activations as f64,
+        }),
+        imu_packets: with_imu.then_some(watch.packets_with_imu),
+    }
+}
+
+/// The input's name in messages: the file, or `<stdin>`.
+fn input_name(args: &TrackArgs) -> PathBuf {
+    if is_dash(&args.file) {
+        PathBuf::from(STDIN_NAME)
+    } else {
+        args.file.clone()
+    }
+}
+
+/// A run stopped by `error`: the CSV rows tracked before it are kept (the file put in place),
+/// and the error says how far the run got.
+fn keep_the_rows(error: anyhow::Error, watch: &mut Watch<'_>) -> anyhow::Error {
+    let Some(rows) = watch.rows.take() else {
+        return error;
+    };
+    let (count, name) = (rows.rows(), rows.name());
+    let at = watch
+        .last_micros
+        .map_or_else(String::new, |t| format!(" (the last at t = {t} µs)"));
+    if count == 0 || rows.finish().is_err() {
+        return error;
+    }
+    error.context(format!(
+        "tracking stopped after {count} packets{at}; their rows are in {name}"
+    ))
+}
+
+/// What `track` does with each packet besides keeping its estimate: the CSV rows, the Foxglove
+/// output, the slow pathway's and the IMU's activity, the progress bar.
 struct Watch<'a> {
     foxglove: Option<aeuav_viz::FoxgloveMcap>,
+    rows: Option<RowSink>,
     corrections: Corrections,
     packets_with_imu: usize,
     tracking_packets: usize,
+    last_micros: Option<i64>,
     bar: &'a indicatif::ProgressBar,
 }
 
@@ -135,38 +448,20 @@ impl Observer<anyhow::Error> for Watch<'_> {
         let (tracker, estimate) = (&step.trackers[0], &step.estimates[0]);
         self.packets_with_imu += usize::from(tracker.diagnostics().ego_motion.from_imu);
         self.tracking_packets += usize::from(estimate.status == fsft_core::TrackStatus::Tracking);
+        if let Some(rows) = &mut self.rows {
+            rows.row(estimate, step.latencies_ns[0])?;
+        }
         if let Some(foxglove) = &mut self.foxglove {
             foxglove.packet(step.packet, Some(estimate), None)?;
         }
         self.corrections.add(tracker.diagnostics().correction);
+        self.last_micros = Some(estimate.timestamp_micros);
         Ok(())
     }
 
     fn progress(&mut self, bytes_read: u64) {
         self.bar.set_position(bytes_read);
     }
-}
-
-/// The Foxglove MCAP writer, when `-o` names an `.mcap`.
-fn foxglove_output(
-    args: &TrackArgs,
-    sensor: SensorGeometry,
-) -> anyhow::Result<Option<aeuav_viz::FoxgloveMcap>> {
-    Ok(match &args.output {
-        Some(path)
-            if path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("mcap")) =>
-        {
-            Some(aeuav_viz::FoxgloveMcap::create(
-                path,
-                sensor,
-                MCAP_IMAGE_HZ,
-                MCAP_IMAGE_SCALE,
-            )?)
-        }
-        _ => None,
-    })
 }
 
 /// The `q` quantile of sorted nanoseconds, µs (0 when there is none).
@@ -237,10 +532,8 @@ fn stream(
     let (mut estimates, mut emitted_ns) = (Vec::new(), Vec::new());
     let mut calls_ns: Vec<u64> = Vec::new();
     let started = Instant::now();
-    while let Some(chunk) = chunks
-        .next_packet()
-        .with_context(|| format!("reading {}", args.file.display()))?
-    {
+    // aeuav-io's error names the file (or `<stdin>`) once.
+    while let Some(chunk) = chunks.next_packet()? {
         if let (Some(imu), Some(&last)) = (&mut imu, chunk.timestamp_micros().last()) {
             imu.feed_until(last, |s| stream.push_imu(s))?;
         }
@@ -261,12 +554,41 @@ fn stream(
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    if let Some(path) = &args.output {
+    if let Some(path) = args.output.as_ref().filter(|o| !is_dash(o)) {
         aeuav_eval::write_track(path, &estimates, &emitted_ns)?;
+    } else {
+        let mut out = std::io::stdout().lock();
+        aeuav_eval::results::write_track_csv(&mut out, &estimates, &emitted_ns)?;
+        out.flush()?;
     }
     let stats = stream.stats();
     calls_ns.sort_unstable();
     let percentile = |q: f64| percentile_us(&calls_ns, q);
+    let summary = StreamSummary {
+        input: input_name(args).display().to_string(),
+        output: args
+            .output
+            .as_ref()
+            .filter(|o| !is_dash(o))
+            .map_or_else(|| "<stdout>".to_owned(), |p| p.display().to_string()),
+        sensor: sensor.to_string(),
+        chunk_us: args.stream_chunk_us.unwrap_or_default(),
+        push_calls: calls_ns.len(),
+        packets: stats.packets,
+        estimates: estimates.len(),
+        events: stats.accepted,
+        overflow_dropped: stats.overflow_dropped,
+        push_us: StreamPercentiles {
+            p50: percentile(0.5),
+            p99: percentile(0.99),
+            p999: percentile(0.999),
+            max: percentile(1.0),
+        },
+        wall_s: wall,
+    };
+    if crate::ui::print_json(&summary)? {
+        return Ok(());
+    }
     crate::note!(
         "{} push calls of {} µs, {} packets, {} estimates ({} corrections), {} events ({} dropped on overflow); push p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2} s wall with decoding",
         calls_ns.len(),
@@ -336,10 +658,7 @@ fn acquire(
     };
     let mut acquirer = Acquirer::new(sensor, region, min_side, max_side, config.slow_path);
     let mut start = None;
-    while let Some(packet) = packets
-        .next_packet()
-        .with_context(|| format!("reading {}", args.file.display()))?
-    {
+    while let Some(packet) = packets.next_packet()? {
         let t0 = *start.get_or_insert(packet.start_micros());
         if let Some(found) = acquirer.acquire(&packet) {
             let b = found.bbox;
