@@ -76,6 +76,43 @@ pub enum Command {
     /// The AE-UAV dataset on disk: `dataset info DIR` describes a tree and checks the
     /// assumptions its unpublished details force; `dataset miniature` renders a small one.
     Dataset(DatasetArgs),
+    /// The tracker's configuration: `config defaults` prints every parameter with its unit and
+    /// default, as TOML that `--config` reads.
+    Config(ConfigArgs),
+    /// Print a shell completion script to stdout (e.g. `aeuav-cli completions bash >
+    /// /etc/bash_completion.d/aeuav-cli`).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff) to stdout, or with `-o DIR` write one page per command
+    /// (`aeuav-cli.1`, `aeuav-cli-track.1`, …) into DIR.
+    Man {
+        /// Folder for one page per command (created).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+    },
+}
+
+/// Arguments of `config`.
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    /// What to print.
+    #[command(subcommand)]
+    pub command: ConfigCommand,
+}
+
+/// Subcommands of `config`.
+#[derive(Debug, Subcommand)]
+pub enum ConfigCommand {
+    /// The whole default configuration as TOML, every field under its meaning, unit and
+    /// default (with `--json`, the same values as JSON).
+    Defaults {
+        /// The configuration of this variant instead (paper: the paper's text).
+        #[arg(long, default_value = "full", value_parser = named::<fsft_core::Variant>())]
+        variant: fsft_core::Variant,
+    },
 }
 
 /// Arguments of `dataset`.

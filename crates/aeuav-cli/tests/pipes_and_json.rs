@@ -1,5 +1,5 @@
 //! Issue 23, items 4 and 5: `-` for stdin and stdout, the `--json` summaries and their shapes,
-//! the refusals, a broken stdout pipe.
+//! the refusals, a broken stdout pipe, completions, man pages and `config defaults`.
 
 #![allow(clippy::unwrap_used)]
 
@@ -400,6 +400,9 @@ fn convert_annotate_and_config_json_have_their_documented_shapes() {
         &["hz", "frames", "bspline_iou", "linear_iou"],
     );
     assert!(annotate["labels"].is_null());
+
+    let config = json(&cli(&["config", "defaults", "--json"]));
+    assert_keys(&config, &["kalman", "fast_path", "slow_path", "ablation"]);
 }
 
 #[test]
@@ -493,4 +496,60 @@ fn a_reader_error_names_the_file_once() {
     let out = cli(&["info", &name]);
     assert_clean_failure(&out, "short npy");
     assert_eq!(stderr(&out).matches(&name).count(), 1, "{}", stderr(&out));
+}
+
+#[test]
+fn completions_man_pages_and_the_default_configuration() {
+    let out = cli(&["completions", "bash"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let script = String::from_utf8(out.stdout).unwrap();
+    assert!(script.contains("aeuav-cli") && script.contains("--stream-chunk-us"));
+
+    let out = cli(&["man"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        out.stdout.starts_with(b".ie") || out.stdout.starts_with(b".TH"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout[..80])
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let pages = dir.path().join("man");
+    let out = cli(&["man", "-o", &pages.display().to_string()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for page in [
+        "aeuav-cli.1",
+        "aeuav-cli-track.1",
+        "aeuav-cli-sim-suite.1",
+        "aeuav-cli-config-defaults.1",
+    ] {
+        assert!(pages.join(page).is_file(), "no {page}");
+    }
+
+    let out = cli(&["config", "defaults"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/defaults.toml");
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&shipped, &text).unwrap();
+    }
+    assert_eq!(
+        std::fs::read_to_string(&shipped).unwrap(),
+        text,
+        "configs/defaults.toml is `aeuav-cli config defaults` (UPDATE_GOLDEN=1 rewrites it)"
+    );
+    // The text is a configuration the tracker takes.
+    let (raw, keyframes) = scene(dir.path(), "1", "9");
+    let csv = dir.path().join("t.csv").display().to_string();
+    let config = shipped.display().to_string();
+    let out = cli(&[
+        "track",
+        &raw,
+        "--init-from",
+        &keyframes,
+        "--config",
+        &config,
+        "-o",
+        &csv,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
 }
