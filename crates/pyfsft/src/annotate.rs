@@ -24,9 +24,10 @@ type Array<'py, T> = Bound<'py, PyArray1<T>>;
 
 fn annotation_error(e: &AnnotateError) -> PyErr {
     match e {
-        AnnotateError::Parse { .. } | AnnotateError::Io { .. } => {
-            FormatError::new_err(e.to_string())
+        AnnotateError::Io { source, .. } => {
+            crate::error::io_error(format!("{e}: {source}"), source)
         }
+        AnnotateError::Parse { .. } => FormatError::new_err(e.to_string()),
         _ => AnnotationError::new_err(e.to_string()),
     }
 }
@@ -361,8 +362,9 @@ pub(crate) fn read_keyframes<'py>(
                 columns: AeuavLayout::parse_columns(columns).map_err(value_error)?,
                 origin_micros: origin_us,
             };
-            let file = std::fs::File::open(&path)
-                .map_err(|e| FormatError::new_err(format!("opening {}: {e}", path.display())))?;
+            let file = std::fs::File::open(&path).map_err(|e| {
+                crate::error::io_error(format!("opening {}: {e}", path.display()), &e)
+            })?;
             read_aeuav_txt(std::io::BufReader::new(file), &path, &layout)
                 .map_err(|e| annotation_error(&e))?
         }

@@ -64,8 +64,51 @@ impl PyTrackerConfig {
         toml::to_string(&self.inner).map_err(value_error)
     }
 
+    /// What differs from the defaults, by dotted name: `TrackerConfig()` for the defaults,
+    /// `TrackerConfig(ablation.kalman=False, fast_path.window_micros=20000)` otherwise.
     fn __repr__(&self) -> String {
-        format!("TrackerConfig({:?})", self.inner)
+        let (Ok(this), Ok(defaults)) = (
+            serde_json::to_value(&self.inner),
+            serde_json::to_value(TrackerConfig::default()),
+        ) else {
+            return format!("TrackerConfig({:?})", self.inner);
+        };
+        let mut changes = Vec::new();
+        differences("", &this, &defaults, &mut changes);
+        format!("TrackerConfig({})", changes.join(", "))
+    }
+}
+
+/// `name=value` (in Python's spelling) for each leaf of `this` that differs from `defaults`.
+fn differences(
+    prefix: &str,
+    this: &serde_json::Value,
+    defaults: &serde_json::Value,
+    out: &mut Vec<String>,
+) {
+    use serde_json::Value;
+    match (this, defaults) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (key, value) in a {
+                let name = if prefix.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{prefix}.{key}")
+                };
+                differences(&name, value, b.get(key).unwrap_or(&Value::Null), out);
+            }
+        }
+        (a, b) if a == b => {}
+        (a, _) => {
+            let value = match a {
+                Value::Bool(true) => "True".to_owned(),
+                Value::Bool(false) => "False".to_owned(),
+                Value::Null => "None".to_owned(),
+                Value::String(s) => format!("{s:?}"),
+                other => other.to_string(),
+            };
+            out.push(format!("{prefix}={value}"));
+        }
     }
 }
 

@@ -6,8 +6,11 @@
 //! - `Tracker.process(x, y, t, p)` borrows the numpy arrays (contiguous `uint16`, `uint16`,
 //!   `int64`, `uint8`) without copying; a polarity of another integer or bool type is converted
 //!   into a buffer the tracker keeps.
-//! - Errors are typed: `pyfsft.FormatError` (bad or unknown files), `pyfsft.ConfigError`
-//!   (invalid configuration or box), both `pyfsft.PyfsftError`; wrong arrays are `ValueError`s.
+//! - Errors are typed and derive from the builtin a caller would catch: `pyfsft.FormatError`
+//!   (bad or unknown files; a `ValueError`), `ReadError` (an `OSError`) and `MissingFileError`
+//!   (a `FileNotFoundError`) under it, `pyfsft.ConfigError` (invalid configuration or box; a
+//!   `ValueError`), `AnnotationError` (a `ValueError`), all `pyfsft.PyfsftError`; wrong arrays
+//!   are `ValueError`s.
 //! - Long work (reading files, tracking a whole recording) releases the GIL.
 
 #![forbid(unsafe_code)]
@@ -33,7 +36,6 @@ use pyo3::prelude::*;
 /// The compiled module `pyfsft._pyfsft`.
 #[pymodule]
 fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     let evk4 = SensorGeometry::EVK4_HD;
     m.add("EVK4_HD", (evk4.width, evk4.height))?;
@@ -44,10 +46,7 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|s| s.name())
             .collect::<Vec<_>>(),
     )?;
-    m.add("PyfsftError", py.get_type::<error::PyfsftError>())?;
-    m.add("FormatError", py.get_type::<error::FormatError>())?;
-    m.add("ConfigError", py.get_type::<error::ConfigError>())?;
-    m.add("AnnotationError", py.get_type::<error::AnnotationError>())?;
+    error::add_to(m)?;
     m.add_class::<annotate::PyAnnotation>()?;
     m.add_function(wrap_pyfunction!(annotate::annotate_fit, m)?)?;
     m.add_function(wrap_pyfunction!(annotate::annotate_linear, m)?)?;

@@ -23,8 +23,10 @@ from ._pyfsft import (
     ConfigError,
     Estimate,
     FormatError,
+    MissingFileError,
     PacketReader,
     PyfsftError,
+    ReadError,
     Tracker,
     TrackerConfig,
     __version__,
@@ -38,13 +40,16 @@ from ._pyfsft import (
 
 __all__ = [
     "EVENTS_DTYPE",
+    "adapter",
     "AnnotationError",
     "EVK4_HD",
     "STATUSES",
     "ConfigError",
     "Estimate",
     "FormatError",
+    "MissingFileError",
     "PyfsftError",
+    "ReadError",
     "Tracker",
     "TrackerConfig",
     "__version__",
@@ -194,4 +199,5 @@ def track(
 
 
 from ._render import render  # noqa: E402  (it needs `columns`)
+from . import adapter  # noqa: E402  (it needs `Tracker` and `columns`)
 from . import annotate, eval  # noqa: E402,A004  (the submodules need the names above)
