@@ -553,3 +553,93 @@ fn completions_man_pages_and_the_default_configuration() {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
 }
+
+/// A one-sequence suite (its manifest beside it) for `eval` and `bench`.
+fn one_sequence_suite(dir: &std::path::Path) {
+    let raw = dir.join("scene.raw").display().to_string();
+    let out = cli(&[
+        "sim",
+        "--light",
+        "night-on",
+        "--duration",
+        "1",
+        "--seed",
+        "2",
+        "-o",
+        &raw,
+        "-q",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("scene.json")).unwrap()).unwrap();
+    let manifest = serde_json::json!({ "sequences": [{ "name": "scene", "summary": summary }] });
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+}
+
+const SCORE_KEYS: [&str; 11] = [
+    "name",
+    "hz",
+    "sequences",
+    "sr_auc",
+    "sr_50",
+    "pr_20",
+    "npr_02",
+    "np_auc",
+    "test_fps",
+    "actual_fps",
+    "atq",
+];
+
+#[test]
+fn eval_and_bench_json_have_their_documented_shapes() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    one_sequence_suite(&suite);
+    let pred = dir.path().join("pred");
+    std::fs::create_dir_all(pred.join("fsft")).unwrap();
+    let track = cli(&[
+        "track",
+        &suite.join("scene.raw").display().to_string(),
+        "--init-from",
+        &suite.join("scene.keyframes.csv").display().to_string(),
+        "-o",
+        &pred.join("fsft/scene.csv").display().to_string(),
+        "-q",
+    ]);
+    assert!(track.status.success(), "{}", stderr(&track));
+
+    let eval = json(&cli(&[
+        "eval",
+        "--gt",
+        &suite.display().to_string(),
+        "--pred",
+        &pred.display().to_string(),
+        "-o",
+        &dir.path().join("report").display().to_string(),
+        "--json",
+    ]));
+    assert_keys(
+        &eval,
+        &["output", "hz", "compat", "sequences", "trackers", "paired"],
+    );
+    assert_eq!(eval["sequences"], 1);
+    assert_keys(&eval["trackers"][0], &SCORE_KEYS);
+    assert_eq!(eval["trackers"][0]["name"], "fsft");
+    assert!(eval["paired"].as_array().unwrap().is_empty());
+
+    let bench = json(&cli(&[
+        "bench",
+        &suite.display().to_string(),
+        "--hz",
+        "60",
+        "-o",
+        &dir.path().join("bench").display().to_string(),
+        "--json",
+    ]));
+    assert_keys(&bench, &["output", "tables", "sequences", "runs"]);
+    assert_keys(&bench["runs"][0], &SCORE_KEYS);
+    assert_keys(&bench["runs"][0], &["variant", "packet_hz"]);
+    assert_eq!(bench["runs"][0]["variant"], "full");
+    assert!(std::path::Path::new(bench["tables"].as_str().unwrap()).is_file());
+}
