@@ -73,6 +73,41 @@ pub(crate) fn open_options(
     })
 }
 
+/// Writes events (columns `x, y, t, p`: `uint16`, `uint16`, `int64` µs in time order, `uint8`
+/// 1 for ON) of a `sensor` to `path` through the CLI's writers (`aeuav_io::create`: the format
+/// from `format` or the extension: evt3 `.raw`, mcap, csv, npy, hdf5), atomically: the file
+/// appears only when complete. Returns the events written. Releases the GIL while writing.
+#[pyfunction]
+#[pyo3(signature = (path, x, y, t, p, *, sensor, format = None))]
+#[allow(clippy::too_many_arguments)] // the four columns, then keyword options
+pub(crate) fn write_columns(
+    py: Python<'_>,
+    path: PathBuf,
+    x: numpy::PyReadonlyArray1<'_, u16>,
+    y: numpy::PyReadonlyArray1<'_, u16>,
+    t: numpy::PyReadonlyArray1<'_, i64>,
+    p: numpy::PyReadonlyArray1<'_, u8>,
+    sensor: (u16, u16),
+    format: Option<&str>,
+) -> PyResult<u64> {
+    use crate::convert::contiguous;
+    let mut options = aeuav_io::WriteOptions::new(parse_sensor(sensor)?);
+    options.format = open_options(format, None, None)?.format;
+    let (x, y, t, p) = (
+        contiguous(&x, "x")?,
+        contiguous(&y, "y")?,
+        contiguous(&t, "t")?,
+        contiguous(&p, "p")?,
+    );
+    let packet = fsft_core::EventPacket::spanning(x, y, t, p).map_err(value_error)?;
+    py.detach(|| -> Result<u64, aeuav_io::Error> {
+        let mut sink = aeuav_io::create(&path, &options)?;
+        sink.write(&packet, &[])?;
+        Ok(sink.finish()?.events)
+    })
+    .map_err(|e| format_error(&e))
+}
+
 /// Packets of a file, read as they are needed (constant memory): yields `((x, y, t, p),
 /// start_us, end_us)` per packet.
 #[pyclass(module = "pyfsft", name = "PacketReader", unsendable)]

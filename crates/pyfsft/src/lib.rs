@@ -60,6 +60,7 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<tracker::PyTracker>()?;
     m.add_class::<io::PyPacketReader>()?;
     m.add_function(wrap_pyfunction!(io::read_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(io::write_columns, m)?)?;
     m.add_function(wrap_pyfunction!(io::read_track, m)?)?;
     m.add_function(wrap_pyfunction!(hdf5::read_hdf5, m)?)?;
     m.add_function(wrap_pyfunction!(hdf5::write_hdf5, m)?)?;

@@ -112,3 +112,17 @@ def test_config_repr_names_what_differs_and_round_trips_toml():
     assert text.startswith("TrackerConfig(") and "ablation.ego_motion=False" in text
     again = pyfsft.TrackerConfig.from_toml(paper.to_toml())
     assert repr(again) == text and again.to_dict() == paper.to_dict()
+
+
+@pytest.mark.parametrize("name", ["out.raw", "out.npy", "out.csv", "out.mcap", "out.h5"])
+def test_write_then_read_gives_the_events_back(tmp_path, name):
+    source = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "real"
+    events = pyfsft.read(source / "expelliarmus" / "evt3_test_pedestrians.raw")
+    path = tmp_path / name
+    assert pyfsft.write(path, events) == len(events)  # EVK4 HD: 1280x720
+    back = pyfsft.read(path)
+    for field in ["x", "y", "t", "p"]:
+        np.testing.assert_array_equal(back[field], events[field], err_msg=f"{name}: {field}")
+    with pytest.raises(ValueError, match="format"):
+        pyfsft.write(tmp_path / "out.unknown", events)
+    assert not (tmp_path / "out.unknown").exists()

@@ -32,6 +32,7 @@ from ._pyfsft import (
     __version__,
     canny,
     read_columns,
+    write_columns as _write_columns,
     read_hdf5 as _read_hdf5,
     write_hdf5 as _write_hdf5,
     scharr,
@@ -62,6 +63,7 @@ __all__ = [
     "scharr",
     "skeletonize",
     "track",
+    "write",
     "write_hdf5",
 ]
 
@@ -144,6 +146,22 @@ def write_hdf5(
         str(path), x, y, t, p, sensor=sensor, compression=compression,
         labels=label_column, attributes=items,
     )
+
+
+def write(
+    path,
+    events: np.ndarray,
+    *,
+    sensor: Tuple[int, int] = EVK4_HD,
+    format: Optional[str] = None,
+) -> int:
+    """Writes ``events`` (a structured array in any layout ``columns`` reads, time-ordered) to
+    ``path`` as ``aeuav-cli convert`` writes it: the format from ``format`` or the extension
+    (``.raw`` EVT 3.0, ``.mcap``, ``.csv``, ``.npy``, ``.h5``), the file appearing only when
+    complete. Returns the number of events written; raises ``FormatError`` for an unknown
+    format and ``ValueError`` for events out of time order."""
+    x, y, t, p = columns(events)
+    return _write_columns(str(path), x, y, t, p, sensor=sensor, format=format)
 
 
 def iter_packets(

@@ -34,6 +34,7 @@ __all__ = [
     "Tracker",
     "PacketReader",
     "read_columns",
+    "write_columns",
     "read_track",
     "read_hdf5",
     "write_hdf5",
@@ -187,6 +188,16 @@ def read_columns(
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
 ) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def write_columns(
+    path: str,
+    x: npt.NDArray[np.uint16],
+    y: npt.NDArray[np.uint16],
+    t: npt.NDArray[np.int64],
+    p: npt.NDArray[np.uint8],
+    *,
+    sensor: Tuple[int, int],
+    format: Optional[str] = None,
+) -> int: ...
 def read_track(
     path: str,
 ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]: ...
