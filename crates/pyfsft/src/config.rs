@@ -1,6 +1,7 @@
 //! `pyfsft.TrackerConfig`: every tracker parameter, from a variant name, a dict, JSON or TOML.
 
 use fsft_core::TrackerConfig;
+use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -64,6 +65,48 @@ impl PyTrackerConfig {
         toml::to_string(&self.inner).map_err(value_error)
     }
 
+    /// The `kalman` section: its fields read and set in place.
+    #[getter]
+    fn kalman(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "kalman")
+    }
+
+    /// The `fast_path` section: its fields read and set in place.
+    #[getter]
+    fn fast_path(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "fast_path")
+    }
+
+    /// The `slow_path` section: its fields read and set in place.
+    #[getter]
+    fn slow_path(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "slow_path")
+    }
+
+    /// The `ego_motion` section: its fields read and set in place.
+    #[getter]
+    fn ego_motion(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "ego_motion")
+    }
+
+    /// The `evidence` section: its fields read and set in place.
+    #[getter]
+    fn evidence(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "evidence")
+    }
+
+    /// The `speed` section: its fields read and set in place.
+    #[getter]
+    fn speed(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "speed")
+    }
+
+    /// The `ablation` section: its fields read and set in place.
+    #[getter]
+    fn ablation(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "ablation")
+    }
+
     /// What differs from the defaults, by dotted name: `TrackerConfig()` for the defaults,
     /// `TrackerConfig(ablation.kalman=False, fast_path.window_micros=20000)` otherwise.
     fn __repr__(&self) -> String {
@@ -76,6 +119,84 @@ impl PyTrackerConfig {
         let mut changes = Vec::new();
         differences("", &this, &defaults, &mut changes);
         format!("TrackerConfig({})", changes.join(", "))
+    }
+}
+
+/// The section `name` of `config`.
+fn section(config: Bound<'_, PyTrackerConfig>, name: &str) -> PyConfigSection {
+    PyConfigSection {
+        owner: config.unbind(),
+        section: name.to_owned(),
+    }
+}
+
+/// One section of a `TrackerConfig` (`config.kalman`): its fields as attributes. Setting one
+/// validates the whole configuration first (a `ConfigError` names the parameter) and changes
+/// the configuration it came from.
+#[pyclass(module = "pyfsft", name = "ConfigSection")]
+pub(crate) struct PyConfigSection {
+    owner: Py<PyTrackerConfig>,
+    section: String,
+}
+
+impl PyConfigSection {
+    fn fields(&self, py: Python<'_>) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+        let all = serde_json::to_value(&self.owner.borrow(py).inner).map_err(value_error)?;
+        Ok(all
+            .get(&self.section)
+            .and_then(serde_json::Value::as_object)
+            .cloned()
+            .unwrap_or_default())
+    }
+}
+
+#[pymethods]
+impl PyConfigSection {
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let fields = self.fields(py)?;
+        let value = fields.get(name).ok_or_else(|| {
+            PyAttributeError::new_err(format!("{} has no field {name:?}", self.section))
+        })?;
+        py.import("json")?
+            .call_method1("loads", (value.to_string(),))
+    }
+
+    fn __setattr__(&self, py: Python<'_>, name: &str, value: Bound<'_, PyAny>) -> PyResult<()> {
+        if !self.fields(py)?.contains_key(name) {
+            return Err(PyAttributeError::new_err(format!(
+                "{} has no field {name:?}",
+                self.section
+            )));
+        }
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (value,))?
+            .extract()?;
+        let new: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| config_error(format!("{}.{name}: {e}", self.section)))?;
+        let mut owner = self.owner.borrow_mut(py);
+        let mut all = serde_json::to_value(&owner.inner).map_err(value_error)?;
+        if let Some(section) = all
+            .get_mut(&self.section)
+            .and_then(serde_json::Value::as_object_mut)
+        {
+            section.insert(name.to_owned(), new);
+        }
+        let inner: TrackerConfig = serde_json::from_value(all)
+            .map_err(|e| config_error(format!("{}.{name}: {e}", self.section)))?;
+        inner.validate().map_err(config_error)?;
+        owner.inner = inner;
+        Ok(())
+    }
+
+    fn __dir__(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        Ok(self.fields(py)?.keys().cloned().collect())
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let fields = self.fields(py)?;
+        let items: Vec<String> = fields.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        Ok(format!("{}({})", self.section, items.join(", ")))
     }
 }
 

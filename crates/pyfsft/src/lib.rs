@@ -56,6 +56,7 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval::eval_write_report, m)?)?;
     m.add_function(wrap_pyfunction!(render::render_video, m)?)?;
     m.add_class::<config::PyTrackerConfig>()?;
+    m.add_class::<config::PyConfigSection>()?;
     m.add_class::<tracker::PyEstimate>()?;
     m.add_class::<tracker::PyTracker>()?;
     m.add_class::<io::PyPacketReader>()?;

@@ -126,3 +126,21 @@ def test_write_then_read_gives_the_events_back(tmp_path, name):
     with pytest.raises(ValueError, match="format"):
         pyfsft.write(tmp_path / "out.unknown", events)
     assert not (tmp_path / "out.unknown").exists()
+
+
+def test_config_sections_by_attribute_read_and_set_in_place():
+    config = pyfsft.TrackerConfig()
+    assert config.kalman.measurement_std_px == config.to_dict()["kalman"]["measurement_std_px"]
+    config.kalman.measurement_std_px = 3.5
+    config.ablation.ego_motion = False
+    assert config.to_dict()["kalman"]["measurement_std_px"] == 3.5
+    assert "kalman.measurement_std_px=3.5" in repr(config)
+    assert "measurement_std_px" in dir(config.kalman)
+    assert pyfsft.TrackerConfig.from_toml(config.to_toml()).to_dict() == config.to_dict()
+    with pytest.raises(pyfsft.ConfigError, match="measurement_std_px"):
+        config.kalman.measurement_std_px = -1.0
+    assert config.kalman.measurement_std_px == 3.5  # a refused value changes nothing
+    with pytest.raises(AttributeError):
+        config.kalman.no_such_field = 1
+    with pytest.raises(AttributeError):
+        config.no_such_section

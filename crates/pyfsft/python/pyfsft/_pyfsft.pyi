@@ -1,4 +1,4 @@
-from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union, final, overload
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +30,7 @@ __all__ = [
     "eval_write_report",
     "render_video",
     "TrackerConfig",
+    "ConfigSection",
     "Estimate",
     "Tracker",
     "PacketReader",
@@ -111,6 +112,25 @@ class TrackerConfig:
     def from_toml(text: str) -> "TrackerConfig": ...
     def to_dict(self) -> dict: ...
     def to_toml(self) -> str: ...
+    @property
+    def kalman(self) -> ConfigSection: ...
+    @property
+    def fast_path(self) -> ConfigSection: ...
+    @property
+    def slow_path(self) -> ConfigSection: ...
+    @property
+    def ego_motion(self) -> ConfigSection: ...
+    @property
+    def evidence(self) -> ConfigSection: ...
+    @property
+    def speed(self) -> ConfigSection: ...
+    @property
+    def ablation(self) -> ConfigSection: ...
+
+@final
+class ConfigSection:
+    def __getattribute__(self, name: str, /) -> Any: ...
+    def __setattr__(self, name: str, value: Any, /) -> None: ...
 
 @final
 class Estimate:
