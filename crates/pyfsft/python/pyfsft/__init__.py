@@ -23,13 +23,16 @@ from ._pyfsft import (
     ConfigError,
     Estimate,
     FormatError,
+    MissingFileError,
     PacketReader,
     PyfsftError,
+    ReadError,
     Tracker,
     TrackerConfig,
     __version__,
     canny,
     read_columns,
+    write_columns as _write_columns,
     read_hdf5 as _read_hdf5,
     write_hdf5 as _write_hdf5,
     scharr,
@@ -38,13 +41,16 @@ from ._pyfsft import (
 
 __all__ = [
     "EVENTS_DTYPE",
+    "adapter",
     "AnnotationError",
     "EVK4_HD",
     "STATUSES",
     "ConfigError",
     "Estimate",
     "FormatError",
+    "MissingFileError",
     "PyfsftError",
+    "ReadError",
     "Tracker",
     "TrackerConfig",
     "__version__",
@@ -57,6 +63,7 @@ __all__ = [
     "scharr",
     "skeletonize",
     "track",
+    "write",
     "write_hdf5",
 ]
 
@@ -141,6 +148,22 @@ def write_hdf5(
     )
 
 
+def write(
+    path,
+    events: np.ndarray,
+    *,
+    sensor: Tuple[int, int] = EVK4_HD,
+    format: Optional[str] = None,
+) -> int:
+    """Writes ``events`` (a structured array in any layout ``columns`` reads, time-ordered) to
+    ``path`` as ``aeuav-cli convert`` writes it: the format from ``format`` or the extension
+    (``.raw`` EVT 3.0, ``.mcap``, ``.csv``, ``.npy``, ``.h5``), the file appearing only when
+    complete. Returns the number of events written; raises ``FormatError`` for an unknown
+    format and ``ValueError`` for events out of time order."""
+    x, y, t, p = columns(events)
+    return _write_columns(str(path), x, y, t, p, sensor=sensor, format=format)
+
+
 def iter_packets(
     path,
     *,
@@ -194,4 +217,5 @@ def track(
 
 
 from ._render import render  # noqa: E402  (it needs `columns`)
+from . import adapter  # noqa: E402  (it needs `Tracker` and `columns`)
 from . import annotate, eval  # noqa: E402,A004  (the submodules need the names above)

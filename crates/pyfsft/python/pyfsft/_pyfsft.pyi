@@ -1,4 +1,4 @@
-from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union, final, overload
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -17,6 +17,8 @@ __all__ = [
     "STATUSES",
     "PyfsftError",
     "FormatError",
+    "ReadError",
+    "MissingFileError",
     "ConfigError",
     "AnnotationError",
     "Annotation",
@@ -28,10 +30,12 @@ __all__ = [
     "eval_write_report",
     "render_video",
     "TrackerConfig",
+    "ConfigSection",
     "Estimate",
     "Tracker",
     "PacketReader",
     "read_columns",
+    "write_columns",
     "read_track",
     "read_hdf5",
     "write_hdf5",
@@ -44,9 +48,11 @@ EVK4_HD: Tuple[int, int]
 STATUSES: List[str]
 
 class PyfsftError(Exception): ...
-class FormatError(PyfsftError): ...
-class ConfigError(PyfsftError): ...
-class AnnotationError(PyfsftError): ...
+class FormatError(PyfsftError, ValueError): ...
+class ReadError(FormatError, OSError): ...
+class MissingFileError(ReadError, FileNotFoundError): ...
+class ConfigError(PyfsftError, ValueError): ...
+class AnnotationError(PyfsftError, ValueError): ...
 
 _Times: TypeAlias = Union[int, npt.ArrayLike]
 
@@ -106,6 +112,25 @@ class TrackerConfig:
     def from_toml(text: str) -> "TrackerConfig": ...
     def to_dict(self) -> dict: ...
     def to_toml(self) -> str: ...
+    @property
+    def kalman(self) -> ConfigSection: ...
+    @property
+    def fast_path(self) -> ConfigSection: ...
+    @property
+    def slow_path(self) -> ConfigSection: ...
+    @property
+    def ego_motion(self) -> ConfigSection: ...
+    @property
+    def evidence(self) -> ConfigSection: ...
+    @property
+    def speed(self) -> ConfigSection: ...
+    @property
+    def ablation(self) -> ConfigSection: ...
+
+@final
+class ConfigSection:
+    def __getattribute__(self, name: str, /) -> Any: ...
+    def __setattr__(self, name: str, value: Any, /) -> None: ...
 
 @final
 class Estimate:
@@ -183,6 +208,16 @@ def read_columns(
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
 ) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def write_columns(
+    path: str,
+    x: npt.NDArray[np.uint16],
+    y: npt.NDArray[np.uint16],
+    t: npt.NDArray[np.int64],
+    p: npt.NDArray[np.uint8],
+    *,
+    sensor: Tuple[int, int],
+    format: Optional[str] = None,
+) -> int: ...
 def read_track(
     path: str,
 ) -> Tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]: ...
