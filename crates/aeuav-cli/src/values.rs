@@ -8,8 +8,9 @@ use std::str::FromStr;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use fsft_core::{BoundingBox, CameraFromImu};
 
-/// A library enum with a fixed set of kebab-case names (`ALL` and `name()`).
-pub trait Named: Sized + Copy + Send + Sync + 'static {
+/// A library enum with a fixed set of kebab-case names (`ALL` and `name()`), read back by its
+/// own `FromStr`.
+pub trait Named: Sized + Copy + Send + Sync + FromStr<Err: std::fmt::Display> + 'static {
     /// Every value.
     fn all() -> &'static [Self];
     /// The value's name on the command line.
@@ -55,14 +56,15 @@ named!(slices:
 );
 
 /// The parser of a [`Named`] enum: one of its names, listed by clap in the help and in the
-/// error for any other (in any case where the argument says `ignore_case`).
+/// error for any other (in any case where the argument says `ignore_case`), then read by the
+/// library's own `FromStr` (the one lookup of a name).
 pub fn named<T: Named>() -> impl TypedValueParser<Value = T> {
     PossibleValuesParser::new(T::all().iter().map(|v| v.name())).try_map(|name: String| {
-        T::all()
-            .iter()
-            .copied()
-            .find(|v| v.name().eq_ignore_ascii_case(&name))
-            .ok_or_else(|| format!("{name:?} is not a possible value"))
+        // clap matched `name` in any case where the argument allows it; the libraries' names
+        // are lower case.
+        name.to_ascii_lowercase()
+            .parse::<T>()
+            .map_err(|e| e.to_string())
     })
 }
 

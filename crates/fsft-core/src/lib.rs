@@ -114,7 +114,7 @@ pub use camera::{CameraIntrinsics, IMX636_PIXEL_PITCH_M};
 pub use config::{
     Ablation, DetectionMode, DirectionMethod, EgoMotionConfig, EgoMotionSource, EvidenceConfig,
     FastPathConfig, KalmanConfig, MAX_EXTRAPOLATION_POSITIONS, MotionModel, Refinement,
-    SlowPathConfig, SpectralWindow, TrackerConfig, Variant,
+    SlowPathConfig, SpectralWindow, TrackerConfig, UnknownVariant, Variant,
 };
 pub use ego_motion::{EgoMotionDiagnostics, image_velocity};
 pub use error::{ConfigError, GeometryError, PacketError};

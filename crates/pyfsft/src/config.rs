@@ -15,15 +15,14 @@ pub(crate) struct PyTrackerConfig {
 
 #[pymethods]
 impl PyTrackerConfig {
-    /// The defaults, or the named ablation variant (`full`, `without-kalman`,
-    /// `without-direction`, `without-correction`, `origin`).
+    /// The defaults, or the named ablation variant (`fsft_core::Variant`'s names: `full`,
+    /// `without-kalman`, `without-direction`, `without-correction`, `origin`, …).
     #[new]
     #[pyo3(signature = (variant = "full"))]
     fn new(variant: &str) -> PyResult<Self> {
-        let v = fsft_core::Variant::ALL
-            .into_iter()
-            .find(|v| v.name() == variant)
-            .ok_or_else(|| config_error(format!("unknown variant {variant:?}")))?;
+        let v: fsft_core::Variant = variant
+            .parse()
+            .map_err(|e: fsft_core::UnknownVariant| config_error(e.to_string()))?;
         Ok(Self {
             inner: TrackerConfig::variant(v),
         })

@@ -165,6 +165,50 @@ impl Variant {
     }
 }
 
+impl std::fmt::Display for Variant {
+    /// The variant's [`name`](Self::name).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not a [`Variant`]; its message lists the valid names.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown variant {name:?} (the variants are {})", variant_names())]
+pub struct UnknownVariant {
+    /// The name given.
+    pub name: String,
+}
+
+/// Every [`Variant::name`], comma-separated, in [`Variant::ALL`]'s order.
+fn variant_names() -> String {
+    Variant::ALL.map(Variant::name).join(", ")
+}
+
+impl std::str::FromStr for Variant {
+    type Err = UnknownVariant;
+
+    /// The variant of its [`name`](Self::name) (exactly: kebab-case, lower case). The one
+    /// lookup of a variant by name: the CLI's `--variant` and pyfsft's `TrackerConfig(name)`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use fsft_core::Variant;
+    /// assert_eq!("without-kalman".parse(), Ok(Variant::WithoutKalman));
+    /// let err = "no-kalman".parse::<Variant>().unwrap_err();
+    /// assert!(err.to_string().contains("full, without-direction, without-kalman"));
+    /// ```
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|v| v.name() == name)
+            .ok_or_else(|| UnknownVariant {
+                name: name.to_owned(),
+            })
+    }
+}
+
 impl TrackerConfig {
     /// The defaults with the components of `variant` switched off.
     #[must_use]
@@ -242,6 +286,28 @@ impl TrackerConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_variant_parses_from_its_display_name() {
+        for v in Variant::ALL {
+            assert_eq!(v.to_string(), v.name());
+            assert_eq!(v.to_string().parse::<Variant>(), Ok(v));
+        }
+    }
+
+    #[test]
+    fn an_unknown_variant_name_is_an_error_listing_every_name() {
+        let err = "Without-Kalman".parse::<Variant>().unwrap_err();
+        assert_eq!(err.name, "Without-Kalman");
+        let message = err.to_string();
+        for v in Variant::ALL {
+            assert!(message.contains(v.name()), "{message}");
+        }
+        assert!(
+            message.starts_with("unknown variant \"Without-Kalman\""),
+            "{message}"
+        );
+    }
 
     #[test]
     fn defaults_validate_and_nan_is_refused() {
