@@ -17,7 +17,6 @@ mod commands;
 mod imu_feed;
 mod resolve;
 mod shared;
-mod stats;
 mod values;
 
 use std::process::ExitCode;

@@ -51,6 +51,7 @@ pub mod packetizer;
 pub mod ros1bag;
 pub mod rosbag;
 pub mod source;
+pub mod stats;
 pub mod writer;
 
 use std::fs::File;
@@ -64,6 +65,7 @@ pub use format::Format;
 pub use imu::{ImuReadOptions, ImuSource, open_imu};
 pub use packetizer::{PacketSpan, Packetizer};
 pub use source::{EventSource, StreamInfo, TopicInfo, Trigger};
+pub use stats::{StreamStats, WholeRecording, read_all};
 pub use writer::{EventSink, WriteOptions, WriteSummary, create};
 
 use crate::header::TextHeader;

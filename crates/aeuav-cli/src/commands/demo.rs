@@ -25,7 +25,6 @@ use anyhow::{Context, ensure};
 use fsft_core::EventBuffer;
 
 use crate::cli::DemoArgs;
-use crate::stats::StreamStats;
 
 /// The demo's scene.
 fn scenario() -> Scenario {
@@ -36,21 +35,6 @@ fn scenario() -> Scenario {
         trajectory: Trajectory::Turning,
         size: SizeClass::Small,
     }
-}
-
-fn read_all(
-    path: &std::path::Path,
-) -> anyhow::Result<(EventBuffer, StreamStats, aeuav_io::StreamInfo)> {
-    let mut source = aeuav_io::open(path, &aeuav_io::OpenOptions::default())?;
-    let (mut all, mut chunk, mut triggers) =
-        (EventBuffer::default(), EventBuffer::default(), Vec::new());
-    let mut stats = StreamStats::default();
-    while source.read_chunk(&mut chunk, &mut triggers)? {
-        stats.add(&chunk, &triggers);
-        all.extend_from_range(&chunk, 0..chunk.len());
-        chunk.clear();
-    }
-    Ok((all, stats, source.info().clone()))
 }
 
 /// Runs `demo`.
@@ -83,7 +67,12 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         summary.target_events,
         started.elapsed().as_secs_f64()
     )?;
-    let (events, stats, info) = read_all(&raw)?;
+    let open = aeuav_io::OpenOptions::default();
+    let aeuav_io::WholeRecording {
+        events,
+        stats,
+        info,
+    } = aeuav_io::read_all(&raw, &open)?;
     ensure!(
         events.len() as u64 == summary.events,
         "{} holds {} events, {} were rendered",
@@ -94,7 +83,11 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let mut sink = aeuav_io::create(&mcap, &aeuav_io::WriteOptions::new(summary.camera.sensor))?;
     sink.write(&events.as_packet(), &[])?;
     sink.finish()?;
-    let (from_mcap, mcap_stats, mcap_info) = read_all(&mcap)?;
+    let aeuav_io::WholeRecording {
+        events: from_mcap,
+        stats: mcap_stats,
+        info: mcap_info,
+    } = aeuav_io::read_all(&mcap, &open)?;
     ensure!(
         from_mcap == events,
         "{} did not read back to the events of {}",

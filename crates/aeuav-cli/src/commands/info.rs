@@ -5,13 +5,13 @@
 use std::io::Write as _;
 use std::path::Path;
 
+use aeuav_io::StreamStats;
 use aeuav_io::imu::{ImuChecks, ImuReadOptions, ImuSource, ImuStats, check_clock, find_imu};
 use anyhow::Context;
 use fsft_core::{EventBuffer, ImuSample};
 use serde::Serialize;
 
 use crate::cli::InfoArgs;
-use crate::stats::StreamStats;
 
 /// Runs `info`.
 pub fn run(args: &InfoArgs) -> anyhow::Result<()> {

@@ -1,10 +1,13 @@
-//! Streaming statistics of an event stream, for `info` and `demo`.
+//! Streaming statistics of an event stream (what `aeuav-cli info` prints), and the whole-file
+//! read that gathers them beside the events ([`read_all`], for `demo` and tests).
 
 use std::fmt::Write as _;
+use std::path::Path;
 
-use aeuav_io::{StreamInfo, Trigger};
 use fsft_core::EventBuffer;
 use serde::Serialize;
+
+use crate::{OpenOptions, Result, StreamInfo, Trigger};
 
 /// Window over which the peak event rate is measured, µs.
 pub const PEAK_RATE_WINDOW_MICROS: i64 = 10_000;
@@ -29,6 +32,7 @@ pub struct StreamStats {
 
 impl StreamStats {
     /// Adds one chunk.
+    #[allow(clippy::cast_possible_truncation)] // never: `usize` is at most 64 bits
     pub fn add(&mut self, events: &EventBuffer, triggers: &[Trigger]) {
         self.triggers += triggers.len() as u64;
         for i in 0..events.len() {
@@ -62,6 +66,8 @@ impl StreamStats {
     }
 
     /// The report, with what the reader knows of the stream.
+    #[must_use]
+    #[allow(clippy::cast_precision_loss)] // counts and µs spans far below 2⁵², rates for people
     pub fn report(&self, info: &StreamInfo) -> Report {
         let duration_micros = match (self.min_micros, self.max_micros) {
             (Some(a), Some(b)) => b - a,
@@ -140,6 +146,8 @@ pub struct Report {
 
 impl Report {
     /// Human-readable lines.
+    #[must_use]
+    #[allow(clippy::cast_precision_loss)] // counts far below 2⁵², shares for people
     pub fn to_text(&self) -> String {
         let mut out = String::new();
         let mut line = |k: &str, v: String| {
@@ -216,5 +224,130 @@ impl Report {
             line("header", format!("{k} {v}"));
         }
         out
+    }
+}
+
+/// A whole file in memory: its events, their statistics and what the reader knows of it.
+#[derive(Debug)]
+pub struct WholeRecording {
+    /// Every event, in file order.
+    pub events: EventBuffer,
+    /// The statistics `info` prints.
+    pub stats: StreamStats,
+    /// The reader's view of the file (format, geometry, topics, header).
+    pub info: StreamInfo,
+}
+
+/// Reads every event of `path` into memory (unlike [`crate::open`]'s chunks, memory grows with
+/// the file), with its statistics.
+///
+/// # Errors
+/// As [`crate::open`] and [`crate::EventSource::read_chunk`]; each names the file.
+pub fn read_all(path: impl AsRef<Path>, options: &OpenOptions) -> Result<WholeRecording> {
+    let path = path.as_ref();
+    let mut source = crate::open(path, options)?;
+    let (mut events, mut chunk, mut triggers) =
+        (EventBuffer::default(), EventBuffer::default(), Vec::new());
+    let mut stats = StreamStats::default();
+    while source
+        .read_chunk(&mut chunk, &mut triggers)
+        .map_err(|e| e.in_file(path))?
+    {
+        stats.add(&chunk, &triggers);
+        events.extend_from_range(&chunk, 0..chunk.len());
+        chunk.clear();
+        triggers.clear();
+    }
+    Ok(WholeRecording {
+        events,
+        stats,
+        info: source.info().clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use fsft_core::{Event, Polarity, SensorGeometry};
+
+    use super::*;
+    use crate::{Format, WriteOptions, create};
+
+    fn events(times_micros: &[i64]) -> EventBuffer {
+        let mut buffer = EventBuffer::default();
+        for (i, &t) in times_micros.iter().enumerate() {
+            let i = u16::try_from(i).unwrap();
+            buffer.push(Event {
+                x: i,
+                y: 2 * i,
+                timestamp_micros: t,
+                polarity: if i % 3 == 0 {
+                    Polarity::On
+                } else {
+                    Polarity::Off
+                },
+            });
+        }
+        buffer
+    }
+
+    #[test]
+    fn counts_polarities_extent_backward_steps_and_the_peak_window() {
+        // 3 events in the first 10 ms window, 1 in the next; one step back in time.
+        let mut stats = StreamStats::default();
+        stats.add(&events(&[100, 5_000, 4_000]), &[]);
+        stats.add(&events(&[12_000]), &[]);
+        let info = StreamInfo::new(Format::Csv);
+        let report = stats.report(&info);
+        assert_eq!(
+            (report.events, report.on_events, report.off_events),
+            (4, 2, 2)
+        );
+        assert_eq!(
+            (report.first_micros, report.last_micros),
+            (Some(100), Some(12_000))
+        );
+        assert_eq!(report.duration_micros, 11_900);
+        assert_eq!(report.backward_time_steps, 1);
+        assert_eq!((report.x_max, report.y_max), (Some(2), Some(4)));
+        assert!((report.peak_rate_events_per_sec - 300.0).abs() < 1e-9);
+        let text = report.to_text();
+        assert!(text.contains("events            4\n"), "{text}");
+        assert!(text.contains("time steps back   1\n"), "{text}");
+    }
+
+    #[test]
+    fn an_empty_stream_reports_no_times_and_no_extent() {
+        let report = StreamStats::default().report(&StreamInfo::new(Format::Csv));
+        assert_eq!(report.events, 0);
+        assert_eq!((report.first_micros, report.x_max), (None, None));
+        assert!(report.to_text().contains("first event       -\n"));
+        assert!(!report.to_text().contains("extent"));
+    }
+
+    #[test]
+    fn read_all_returns_every_event_written_with_its_statistics() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("all.raw");
+        let written = events(&[10, 20, 30, 40_000]);
+        let geometry = SensorGeometry::new(640, 480).unwrap();
+        let mut sink = create(&path, &WriteOptions::new(geometry)).unwrap();
+        sink.write(&written.as_packet(), &[]).unwrap();
+        sink.finish().unwrap();
+        let whole = read_all(&path, &OpenOptions::default()).unwrap();
+        assert_eq!(whole.events, written);
+        assert_eq!(whole.info.format, Format::Evt3);
+        assert_eq!(whole.stats.report(&whole.info).events, 4);
+    }
+
+    #[test]
+    fn read_all_names_the_file_of_a_fault() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cut.csv");
+        std::fs::write(&path, "x,y,p,t\n1,2,1,10\n1,2,1,5\n").unwrap();
+        let err = read_all(&path, &OpenOptions::default()).unwrap_err();
+        assert!(
+            err.to_string().ends_with(&format!("in {}", path.display())),
+            "{err}"
+        );
     }
 }
