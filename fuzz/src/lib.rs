@@ -8,6 +8,11 @@ pub fn drain(format: aeuav_io::Format, data: &[u8]) {
     let Ok(mut source) = aeuav_io::open_reader(reader, std::path::Path::new("fuzz"), &options) else {
         return;
     };
+    drain_source(source.as_mut());
+}
+
+/// Reads `source` to the end or the first error, discarding events and errors.
+pub fn drain_source(source: &mut dyn aeuav_io::EventSource) {
     let mut events = fsft_core::EventBuffer::default();
     let mut triggers = Vec::new();
     while let Ok(true) = source.read_chunk(&mut events, &mut triggers) {

@@ -771,17 +771,29 @@ impl<R: Read + Send> Ros1BagReader<R> {
 /// Opens the bag at `path`: its index section for the topics, then a buffered stream.
 ///
 /// # Errors
-/// As [`Ros1BagReader::new`] and the index reading; each names the file.
+/// As [`from_seekable`]; each names the file.
 pub fn open(
     path: &std::path::Path,
     options: &OpenOptions,
 ) -> Result<Ros1BagReader<std::io::BufReader<std::fs::File>>> {
     let named = |e: Error| e.in_file(path);
-    let mut file = std::fs::File::open(path).map_err(|e| named(e.into()))?;
-    let topics = read_index(&mut file).map_err(named)?;
     let file = std::fs::File::open(path).map_err(|e| named(e.into()))?;
     let reader = std::io::BufReader::with_capacity(crate::READ_BUFFER_BYTES, file);
-    Ros1BagReader::new(reader, options, topics).map_err(named)
+    from_seekable(reader, options).map_err(named)
+}
+
+/// Reads a seekable bag (a file, or bytes in memory): its index section for the topics, then
+/// the records from the first byte, as [`open`] does with a file.
+///
+/// # Errors
+/// As [`Ros1BagReader::new`], and a corrupt bag header or index record.
+pub fn from_seekable<R: Read + Seek + Send>(
+    mut source: R,
+    options: &OpenOptions,
+) -> Result<Ros1BagReader<R>> {
+    let topics = read_index(&mut source)?;
+    source.seek(SeekFrom::Start(0))?;
+    Ros1BagReader::new(source, options, topics)
 }
 
 #[cfg(test)]
