@@ -219,7 +219,8 @@ fn read_outer<R: Read>(
 }
 
 /// The connections and per-connection message counts of a bag's index section (the bag header's
-/// `index_pos`), read from a seekable file. `Ok(None)` for an unindexed bag (`index_pos` 0).
+/// `index_pos`), read from a seekable file. `Ok(None)` for an unindexed bag (`index_pos` 0) and
+/// for one that ends before its `index_pos`.
 ///
 /// # Errors
 /// Not a ROS 1 bag, a corrupt bag header or index record.
@@ -255,6 +256,14 @@ fn read_index<F: Read + Seek>(file: &mut F) -> Result<Option<Vec<TopicInfo>>> {
         .u64("index_pos")
         .ok_or_else(|| bad("bag header without index_pos".into(), record.byte, 0))?;
     if index_pos == 0 {
+        return Ok(None);
+    }
+    // A bag cut off before its index section (a recording that never closed) is read from the
+    // start like an unindexed one: its intact messages come first, then the cut at its byte.
+    let file_bytes = file
+        .seek(SeekFrom::End(0))
+        .map_err(|e| Error::new(ErrorKind::Io(e), Location::Byte(index_pos), 0))?;
+    if index_pos >= file_bytes {
         return Ok(None);
     }
     file.seek(SeekFrom::Start(index_pos))
@@ -1178,6 +1187,27 @@ mod tests {
             e.to_string().contains("event at (345, 259) lies outside"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_bag_cut_before_its_index_is_read_from_the_start_to_the_cut() {
+        let bag = sample_bag(DVS);
+        let mut offset = MAGIC.len() as u64;
+        let mut cursor = std::io::Cursor::new(&bag[MAGIC.len()..]);
+        let record = read_outer(&mut cursor, &mut offset, false)
+            .unwrap()
+            .unwrap();
+        let index_pos = Header::parse(&record.header).unwrap().u64("index_pos");
+        let index_pos = usize::try_from(index_pos.unwrap()).unwrap();
+        let path = write_temp("cut-before-index.bag", &bag[..index_pos - 1]);
+        let mut source = crate::open(&path, &OpenOptions::default()).unwrap();
+        let err = read_all(source.as_mut()).unwrap_err();
+        assert!(matches!(err.kind, ErrorKind::Truncated { .. }), "{err}");
+        assert!(
+            matches!(err.location, Location::Byte(b) if b < index_pos as u64),
+            "{err}"
+        );
+        std::fs::remove_file(path).unwrap();
     }
 
     #[test]
