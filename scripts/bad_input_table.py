@@ -4,7 +4,8 @@
 Usage: scripts/bad_input_table.py [path/to/aeuav-cli] > docs/BAD_INPUT.md
 
 Every input is made here, in a temporary folder, from the real recordings in ../shared/data/real
-(cut, patched or padded in memory) or from nothing; none is kept. Each row: the case, the command,
+and the HDF5 files in ../shared/data/derived/hdf5 (cut, patched or padded in memory) or from
+nothing (the ROS 1 bag, written record by record); none is kept. Each row: the case, the command,
 the exit status, the first line of what the CLI printed on stderr, the wall time and the peak
 resident memory (GNU time's `Maximum resident set size`), and whether every input file is
 byte-for-byte what it was before the command ran.
@@ -57,6 +58,57 @@ def run(args, inputs):
         said = [l.strip() for l in (stdout + stderr).splitlines()]
         error = "read: " + "; ".join(l for l in said if l.startswith(("events", "geometry", "sensor")))[:200]
     return status, error, wall, rss_kb, before == after
+
+
+def ros1_bag(messages=20, per_message=1000, width=640, height=480):
+    """A ROS 1 bag (format 2.0, indexed, one uncompressed chunk) of `dvs_msgs/EventArray`
+    messages on /dvs/events, written record by record as the ROS wiki's "Bags/Format/2.0" page
+    gives them; returns the bytes and the file offset of the chunk record."""
+
+    def fields(items):
+        out = b""
+        for name, value in items:
+            field = name.encode() + b"=" + value
+            out += struct.pack("<I", len(field)) + field
+        return out
+
+    def record(header, data):
+        header = fields(header)
+        return struct.pack("<I", len(header)) + header + struct.pack("<I", len(data)) + data
+
+    conn = struct.pack("<I", 0)
+    connection = record(
+        [("op", b"\x07"), ("conn", conn), ("topic", b"/dvs/events")],
+        fields([("topic", b"/dvs/events"), ("type", b"dvs_msgs/EventArray"), ("md5sum", b"5e8beee5a6c107e504c2e78903c224b8"),
+                ("message_definition", b"std_msgs/Header header\nuint32 height\nuint32 width\ndvs_msgs/Event[] events\n")]),
+    )
+    chunk, index, t_us, start = connection, b"", 1_000_000, b""
+    for seq in range(messages):
+        events = b""
+        for i in range(per_message):
+            t_us += 7
+            events += struct.pack("<HHIIB", (seq * 31 + i) % width, (seq * 17 + i * 3) % height, t_us // 10**6, t_us % 10**6 * 1000, i % 2)
+        stamp = struct.pack("<II", t_us // 10**6, t_us % 10**6 * 1000)
+        data = struct.pack("<I", seq) + stamp + struct.pack("<I", 6) + b"camera" + struct.pack("<III", height, width, per_message) + events
+        index += stamp + struct.pack("<I", len(chunk))
+        start = start if seq else stamp
+        chunk += record([("op", b"\x02"), ("conn", conn), ("time", stamp)], data)
+    end = stamp
+    magic = b"#ROSBAG V2.0\n"
+    chunk_pos = len(magic) + 4096  # the bag header record, padded to 4096 bytes as rosbag writes it
+    body = record([("op", b"\x05"), ("compression", b"none"), ("size", struct.pack("<I", len(chunk)))], chunk)
+    body += record([("op", b"\x04"), ("ver", struct.pack("<I", 1)), ("conn", conn), ("count", struct.pack("<I", messages))], index)
+    index_pos = chunk_pos + len(body)
+    tail = connection + record(
+        [("op", b"\x06"), ("ver", struct.pack("<I", 1)), ("chunk_pos", struct.pack("<Q", chunk_pos)), ("start_time", start),
+         ("end_time", end), ("count", struct.pack("<I", 1))],
+        conn + struct.pack("<I", messages),
+    )
+    header = fields([("op", b"\x03"), ("index_pos", struct.pack("<Q", index_pos)), ("conn_count", struct.pack("<I", 1)),
+                     ("chunk_count", struct.pack("<I", 1))])
+    pad = 4096 - 4 - len(header) - 4
+    bag_header = struct.pack("<I", len(header)) + header + struct.pack("<I", pad) + b" " * pad
+    return magic + bag_header + body + tail, chunk_pos
 
 
 def main():
@@ -159,6 +211,52 @@ def main():
     nested.write_bytes(npy("[" * 30000, 1, b""))
     case("NPY header nesting 30,000 brackets", ["info", nested], [nested])
 
+    hdf5 = REAL.parent / "derived" / "hdf5"
+    ecf = (hdf5 / "evk4_ecf.hdf5").read_bytes()
+    cut_h5 = tmp / "cut-50.hdf5"
+    cut_h5.write_bytes(ecf[: len(ecf) // 2])
+    case("HDF5 (ECF) cut at 50 %", ["info", cut_h5], [cut_h5])
+
+    flipped = bytearray(ecf)
+    for i in range(len(flipped) * 6 // 10, len(flipped) * 6 // 10 + 64):
+        flipped[i] ^= 0xA5
+    corrupt_h5 = tmp / "corrupt-ecf.hdf5"
+    corrupt_h5.write_bytes(bytes(flipped))
+    case("HDF5 with 64 bytes flipped in an ECF chunk (at 60 %)", ["info", corrupt_h5], [corrupt_h5])
+
+    # The filter pipeline message of /CD/events names filter 36559 (ECF, 0x8ECF); version 1
+    # object headers carry no checksum, so the id can be patched in place.
+    at = ecf.index(b"\xcf\x8e", 0, 8192)
+    assert ecf[at + 8 : at + 11] == b"HDF", ecf[at : at + 24]
+    unknown = bytearray(ecf)
+    unknown[at : at + 2] = struct.pack("<H", 32100)
+    unknown_h5 = tmp / "unknown-filter.hdf5"
+    unknown_h5.write_bytes(bytes(unknown))
+    case("HDF5 whose /CD/events names filter 32100 (not registered)", ["info", unknown_h5], [unknown_h5])
+
+    dsec = hdf5 / "evk4_dsec.h5"
+    case(
+        "HDF5 layout naming a dataset that is not events (`/ms_to_idx` as x)",
+        ["info", dsec, "--hdf5-layout", "x=/ms_to_idx,y=/events/y,t=/events/t,p=/events/p"],
+        [dsec],
+    )
+    case("HDF5 layout naming a compound that is not events (`/CD/indexes`)", ["info", hdf5 / "evk4_ecf.hdf5", "--hdf5-layout", "events=/CD/indexes"], [hdf5 / "evk4_ecf.hdf5"])
+
+    bag, chunk_pos = ros1_bag()
+    whole_bag = tmp / "whole.bag"
+    whole_bag.write_bytes(bag)
+    case("ROS 1 bag written here, 20,000 events (read)", ["info", whole_bag], [whole_bag])
+    cut_bag = tmp / "cut-90.bag"
+    cut_bag.write_bytes(bag[: len(bag) * 9 // 10])
+    case("ROS 1 bag cut at 90 % (index gone)", ["info", cut_bag], [cut_bag])
+    (header_len,) = struct.unpack_from("<I", bag, chunk_pos)
+    bogus = bytearray(bag)
+    struct.pack_into("<I", bogus, chunk_pos + 4 + header_len, 0xFFFF_FF00)
+    bogus_bag = tmp / "bogus-length.bag"
+    bogus_bag.write_bytes(bytes(bogus))
+    case("ROS 1 bag whose chunk record claims 4 GB of data", ["info", bogus_bag], [bogus_bag])
+    case("the same, converted", ["convert", bogus_bag, tmp / "bogus.mcap"], [bogus_bag])
+
     evt3 = REAL / "expelliarmus/evt3_sample.raw"
     copy = tmp / "same.raw"
     copy.write_bytes(evt3.read_bytes())
@@ -169,7 +267,7 @@ def main():
     print("# Bad input: what the CLI does with it\n")
     print(
         "Made by `scripts/bad_input_table.py` with the release CLI (`cargo build --release -p aeuav-cli`),"
-        " every input built in a temporary folder from `../shared/data/real` or from nothing."
+        " every input built in a temporary folder from `../shared/data/real`, `../shared/data/derived/hdf5` or from nothing."
         " Status 1 is a refusal with the message shown; 0 is a read. Time is wall time, memory the peak"
         " resident set (GNU `time -v`); `inputs kept` says every input file is byte-for-byte what it was."
         " None may panic (status 101), abort (134), hang or lose a file.\n"
@@ -178,8 +276,9 @@ def main():
     print("|---|---|---|---|---|---|---|")
     for name, args, inputs in cases:
         status, error, wall, rss_kb, kept = run(args, inputs)
-        shown = " ".join(str(a).replace(str(tmp), "$TMP") for a in args)
-        error = error.replace(str(tmp), "$TMP").replace("|", "\\|")
+        shared = str(REAL.parent.parent)
+        shown = " ".join(str(a).replace(str(tmp), "$TMP").replace(shared, "../shared") for a in args)
+        error = error.replace(str(tmp), "$TMP").replace(shared, "../shared").replace("|", "\\|")
         if len(error) > 260:
             error = error[:257] + "..."
         rss = f"{rss_kb / 1024:.0f}" if rss_kb else "?"
