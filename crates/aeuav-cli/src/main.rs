@@ -29,7 +29,6 @@ mod commands;
 mod imu_feed;
 mod resolve;
 mod shared;
-mod stats;
 mod stdio;
 mod summary;
 mod ui;
