@@ -125,6 +125,11 @@ impl Blobs {
         self.found
     }
 
+    /// Forgets the last selection: no blob until the next [`Self::select`].
+    pub(crate) fn forget(&mut self) {
+        self.found = false;
+    }
+
     /// Whether the last [`Self::select`] found the target's blob.
     pub(crate) fn found(&self) -> bool {
         self.found

@@ -52,6 +52,9 @@ pub(crate) struct Prior {
     pub dt_secs: f32,
     /// The packet's end, µs.
     pub now_micros: i64,
+    /// Whether the refinement keeps to the target's blob this packet (the identity gate runs
+    /// and the target is not fast).
+    pub keep_to_blob: bool,
 }
 
 impl Prior {
@@ -311,16 +314,18 @@ impl FastPath {
         }
         let (p, q) = (prior.predicted, prior.position);
         let mut measured = (p.0 + delta.0, p.1 + delta.1);
+        if prior.keep_to_blob {
+            self.blobs.select(&self.region, p, p, prior.box_size);
+        } else {
+            self.blobs.forget();
+        }
         if fast.refinement == Refinement::EventCentroid {
             // The window is the box grown by the patch scale: a target whose events lie on its
             // outline (a day silhouette) needs the whole outline inside, or each step drifts
             // towards the nearer edges.
             let grow = fast.patch_scale;
             let half = (grow * prior.box_size.0 / 2.0, grow * prior.box_size.1 / 2.0);
-            let blob = self.ablation.identity.then(|| {
-                self.blobs.select(&self.region, p, p, prior.box_size);
-                &self.blobs
-            });
+            let blob = prior.keep_to_blob.then_some(&self.blobs);
             let start = (q.0 + delta.0, q.1 + delta.1);
             if let Some(refined) = refine::mean_shift(&self.region, p, start, half, blob) {
                 measured = refined;
@@ -335,15 +340,14 @@ impl FastPath {
 
     /// The mean-shift refinement from `start` with a window of half sides `half` px, over the
     /// region image centred at `predicted` (the target's blob only, when the locate before
-    /// found it); `None` when the window holds no on pixel.
+    /// selected and found it); `None` when the window holds no on pixel.
     pub(crate) fn refine_from(
         &self,
         predicted: (f32, f32),
         start: (f32, f32),
         half: (f32, f32),
     ) -> Option<(f32, f32)> {
-        let blob = self.ablation.identity.then_some(&self.blobs);
-        refine::mean_shift(&self.region, predicted, start, half, blob)
+        refine::mean_shift(&self.region, predicted, start, half, Some(&self.blobs))
     }
 
     /// The contrast of the box of size `box_size` at `at` in the region image centred at

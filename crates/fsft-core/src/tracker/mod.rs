@@ -373,6 +373,7 @@ impl Tracker {
             velocity: use_kalman.then(|| self.kalman.velocity_px_per_sec()),
             dt_secs,
             now_micros,
+            keep_to_blob: self.config.ablation.identity && !self.kalman_says_fast(),
         }
     }
 
