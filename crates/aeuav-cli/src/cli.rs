@@ -454,8 +454,8 @@ pub struct TrackArgs {
     #[arg(long, value_name = "US", conflicts_with = "events_per_packet")]
     pub stream_chunk_us: Option<u32>,
     /// Variant: full, without-kalman, without-direction, without-correction, origin,
-    /// without-ego-motion, without-drift-awareness, or paper (the paper's text: every departure
-    /// of this project off).
+    /// without-ego-motion, without-drift-awareness, without-speed-adaptation, without-identity,
+    /// or paper (the paper's text: every departure of this project off).
     #[arg(long, default_value = "full", value_parser = named::<fsft_core::Variant>())]
     pub variant: fsft_core::Variant,
     /// Output track: `.csv` (`t_us,cx,cy,w,h,confidence,status,latency_us`), `.json`, or

@@ -100,6 +100,12 @@ impl PyTrackerConfig {
         section(slf, "speed")
     }
 
+    /// The `identity` section: its fields read and set in place.
+    #[getter]
+    fn identity(slf: Bound<'_, Self>) -> PyConfigSection {
+        section(slf, "identity")
+    }
+
     /// The `ablation` section: its fields read and set in place.
     #[getter]
     fn ablation(slf: Bound<'_, Self>) -> PyConfigSection {

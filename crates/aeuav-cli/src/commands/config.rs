@@ -51,6 +51,11 @@ const SECTIONS: [(&str, &str, &str); 8] = [
         include_str!("../../../fsft-core/src/config/speed.rs"),
     ),
     (
+        "identity",
+        "IdentityConfig",
+        include_str!("../../../fsft-core/src/config/identity.rs"),
+    ),
+    (
         "ablation",
         "Ablation",
         include_str!("../../../fsft-core/src/config/mod.rs"),

@@ -63,7 +63,7 @@ pub struct SpeedConfig {
     /// speed. Another object's events entering the target's neighbourhood during a packet
     /// shift the events' mean position with time, a slope of its offset over the packet
     /// (1,600 px/s for a look-alike 26 px away at 60 Hz), which would inflate the process noise
-    /// and open the search and the identity gate to it. Default 2.
+    /// and open the search and the identity gate to it. Default 4.
     pub max_event_speed_ratio: f32,
 }
 
@@ -75,7 +75,7 @@ impl Default for SpeedConfig {
             min_turn_radius_px: 100.0,
             reach_packets: 1.0,
             max_reach_px: 64.0,
-            max_event_speed_ratio: 2.0,
+            max_event_speed_ratio: 4.0,
         }
     }
 }
