@@ -14,7 +14,7 @@ use fsft_core::TrackerConfig;
 use crate::cli::{ConfigArgs, ConfigCommand};
 
 /// Each TOML section of `TrackerConfig`, the type behind it and that type's source.
-const SECTIONS: [(&str, &str, &str); 8] = [
+const SECTIONS: [(&str, &str, &str); 9] = [
     (
         "",
         "TrackerConfig",
