@@ -40,6 +40,9 @@ use crate::region::RegionScan;
 use crate::slow_path::{SlowPath, TargetState};
 use deferred::Deferred;
 
+/// Measurements after which a start at the events' velocity is no longer undone.
+const ESTABLISHED_AFTER_UPDATES: u32 = 3;
+
 mod deferred;
 mod ego;
 mod identity;
@@ -86,6 +89,11 @@ pub struct Tracker {
     position: (f32, f32),
     last_end_micros: Option<i64>,
     misses: u32,
+    /// Measurements the filter took since the sequence started.
+    updates: u32,
+    /// Where the filter started moving at the events' velocity with the first template (the
+    /// speed adaptation), until the track is established: a start that finds nothing is undone.
+    moving_start: Option<(f32, f32)>,
     /// Time since the last accepted measurement or detection, s (drift awareness widens the
     /// slow pathway's search with it).
     unobserved_secs: f32,
@@ -143,6 +151,8 @@ impl Tracker {
             position: (init_box.cx, init_box.cy),
             last_end_micros: None,
             misses: 0,
+            updates: 0,
+            moving_start: None,
             unobserved_secs: 0.0,
             diagnostics: PacketDiagnostics::default(),
             deferred: None,
@@ -181,6 +191,8 @@ impl Tracker {
         self.position = (init_box.cx, init_box.cy);
         self.last_end_micros = None;
         self.misses = 0;
+        self.updates = 0;
+        self.moving_start = None;
         self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
@@ -272,6 +284,8 @@ impl Tracker {
                 // on a packet too sparse to build one cannot carry the box away.
                 let k = &self.config.kalman;
                 self.kalman.reset(prior.predicted, &k.initial_stds());
+            } else if moving {
+                self.moving_start = Some(prior.predicted);
             }
             self.position = prior.predicted;
             self.slow.record(end, prior.predicted);
@@ -294,11 +308,27 @@ impl Tracker {
                     m.position
                 };
                 self.misses = 0;
+                self.updates = self.updates.saturating_add(1);
+                if self.updates >= ESTABLISHED_AFTER_UPDATES {
+                    self.moving_start = None;
+                }
                 self.unobserved_secs = 0.0;
                 self.fast.learn(&m);
                 (confidence, TrackStatus::Tracking)
             }
-            None => (0.0, self.coast(&prior)),
+            None => {
+                if let Some(start) = self.moving_start.take() {
+                    // The start at the events' velocity found nothing where it led (a
+                    // background that moved, not the target): back to rest where it began.
+                    let k = &self.config.kalman;
+                    self.kalman.reset(start, &k.initial_stds());
+                    self.position = start;
+                    self.keep_on_sensor();
+                    self.slow.record(end, start);
+                    return self.estimate(end, 0.0, TrackStatus::Coasting);
+                }
+                (0.0, self.coast(&prior))
+            }
         };
         self.keep_on_sensor();
         self.slow.record(end, self.position);
