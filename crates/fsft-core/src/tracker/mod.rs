@@ -91,9 +91,10 @@ pub struct Tracker {
     misses: u32,
     /// Measurements the filter took since the sequence started.
     updates: u32,
-    /// Where the filter started moving at the events' velocity with the first template (the
-    /// speed adaptation), until the track is established: a start that finds nothing is undone.
-    moving_start: Option<(f32, f32)>,
+    /// Where and at what velocity the filter started moving with the first template (the speed
+    /// adaptation), until the track is established: a start that carried the prediction past
+    /// the box in one packet and found nothing there is undone.
+    moving_start: Option<((f32, f32), (f32, f32))>,
     /// Time since the last accepted measurement or detection, s (drift awareness widens the
     /// slow pathway's search with it).
     unobserved_secs: f32,
@@ -285,7 +286,7 @@ impl Tracker {
                 let k = &self.config.kalman;
                 self.kalman.reset(prior.predicted, &k.initial_stds());
             } else if moving {
-                self.moving_start = Some(prior.predicted);
+                self.moving_start = Some((prior.predicted, self.velocity()));
             }
             self.position = prior.predicted;
             self.slow.record(end, prior.predicted);
@@ -317,9 +318,13 @@ impl Tracker {
                 (confidence, TrackStatus::Tracking)
             }
             None => {
-                if let Some(start) = self.moving_start.take() {
-                    // The start at the events' velocity found nothing where it led (a
-                    // background that moved, not the target): back to rest where it began.
+                let side = self.box_size.0.max(self.box_size.1);
+                let leapt =
+                    |&(_, v): &((f32, f32), (f32, f32))| v.0.hypot(v.1) * prior.dt_secs >= side;
+                if let Some((start, _)) = self.moving_start.take().filter(leapt) {
+                    // The start at the events' velocity moved the prediction past the box in
+                    // one packet and found nothing there: the events that gave it were not the
+                    // target's (a background that moved). Back to rest where it began.
                     let k = &self.config.kalman;
                     self.kalman.reset(start, &k.initial_stds());
                     self.position = start;
