@@ -300,6 +300,10 @@ impl Tracker {
             .and_then(|m| self.keep_identity(m, &prior))
             .and_then(|m| self.judge(m, &prior))
             .map(|(m, confidence)| (self.lead(m, &prior), confidence));
+        if judged.is_none() && self.undo_leapt_start(&prior) {
+            self.slow.record(end, self.position);
+            return self.estimate(end, 0.0, TrackStatus::Coasting);
+        }
         let (confidence, status) = match judged {
             Some((m, confidence)) => {
                 self.position = if self.config.ablation.kalman {
@@ -317,23 +321,7 @@ impl Tracker {
                 self.fast.learn(&m);
                 (confidence, TrackStatus::Tracking)
             }
-            None => {
-                let side = self.box_size.0.max(self.box_size.1);
-                let leapt =
-                    |&(_, v): &((f32, f32), (f32, f32))| v.0.hypot(v.1) * prior.dt_secs >= side;
-                if let Some((start, _)) = self.moving_start.take().filter(leapt) {
-                    // The start at the events' velocity moved the prediction past the box in
-                    // one packet and found nothing there: the events that gave it were not the
-                    // target's (a background that moved). Back to rest where it began.
-                    let k = &self.config.kalman;
-                    self.kalman.reset(start, &k.initial_stds());
-                    self.position = start;
-                    self.keep_on_sensor();
-                    self.slow.record(end, start);
-                    return self.estimate(end, 0.0, TrackStatus::Coasting);
-                }
-                (0.0, self.coast(&prior))
-            }
+            None => (0.0, self.coast(&prior)),
         };
         self.keep_on_sensor();
         self.slow.record(end, self.position);

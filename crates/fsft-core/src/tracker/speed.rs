@@ -61,6 +61,24 @@ impl Tracker {
         (vx * half, vy * half)
     }
 
+    /// With no measurement this packet: when the start at the events' velocity
+    /// ([`Self::start_moving`] with the first template) moved the prediction past the box in
+    /// one packet and found nothing there, the events that gave it were not the target's (a
+    /// background that moved): the filter returns to rest where it began. Returns whether it
+    /// did.
+    pub(super) fn undo_leapt_start(&mut self, prior: &Prior) -> bool {
+        let side = self.box_size.0.max(self.box_size.1);
+        let leapt = |&(_, v): &((f32, f32), (f32, f32))| v.0.hypot(v.1) * prior.dt_secs >= side;
+        let Some((start, _)) = self.moving_start.take().filter(leapt) else {
+            return false;
+        };
+        let k = &self.config.kalman;
+        self.kalman.reset(start, &k.initial_stds());
+        self.position = start;
+        self.keep_on_sensor();
+        true
+    }
+
     /// Whether the speed adaptation shortened this packet's window (a fast target).
     pub(super) fn window_shortened(&self) -> bool {
         self.config.ablation.speed_adaptation
