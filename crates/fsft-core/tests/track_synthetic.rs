@@ -343,3 +343,47 @@ fn a_look_alike_that_crosses_near_the_target_does_not_take_the_track() {
         "without it the look-alike should take the track: {taken} px from the target"
     );
 }
+
+/// The mean of the box's width over the truth's, after the first 50 ms of 150 ms at 1 kHz.
+fn mean_width_ratio(config: TrackerConfig, scene: &MovingSquare) -> f32 {
+    let (duration, after) = (150_000, 50_000);
+    let mut events = EventBuffer::default();
+    scene.render(duration, &mut events);
+    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
+    let (mut sum, mut n) = (0.0, 0);
+    for packet in events.packets_at_rate(1000.0, 0, duration) {
+        let estimate = tracker.process(&packet);
+        if packet.end_micros() > after {
+            sum += estimate.bbox.w / scene.truth_at(packet.end_micros()).w;
+            n += 1;
+        }
+    }
+    sum / n as f32
+}
+
+#[test]
+fn a_fast_square_keeps_its_size_once_the_blur_is_taken_off() {
+    // A 12 px square at 2,000 and 6,000 px/s along x: the window the speed gives holds half a
+    // side of motion, so the sizes measured from events grow by about that along x.
+    for speed in [2000.0, 6000.0] {
+        let scene = MovingSquare {
+            side_px: 12.0,
+            start_center_in_sensor: Point2::new(100.0, 360.0),
+            velocity_px_per_sec: fsft_core::Velocity::new(speed, 0.0),
+            step_micros: 50,
+            ..MovingSquare::default()
+        };
+        let corrected = mean_width_ratio(TrackerConfig::default(), &scene);
+        let mut config = TrackerConfig::default();
+        config.speed.blur_correction = 0.0;
+        let smeared = mean_width_ratio(config, &scene);
+        assert!(
+            smeared > 1.3,
+            "{speed} px/s: without the correction the width should grow, {smeared}x"
+        );
+        assert!(
+            (corrected - 1.0).abs() < 0.5 * (smeared - 1.0),
+            "{speed} px/s: with it {corrected}x the truth's width, without it {smeared}x"
+        );
+    }
+}

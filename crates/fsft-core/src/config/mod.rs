@@ -20,8 +20,8 @@ pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow}
 pub use identity::IdentityConfig;
 pub use kalman::{KalmanConfig, MotionModel};
 pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
-pub(crate) use speed::SpeedAdapted;
 pub use speed::SpeedConfig;
+pub(crate) use speed::{SpeedAdapted, deblurred};
 
 use crate::error::ConfigError;
 

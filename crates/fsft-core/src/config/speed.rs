@@ -16,7 +16,9 @@
 //! standard errors of zero is not used). It is there from the first packet, before the filter
 //! has learnt the velocity (a target already fast then starts with the filter at that
 //! velocity); once the template is built it counts up to `max_event_speed_ratio` times the
-//! Kalman speed, so another object passing through the neighbourhood cannot pass for speed. Then, per packet of length `dt`:
+//! Kalman speed, so another object passing through the neighbourhood cannot pass for speed
+//! (unless the last packet's neighbourhood held nothing but the target's blob: a lone target
+//! that speeds up is measured by its own events). Then, per packet of length `dt`:
 //! - window `W = clamp(blur · side / s, min_window, fast_path.window_micros)`, with `side` the
 //!   box's larger side: the window holds at most `blur` box sides of motion;
 //! - acceleration noise `σ_a = max(kalman.acceleration_std_px_per_s2, s² / R)`: a target at
@@ -32,10 +34,18 @@
 //! time-surface decay shrink with the window (a 20 ms accumulation smears such a target over
 //! ten times its size).
 //!
+//! The sizes measured from events (the extent of the window's events, the slow pathway's
+//! detection box) grow with the motion over their span `T`: `|v_x|·T` more columns and
+//! `|v_y|·T` more rows, up to half a box side at the window the speed gives. While the window
+//! is shortened, the extent is measured over a window grown by that blur, and
+//! `blur_correction` of it is taken off both
+//! (`T` is the window for the extent, and for the detection the age of its recent events,
+//! `τ·ln(1/binarize_threshold)` within the accumulation).
+//!
 //! A slow target (`blur · side / s` above the window and `s² / R` below the base noise) is
 //! tracked as without this stage.
 
-use super::check::positive;
+use super::check::{in_range, positive};
 use crate::error::ConfigError;
 
 /// The speed-adaptive window, process noise and reach.
@@ -65,6 +75,14 @@ pub struct SpeedConfig {
     /// (1,600 px/s for a look-alike 26 px away at 60 Hz), which would inflate the process noise
     /// and open the search and the identity gate to it. Default 4.
     pub max_event_speed_ratio: f32,
+    /// The share of the target's motion over their time span taken off the sizes measured
+    /// from events (the extent of the window's events, the slow pathway's detection): a target
+    /// moving at `v` smears over `|v_x|·T` more columns and `|v_y|·T` more rows in a span of
+    /// `T`, so its box grew by that with the speed (by half its larger side at the window the
+    /// speed gives). Only while the speed shortens the window. 0 keeps the measured sizes;
+    /// 1 takes off all of it (the sizes then collapse on night targets, whose lights do not
+    /// smear as an outline does). Never below half the measured size. Default 0.5.
+    pub blur_correction: f32,
 }
 
 impl Default for SpeedConfig {
@@ -76,9 +94,28 @@ impl Default for SpeedConfig {
             reach_packets: 1.0,
             max_reach_px: 64.0,
             max_event_speed_ratio: 4.0,
+            blur_correction: 0.5,
         }
     }
 }
+
+/// A size measured from events smeared by `blur` px along each axis, less `correction` of the
+/// blur, and never below half the measured size.
+#[must_use]
+pub(crate) fn deblurred(size: (f32, f32), blur: (f32, f32), correction: f32) -> (f32, f32) {
+    let less = |side: f32, blur: f32| {
+        let blur = correction * blur.max(0.0);
+        if blur.is_finite() {
+            (side - blur).max(MIN_DEBLURRED_SHARE * side)
+        } else {
+            side
+        }
+    };
+    (less(size.0, blur.0), less(size.1, blur.1))
+}
+
+/// The blur correction keeps at least this share of a measured size.
+const MIN_DEBLURRED_SHARE: f32 = 0.5;
 
 /// What the speed gives one packet (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -146,6 +183,7 @@ impl SpeedConfig {
         positive("speed.reach_packets", self.reach_packets)?;
         positive("speed.max_reach_px", self.max_reach_px)?;
         positive("speed.max_event_speed_ratio", self.max_event_speed_ratio)?;
+        in_range("speed.blur_correction", self.blur_correction, 0.0, 1.0)?;
         if self.max_reach_px > 512.0 {
             return Err(ConfigError::OutOfRange {
                 name: "speed.max_reach_px",
@@ -171,6 +209,16 @@ mod tests {
     use super::*;
 
     const BASE: (i64, f32, f32) = (12_000, 1500.0, 32.0);
+
+    #[test]
+    fn the_blur_comes_off_each_axis() {
+        assert_eq!(deblurred((30.0, 12.0), (10.0, 2.0), 1.0), (20.0, 10.0));
+        assert_eq!(deblurred((30.0, 12.0), (10.0, 2.0), 0.5), (25.0, 11.0));
+        assert_eq!(deblurred((30.0, 12.0), (10.0, 2.0), 0.0), (30.0, 12.0));
+        // Never below half the measured size; a non-finite blur changes nothing.
+        assert_eq!(deblurred((30.0, 12.0), (1e6, 0.0), 1.0), (15.0, 12.0));
+        assert_eq!(deblurred((30.0, 12.0), (f32::NAN, 0.0), 1.0), (30.0, 12.0));
+    }
 
     #[test]
     fn a_slow_target_keeps_the_constants() {

@@ -39,6 +39,8 @@ pub(crate) struct Blobs {
     cell: usize,
     /// Whether [`Self::select`] found the target's blob.
     found: bool,
+    /// The target blob's bounding cells: first and last column, first and last row.
+    span: (usize, usize, usize, usize),
 }
 
 /// Cell states.
@@ -56,6 +58,7 @@ impl Blobs {
             cells: 0,
             cell: CELL_PX.0,
             found: false,
+            span: (0, 0, 0, 0),
         }
     }
 
@@ -107,10 +110,12 @@ impl Blobs {
         self.found = len > 0;
         // The flood, 8-connected through occupied cells.
         let mut head = 0;
+        let mut span = (usize::MAX, 0, usize::MAX, 0);
         while head < len {
             let k = self.queue[head] as usize;
             head += 1;
             let (r, c) = (k / cells, k % cells);
+            span = (span.0.min(c), span.1.max(c), span.2.min(r), span.3.max(r));
             for nr in r.saturating_sub(1)..=(r + 1).min(cells - 1) {
                 for nc in c.saturating_sub(1)..=(c + 1).min(cells - 1) {
                     let n = nr * cells + nc;
@@ -122,7 +127,39 @@ impl Blobs {
                 }
             }
         }
+        self.span = span;
         self.found
+    }
+
+    /// The target blob's width and height, px (whole cells; meaningful after a
+    /// [`Self::select`] that found it).
+    pub(crate) fn target_span_px(&self) -> (f32, f32) {
+        let (c0, c1, r0, r1) = self.span;
+        let cells = |lo: usize, hi: usize| (hi.saturating_sub(lo) + 1) as f32 * self.cell as f32;
+        (cells(c0, c1), cells(r0, r1))
+    }
+
+    /// Whether an occupied cell that is not the target's lies within `reach` px of `at`
+    /// (a square, in the region image centred at `region_center`): another object, or
+    /// clutter, near the target (meaningful after a [`Self::select`] that found it).
+    pub(crate) fn other_within(
+        &self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        at: (f32, f32),
+        reach: f32,
+    ) -> bool {
+        let (cells, cell) = (self.cells, self.cell);
+        if !self.found || cells == 0 {
+            return false;
+        }
+        let (x0, y0) = region.origin(region_center);
+        let to_cell = |v: f32, origin: i32| -> usize {
+            ((v - origin as f32).max(0.0) as usize / cell).min(cells - 1)
+        };
+        let (c0, c1) = (to_cell(at.0 - reach, x0), to_cell(at.0 + reach, x0));
+        let (r0, r1) = (to_cell(at.1 - reach, y0), to_cell(at.1 + reach, y0));
+        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&OCCUPIED))
     }
 
     /// Forgets the last selection: no blob until the next [`Self::select`].
@@ -182,12 +219,25 @@ mod tests {
         assert!(blobs.select(&region, center, center, (12.0, 12.0)));
         assert_eq!(blobs.row_mask(32)(32), 1, "the target");
         assert_eq!(blobs.row_mask(32)(52), 0, "the other square");
+        assert_eq!(blobs.target_span_px(), (12.0, 12.0));
+        // The other square's nearest column is 14 px from the target's centre.
+        assert!(blobs.other_within(&region, center, center, 16.0));
+        assert!(!blobs.other_within(&region, center, center, 10.0));
         // Touching: the two are one blob.
         let mut on = square(32, 32, 6);
         on.extend(square(44, 32, 6));
         let region = region_with(side, &on);
         assert!(blobs.select(&region, center, center, (12.0, 12.0)));
         assert_eq!(blobs.row_mask(32)(47), 1);
+        assert_eq!(
+            blobs.target_span_px(),
+            (24.0, 12.0),
+            "the two touching squares"
+        );
+        assert!(
+            !blobs.other_within(&region, center, center, 20.0),
+            "touching is the target"
+        );
         // Nothing in the predicted box: no blob.
         let region = region_with(side, &square(52, 32, 6));
         assert!(!blobs.select(&region, center, center, (12.0, 12.0)));

@@ -108,6 +108,10 @@ pub(crate) struct FastPath {
     /// The velocity of the events near the prediction over the last packet, px/s (the slope of
     /// their positions on their times; `None` with too few).
     event_velocity: Option<(f32, f32)>,
+    /// Whether this packet's region image held, within the direction's reach of the
+    /// prediction, occupied cells apart from the target's blob (`None` when no blob was
+    /// selected this packet).
+    other_near: Option<bool>,
     /// Whether the template was built (the first packet with enough events at the box).
     initialized: bool,
 }
@@ -146,6 +150,7 @@ impl FastPath {
             candidates: Vec::with_capacity(f.max_candidates),
             patch_span,
             event_velocity: None,
+            other_near: None,
             initialized: false,
             config,
             ablation,
@@ -172,6 +177,7 @@ impl FastPath {
         ));
         self.template.clear();
         self.event_velocity = None;
+        self.other_near = None;
         self.initialized = false;
     }
 
@@ -194,6 +200,13 @@ impl FastPath {
     /// The velocity of the last packet's events near the prediction, px/s, when it had enough.
     pub(crate) fn event_velocity(&self) -> Option<(f32, f32)> {
         self.event_velocity
+    }
+
+    /// Whether the last packet's region held something apart from the target's blob within
+    /// the direction's reach of the prediction (`None` when no blob was selected then: the
+    /// identity gate off, a fast target, or no measurement).
+    pub(crate) fn other_near(&self) -> Option<bool> {
+        self.other_near
     }
 
     /// Keeps the velocity [`FastIngest::finish`] measured.
@@ -244,6 +257,7 @@ impl FastPath {
         } else {
             PixelRegion::EMPTY
         };
+        self.other_near = None;
         let leaving = self.window.begin_packet(packet);
         FastIngest {
             window: &mut self.window,
@@ -315,7 +329,8 @@ impl FastPath {
         let (p, q) = (prior.predicted, prior.position);
         let mut measured = (p.0 + delta.0, p.1 + delta.1);
         if prior.keep_to_blob {
-            self.blobs.select(&self.region, p, p, prior.box_size);
+            let found = self.blobs.select(&self.region, p, p, prior.box_size);
+            self.other_near = found.then(|| self.another_object_near(prior));
         } else {
             self.blobs.forget();
         }
@@ -336,6 +351,23 @@ impl FastPath {
             rho,
             learnable: true,
         })
+    }
+
+    /// After a [`Blobs::select`] that found the target's blob: whether something else lies
+    /// near it. Occupied cells apart from the blob within the direction's reach of the
+    /// prediction, or a blob larger than the box and its blur over the window
+    /// (`|v|·window` along each axis) by more than a cell on each side (another object touching
+    /// the target joins its blob).
+    fn another_object_near(&self, prior: &Prior) -> bool {
+        let p = prior.predicted;
+        let (vx, vy) = prior.velocity.unwrap_or((0.0, 0.0));
+        let secs = self.window.window_micros() as f32 * 1e-6;
+        let (w, h) = self.blobs.target_span_px();
+        let spare = 2.0 * blobs::cell_px(prior.box_size.0.max(prior.box_size.1)) as f32;
+        self.blobs
+            .other_within(&self.region, p, p, prior.direction_reach())
+            || w > prior.box_size.0 + vx.abs() * secs + spare
+            || h > prior.box_size.1 + vy.abs() * secs + spare
     }
 
     /// The mean-shift refinement from `start` with a window of half sides `half` px, over the

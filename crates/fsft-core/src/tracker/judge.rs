@@ -2,6 +2,7 @@
 //! (config `evidence`, switch `ablation.drift_awareness`).
 
 use super::Tracker;
+use crate::config::deblurred;
 use crate::estimate::EvidenceDiagnostics;
 use crate::fast_path::{Measurement, Prior};
 
@@ -29,12 +30,15 @@ impl Tracker {
             return None;
         }
         let mut m = m;
+        // A fast target's events smear along its motion: the extent is measured over a window
+        // grown by the blur, and the blur taken off the size it gives.
+        let blur = self.blur_px(self.fast.window_micros());
+        let grown = (self.box_size.0 + blur.0, self.box_size.1 + blur.1);
         if contrast >= e.extent_min_contrast
-            && let Some((center, size)) =
-                self.fast
-                    .extent(prior.predicted, m.position, self.box_size, &e)
+            && let Some((center, size)) = self.fast.extent(prior.predicted, m.position, grown, &e)
         {
             m.position = center;
+            let size = deblurred(size, blur, self.config.speed.blur_correction);
             let rate = 1.0 - (-prior.dt_secs * e.extent_rate_per_sec).exp();
             self.box_size = (
                 (1.0 - rate) * self.box_size.0 + rate * size.0,

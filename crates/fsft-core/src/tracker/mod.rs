@@ -27,7 +27,7 @@
 //! event history and the detector's planes; and the scan's index blocks); [`Tracker::process`]
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::TrackerConfig;
+use crate::config::{TrackerConfig, deblurred};
 use crate::ego_motion::EgoMotion;
 use crate::error::ConfigError;
 use crate::estimate::{Estimate, PacketDiagnostics, TrackStatus};
@@ -429,11 +429,13 @@ impl Tracker {
     /// `predicted`: box size EMA, Kalman position reset (velocity kept, or the whole state with
     /// `reset_velocity`), the template rebuilt there.
     fn correct(&mut self, d: BoundingBox, predicted: (f32, f32)) {
+        let blur = self.blur_px(self.detection_span_micros());
+        let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
         let slow = &self.config.slow_path;
         let rate = slow.scale_learning_rate;
         self.box_size = (
-            (1.0 - rate) * self.box_size.0 + rate * d.w,
-            (1.0 - rate) * self.box_size.1 + rate * d.h,
+            (1.0 - rate) * self.box_size.0 + rate * w,
+            (1.0 - rate) * self.box_size.1 + rate * h,
         );
         if self.config.ablation.kalman {
             if slow.reset_velocity {
@@ -465,16 +467,30 @@ impl Tracker {
             } else {
                 0.0
             },
-            accumulation_micros: {
-                let slow = self.config.slow_path.accumulation_micros;
-                if self.window_shortened() {
-                    let base = self.config.fast_path.window_micros;
-                    let window = self.fast.window_micros();
-                    (slow as f64 * window as f64 / base as f64) as i64
-                } else {
-                    slow
-                }
-            },
+            accumulation_micros: self.accumulation_micros(),
+        }
+    }
+
+    /// The time the slow pathway's detection box spans, µs: its recent events, those whose
+    /// time surface `exp(−Δt/τ)` is above `binarize_threshold` (`Δt < τ·ln(1/threshold)`),
+    /// within the accumulation (both shortened with the window).
+    fn detection_span_micros(&self) -> i64 {
+        let slow = &self.config.slow_path;
+        let accumulation = self.accumulation_micros();
+        let scale = accumulation as f32 / slow.accumulation_micros as f32;
+        let recent = scale * slow.time_surface_tau_micros * (1.0 / slow.binarize_threshold).ln();
+        (recent.max(0.0) as i64).min(accumulation)
+    }
+
+    /// The slow pathway's accumulation, µs: shortened with the window.
+    fn accumulation_micros(&self) -> i64 {
+        let slow = self.config.slow_path.accumulation_micros;
+        if self.window_shortened() {
+            let base = self.config.fast_path.window_micros;
+            let window = self.fast.window_micros();
+            (slow as f64 * window as f64 / base as f64) as i64
+        } else {
+            slow
         }
     }
 

@@ -79,6 +79,19 @@ impl Tracker {
         true
     }
 
+    /// For a fast target (the speed adaptation shortened the window): how far its motion
+    /// smears events gathered over `span_micros` along each axis, px (the Kalman velocity's
+    /// components over the span; zero for a slow target, whose blur over the constant window
+    /// is a small part of its size, and without the speed adaptation).
+    pub(super) fn blur_px(&self, span_micros: i64) -> (f32, f32) {
+        if !self.window_shortened() {
+            return (0.0, 0.0);
+        }
+        let (vx, vy) = self.velocity();
+        let secs = span_micros as f32 * 1e-6;
+        (secs * vx.abs(), secs * vy.abs())
+    }
+
     /// Whether the speed adaptation shortened this packet's window (a fast target).
     pub(super) fn window_shortened(&self) -> bool {
         self.config.ablation.speed_adaptation
@@ -114,7 +127,9 @@ impl Tracker {
         let (vx, vy) = self.velocity();
         let kalman = vx.hypot(vy);
         let mut events = self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y));
-        if self.fast.is_initialized() {
+        // The cap holds when the last packet's neighbourhood held something besides the
+        // target's blob, or could not say (a lone target's events are its own).
+        if self.fast.is_initialized() && self.fast.other_near() != Some(false) {
             events = events.min(self.config.speed.max_event_speed_ratio * kalman);
         }
         let speed = kalman.max(events);
