@@ -73,15 +73,19 @@ pub struct SpeedConfig {
     /// speed. Another object's events entering the target's neighbourhood during a packet
     /// shift the events' mean position with time, a slope of its offset over the packet
     /// (1,600 px/s for a look-alike 26 px away at 60 Hz), which would inflate the process noise
-    /// and open the search and the identity gate to it. Default 4.
+    /// and open the search and the identity gate to it. With the identity gate, not applied
+    /// after a packet whose neighbourhood held nothing but the target's blob, no larger than
+    /// its box and blur (a lone target that speeds up). Default 4.
     pub max_event_speed_ratio: f32,
     /// The share of the target's motion over their time span taken off the sizes measured
     /// from events (the extent of the window's events, the slow pathway's detection): a target
     /// moving at `v` smears over `|v_x|·T` more columns and `|v_y|·T` more rows in a span of
     /// `T`, so its box grew by that with the speed (by half its larger side at the window the
     /// speed gives). Only while the speed shortens the window. 0 keeps the measured sizes;
-    /// 1 takes off all of it (the sizes then collapse on night targets, whose lights do not
-    /// smear as an outline does). Never below half the measured size. Default 0.5.
+    /// 1 takes off all of it. Never below half the measured size. Default 0.5 (by day the box
+    /// then follows the truth's size; a night target's lights spread less than its body's box
+    /// and lose by it: docs/BENCHMARKS.md, "Fast targets").
+    ///
     pub blur_correction: f32,
 }
 
