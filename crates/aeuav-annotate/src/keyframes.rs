@@ -10,18 +10,18 @@
 //!   [`AeuavLayout::columns`]; the default assumption is `frame,x,y,w,h` (top-left corner boxes,
 //!   as the tracking toolkits' text ground truth), see [`AeuavLayout`].
 //!
-//! Comment lines (`#`) and blank lines are skipped everywhere; fields may be separated by commas,
-//! spaces or tabs; CRLF line ends and a UTF-8 byte-order mark are accepted. (This is not the `csv`
-//! crate's dialect that results and truth tables are read in, `aeuav_eval::results`: keyframe
-//! files are documented to take spaces and tabs, which that dialect would refuse; fields are never
-//! quoted.)
+//! Both are read through [`crate::text_table`] (the `csv` crate, with the delimiter sniffed from
+//! the first data line): fields may be separated by commas, spaces or tabs, mixed or padded;
+//! comment lines (`#`) and blank lines are skipped; CRLF line ends and a UTF-8 byte-order mark
+//! are accepted; a field may be quoted. Errors name the file and the line.
 
 use std::io::BufRead;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use fsft_core::BoundingBox;
 
 use crate::error::{AnnotateError, Field, Result};
+use crate::text_table::{Separators, TableError, TextTable};
 
 /// One annotated box: time, centre and size in sensor pixels, and the weight of its residual in
 /// the fit (1 unless given).
@@ -153,21 +153,15 @@ pub fn read_csv(
     path: &Path,
     headerless: BoxConvention,
 ) -> Result<Vec<Keyframe>> {
+    let mut table =
+        TextTable::new(input, Separators::CommaOrWhitespace).map_err(|e| table_error(path, e))?;
     let mut columns: Option<CsvColumns> = None;
     let mut keyframes = Vec::new();
-    for (number, line) in input.lines().enumerate() {
-        let line_number = number + 1;
-        let line = line.map_err(|source| AnnotateError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let fields = split_fields(&line);
-        if fields.is_empty() {
-            continue;
-        }
+    while let Some(row) = table.next_row().map_err(|e| table_error(path, e))? {
+        let fields = row.fields;
         let parse_error = |message: String| AnnotateError::Parse {
             path: path.to_path_buf(),
-            line: line_number,
+            line: row.line,
             message,
         };
         if columns.is_none() && fields[0].parse::<f64>().is_err() {
@@ -182,6 +176,21 @@ pub fn read_csv(
     Ok(keyframes)
 }
 
+/// A table fault as the annotator's error, naming `path`.
+fn table_error(path: &Path, error: TableError) -> AnnotateError {
+    match error {
+        TableError::Io(source) => AnnotateError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        TableError::Malformed { line, message } => AnnotateError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message,
+        },
+    }
+}
+
 /// Reads a keyframe CSV file (see the module docs).
 pub fn read_csv_file(path: &Path, headerless: BoxConvention) -> Result<Vec<Keyframe>> {
     let file = std::fs::File::open(path).map_err(|source| AnnotateError::Io {
@@ -189,17 +198,6 @@ pub fn read_csv_file(path: &Path, headerless: BoxConvention) -> Result<Vec<Keyfr
         source,
     })?;
     read_csv(std::io::BufReader::new(file), path, headerless)
-}
-
-fn split_fields(line: &str) -> Vec<&str> {
-    // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first field.
-    let line = line.trim_start_matches('\u{feff}').trim();
-    if line.is_empty() || line.starts_with('#') {
-        return Vec::new();
-    }
-    line.split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|f| !f.is_empty())
-        .collect()
 }
 
 fn number(fields: &[&str], index: usize, name: &str) -> std::result::Result<f64, String> {
@@ -391,16 +389,11 @@ pub fn read_aeuav_txt(
 ) -> Result<Vec<Keyframe>> {
     layout.validate()?;
     let position = |c: Column| layout.columns.iter().position(|&k| k == c);
+    let mut table =
+        TextTable::new(input, Separators::CommaOrWhitespace).map_err(|e| table_error(path, e))?;
     let mut keyframes = Vec::new();
-    for (line_index, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| AnnotateError::Io {
-            path: PathBuf::from(path),
-            source,
-        })?;
-        let fields = split_fields(&line);
-        if fields.is_empty() {
-            continue;
-        }
+    while let Some(row) = table.next_row().map_err(|e| table_error(path, e))? {
+        let fields = row.fields;
         let parsed = (|| {
             if fields.len() < layout.columns.len() {
                 return Err(format!(
@@ -431,8 +424,8 @@ pub fn read_aeuav_txt(
             })
         })();
         keyframes.push(parsed.map_err(|message| AnnotateError::Parse {
-            path: PathBuf::from(path),
-            line: line_index + 1,
+            path: path.to_path_buf(),
+            line: row.line,
             message,
         })?);
     }
@@ -492,6 +485,35 @@ mod tests {
         assert!(error.to_string().contains("cx,cy"), "{error}");
         let error = csv("0,1,2,3\n", BoxConvention::Center).expect_err("short row");
         assert!(error.to_string().contains("missing column h"), "{error}");
+    }
+
+    #[test]
+    fn every_separator_layout_reads_the_same_keyframes() {
+        let want = csv(
+            "t_us,cx,cy,w,h\n0,10,20,4,6\n66667,11,21,4,6\n",
+            BoxConvention::Center,
+        )
+        .expect("valid");
+        for text in [
+            "t_us\tcx\tcy\tw\th\n0\t10\t20\t4\t6\n66667\t11\t21\t4\t6\n",
+            "t_us cx cy w h\n0   10 20 4 6\n 66667 11 21 4 6 \n",
+            "t_us, cx, cy, w, h\n0,\t10 20,4,6\n66667 11,21\t4 6\n",
+            "\u{feff}t_us,cx,cy,w,h\r\n0,10,20,4,6\r\n\r\n66667,11,21,4,6\r\n",
+            "# made by hand\n\n  # indented\nt_us,cx,cy,w,h\n0,10,20,4,6\n# mid\n66667,11,21,4,6",
+            "\"t_us\",\"cx\",\"cy\",\"w\",\"h\"\n\"0\",10,20,4,6\n66667,11,21,4,6\n",
+        ] {
+            assert_eq!(
+                csv(text, BoxConvention::Center).expect(text),
+                want,
+                "{text:?}"
+            );
+        }
+        let error = csv(
+            "# c\n\nt_us cx cy w h\n\n0 1 2 3 4\n\n# d\n5 1 2 x 4\n",
+            BoxConvention::Center,
+        )
+        .expect_err("bad w");
+        assert!(error.to_string().starts_with("k.csv:8:"), "{error}");
     }
 
     #[test]

@@ -34,6 +34,7 @@ pub mod fit;
 pub mod frames;
 pub mod keyframes;
 pub mod labels;
+pub mod text_table;
 pub mod trajectory;
 
 pub use error::{AnnotateError, Field, Result};

@@ -7,12 +7,15 @@
 //! The CSV dialect is the `csv` crate's, the same for results and truth tables: fields split at
 //! commas (quoting as RFC 4180), surrounding spaces trimmed, `#` lines are comments, blank lines
 //! are skipped, a UTF-8 byte-order mark and CRLF line ends are accepted; columns are found by
-//! header name (any case), so extra columns are ignored. The frame-indexed layout is not CSV
-//! (trackers write it with commas, tabs or spaces), so it keeps its own splitter.
+//! header name (any case), so extra columns are ignored. The frame-indexed layout is not one-delimiter
+//! CSV (trackers write it with commas, semicolons, tabs or spaces, some mixed), so it is read by
+//! [`aeuav_annotate::text_table`]: the same csv crate and rules, with the delimiter sniffed from
+//! the first data line and the other separators still splitting within a field.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::Path;
 
+use aeuav_annotate::text_table::{Separators, TableError, TextTable};
 use fsft_core::{BoundingBox, Estimate, TrackStatus};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -381,12 +384,6 @@ pub fn read_predictions(path: &Path) -> Result<Predictions> {
     read_frame_indexed(path).map(Predictions::FrameIndexed)
 }
 
-fn fields(line: &str) -> Vec<&str> {
-    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-        .filter(|f| !f.is_empty())
-        .collect()
-}
-
 fn number(path: &Path, line: usize, fields: &[&str], index: usize, name: &str) -> Result<f64> {
     let text = fields.get(index).ok_or_else(|| EvalError::Parse {
         path: path.to_path_buf(),
@@ -408,22 +405,30 @@ fn read_frame_indexed(path: &Path) -> Result<Vec<Rect>> {
         source,
     };
     let file = std::fs::File::open(path).map_err(io)?;
+    let table_error = |error| match error {
+        TableError::Io(source) => io(source),
+        TableError::Malformed { line, message } => EvalError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message,
+        },
+    };
+    let mut table = TextTable::new(
+        std::io::BufReader::new(file),
+        Separators::CommaSemicolonOrWhitespace,
+    )
+    .map_err(table_error)?;
     let mut out = Vec::new();
-    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
-        let line = line.map_err(io)?;
-        let text = line.trim().trim_start_matches('\u{feff}');
-        if text.is_empty() || text.starts_with('#') {
-            continue;
-        }
-        let f = fields(text);
+    while let Some(row) = table.next_row().map_err(table_error)? {
+        let f = row.fields;
         if f.len() < 4 {
             return Err(EvalError::Parse {
                 path: path.to_path_buf(),
-                line: i + 1,
+                line: row.line,
                 message: format!("{} fields, a box is x,y,w,h", f.len()),
             });
         }
-        let get = |k, name| number(path, i + 1, &f, k, name);
+        let get = |k, name| number(path, row.line, &f, k, name);
         out.push(Rect::from_corner([
             get(0, "x")?,
             get(1, "y")?,
@@ -613,6 +618,30 @@ mod tests {
         };
         assert_eq!(r.len(), 3);
         assert_eq!(r[0], r[1]);
+        let rows = |text: &[u8]| {
+            let f = file(text);
+            let Predictions::FrameIndexed(r) = read_predictions(f.path()).unwrap() else {
+                panic!("frame-indexed: {:?}", String::from_utf8_lossy(text))
+            };
+            r
+        };
+        let want = rows(b"1,2,3,4\n5,6,7,8\n");
+        for text in [
+            &b"1\t2\t3\t4\n5\t6\t7\t8\n"[..],
+            b"1 2  3 4\n  5 6 7 8  \n",
+            b"1, 2,\t3 4\n5;6;7;8\n",
+            b"\xEF\xBB\xBF1,2,3,4\r\n5,6,7,8\r\n\r\n",
+            b"# got10k\n\n1,2,3,4\n  # mid\n5,6,7,8",
+            b"1,2,3,4,extra\n5,6,7,8,9\n",
+        ] {
+            assert_eq!(rows(text), want, "{:?}", String::from_utf8_lossy(text));
+        }
+        let f = file(b"# c\n\n1,2,3,4\n\n# d\n5,6,7\n");
+        let err = read_predictions(f.path()).unwrap_err().to_string();
+        assert!(err.contains(":6:") && err.contains("3 fields"), "{err}");
+        let f = file(b"1,2,3,4\n5,6,seven,8\n");
+        let err = read_predictions(f.path()).unwrap_err().to_string();
+        assert!(err.contains(":2:") && err.contains("\"seven\""), "{err}");
     }
 
     #[test]
