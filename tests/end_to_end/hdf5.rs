@@ -10,7 +10,7 @@ use aeuav_io::hdf5::writer::{Compression, Hdf5Writer};
 use aeuav_io::hdf5::{
     Hdf5Layout, Hdf5Options, Hdf5Reader, PROPHESEE_EVENTS, PROPHESEE_LABELS, StoredChunks,
 };
-use aeuav_io::{EventSource, OpenOptions, WriteOptions};
+use aeuav_io::{ErrorKind, EventSource, Location, OpenOptions, WriteOptions};
 use aeuav_tests::{read_all, real_data_dir};
 use serde_json::Value;
 
@@ -542,6 +542,43 @@ fn a_ros2_bag_folder_reads_as_its_mcap() {
     assert_eq!(from_folder, from_file);
     let source = aeuav_io::open(&folder, &OpenOptions::default()).unwrap();
     assert_eq!(source.info().path.as_deref(), Some(folder.as_path()));
+}
+
+/// A fault in the second file of a bag folder names that file and its byte, not the folder; a
+/// metadata file over the limit is refused before it is read.
+#[test]
+fn a_ros2_bag_folder_names_the_file_at_fault() {
+    let mcap =
+        std::fs::read(real_data_dir().join("event_camera_py/test_events_2/test_events_2_0.mcap"))
+            .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a.mcap"), &mcap).unwrap();
+    std::fs::write(dir.path().join("b.mcap"), &mcap[..mcap.len() * 9 / 10]).unwrap();
+    let metadata = dir.path().join(aeuav_io::rosbag::METADATA_FILE);
+    std::fs::write(
+        &metadata,
+        "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths:\n    - a.mcap\n    - b.mcap\n",
+    )
+    .unwrap();
+    let err = read_all(dir.path(), &OpenOptions::default()).unwrap_err();
+    assert!(matches!(err.kind, ErrorKind::Truncated { .. }), "{err}");
+    assert_eq!(
+        err.path.as_deref(),
+        Some(dir.path().join("b.mcap").as_path()),
+        "{err}"
+    );
+    assert!(matches!(err.location, Location::Byte(b) if b > 0), "{err}");
+
+    std::fs::File::create(&metadata)
+        .unwrap()
+        .set_len(aeuav_io::rosbag::MAX_METADATA_BYTES + 1)
+        .unwrap();
+    let err = read_all(dir.path(), &OpenOptions::default()).unwrap_err();
+    let ErrorKind::OverLimit(limit) = &err.kind else {
+        panic!("{err}")
+    };
+    assert_eq!(limit.limit_name, "aeuav_io::rosbag::MAX_METADATA_BYTES");
+    assert_eq!(err.path.as_deref(), Some(metadata.as_path()), "{err}");
 }
 
 /// Corrupted metadata and chunks (bytes flipped, files cut), as a fuzzer would make them, give

@@ -35,6 +35,32 @@ pub enum Location {
         /// Byte offset inside the `events` payload.
         payload_byte: u64,
     },
+    /// A record of a ROS 1 bag (boxed, so that every error stays small).
+    BagRecord(Box<BagRecord>),
+}
+
+/// Where in a ROS 1 bag a record is: the file offset of the outer record (the chunk that holds
+/// it, or the record itself), its offset in the decompressed chunk when it is inside one, and
+/// the connection of a message record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BagRecord {
+    /// File offset of the outer record (a chunk, or an unchunked record).
+    pub file_byte: u64,
+    /// Offset of the record in the decompressed chunk.
+    pub chunk_byte: Option<u64>,
+    /// The message record's connection, once its connection record was read.
+    pub connection: Option<BagConnection>,
+}
+
+/// A ROS 1 bag connection, as a [`BagRecord`] names it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BagConnection {
+    /// The connection id (`conn`).
+    pub id: u32,
+    /// Its topic.
+    pub topic: String,
+    /// Its message type (`dvs_msgs/EventArray`, …).
+    pub message_type: String,
 }
 
 impl fmt::Display for Location {
@@ -57,6 +83,28 @@ impl fmt::Display for Location {
                     f,
                     " in message {index} of {topic} at payload byte {payload_byte}"
                 )
+            }
+            Self::BagRecord(record) => {
+                let BagRecord {
+                    file_byte,
+                    chunk_byte,
+                    connection,
+                } = &**record;
+                match chunk_byte {
+                    Some(c) => write!(
+                        f,
+                        " in the record at byte {c} of the chunk at file byte {file_byte}"
+                    )?,
+                    None => write!(f, " in the record at file byte {file_byte}")?,
+                }
+                match connection {
+                    Some(c) => write!(
+                        f,
+                        " (connection {} on {}, {})",
+                        c.id, c.topic, c.message_type
+                    ),
+                    None => Ok(()),
+                }
             }
         }
     }
@@ -121,9 +169,13 @@ pub enum ErrorKind {
         /// The `mcap` crate's reason, made printable.
         detail: String,
     },
-    /// An MCAP file without an `event_camera_msgs/msg/EventPacket` channel.
-    #[error("no event topic (event_camera_msgs/msg/EventPacket) among topics [{}]", .topics.join(", "))]
+    /// A file without an event topic: MCAP without an `event_camera_msgs/msg/EventPacket`
+    /// channel, a ROS 1 bag without a `dvs_msgs/EventArray` or `prophesee_event_msgs/EventArray`
+    /// connection.
+    #[error("no event topic ({expected}) among topics [{}]", .topics.join(", "))]
     NoEventTopic {
+        /// The message types read as events, as the format names them.
+        expected: &'static str,
         /// The topics the file has.
         topics: Vec<String>,
     },
@@ -141,9 +193,21 @@ pub enum ErrorKind {
         /// The event topics the file has.
         topics: Vec<String>,
     },
-    /// A CDR message that does not parse as an EventPacket.
-    #[error("bad EventPacket message: {detail}")]
+    /// A message that does not parse as its type: a CDR `EventPacket` or `Imu` of an MCAP
+    /// file, a ROS 1 `EventArray`.
+    #[error("bad {message_type} message: {detail}")]
     BadMessage {
+        /// The message type, as the file names it.
+        message_type: Box<str>,
+        /// What is wrong.
+        detail: String,
+    },
+    /// A container record that does not parse (a ROS 1 bag's record framing, header fields or
+    /// chunk), as opposed to a message inside it.
+    #[error("bad {container} record: {detail}")]
+    BadRecord {
+        /// The container (`ROS 1 bag`).
+        container: &'static str,
         /// What is wrong.
         detail: String,
     },

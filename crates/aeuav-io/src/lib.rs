@@ -60,7 +60,7 @@ use std::path::Path;
 
 use fsft_core::SensorGeometry;
 
-pub use error::{Error, ErrorKind, Limit, Location, Result};
+pub use error::{BagConnection, BagRecord, Error, ErrorKind, Limit, Location, Result};
 pub use format::Format;
 pub use imu::{ImuReadOptions, ImuSource, open_imu};
 pub use packetizer::{PacketSpan, Packetizer};

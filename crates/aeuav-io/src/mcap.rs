@@ -214,6 +214,15 @@ impl ImuMsg {
     }
 }
 
+/// The schema name of `message`'s channel (what [`ErrorKind::BadMessage`] names).
+fn schema_name(message: &mcap::Message<'_>) -> Box<str> {
+    message
+        .channel
+        .schema
+        .as_ref()
+        .map_or_else(|| "schemaless".into(), |s| s.name.as_str().into())
+}
+
 fn is_imu_schema(name: &str) -> bool {
     name == IMU_SCHEMA || name == "sensor_msgs/Imu"
 }
@@ -330,7 +339,7 @@ impl<R: Read> Messages<R> {
             Ok(Some(Ok(message))) => Ok(Some(message)),
             Ok(Some(Err(e))) => Err((self.kind_of(&e), at)),
             Err(_) => Err((
-                ErrorKind::BadMessage {
+                ErrorKind::Mcap {
                     detail: "the mcap library failed on a corrupt record or chunk".into(),
                 },
                 at,
@@ -419,7 +428,10 @@ impl<R: BufRead + Send> McapReader<R> {
                         .iter()
                         .map(|t| format!("{} ({})", t.topic, t.schema))
                         .collect();
-                    return Err(Error::bare(ErrorKind::NoEventTopic { topics }));
+                    return Err(Error::bare(ErrorKind::NoEventTopic {
+                        expected: EVENT_PACKET_SCHEMA,
+                        topics,
+                    }));
                 }
                 (None, 1) => topic = Some(events[0].clone()),
                 (None, _) => {
@@ -487,7 +499,10 @@ impl<R: BufRead + Send> McapReader<R> {
                 reader.info.event_topic.clone_from(&reader.topic);
             }
             None if reader.topic.is_none() => {
-                return Err(Error::bare(ErrorKind::NoEventTopic { topics: Vec::new() }));
+                return Err(Error::bare(ErrorKind::NoEventTopic {
+                    expected: EVENT_PACKET_SCHEMA,
+                    topics: Vec::new(),
+                }));
             }
             None => {
                 reader.info.event_topic.clone_from(&reader.topic);
@@ -548,8 +563,16 @@ impl<R: BufRead + Send> McapReader<R> {
     }
 
     fn parse<'m>(&self, message: &'m mcap::Message<'_>) -> Result<EventPacketView<'m>> {
-        EventPacketView::parse(&message.data)
-            .map_err(|(at, detail)| self.error_at(ErrorKind::BadMessage { detail }, at as u64))
+        EventPacketView::parse(&message.data).map_err(|(at, detail)| {
+            let message_type = EVENT_PACKET_SCHEMA.into();
+            self.error_at(
+                ErrorKind::BadMessage {
+                    message_type,
+                    detail,
+                },
+                at as u64,
+            )
+        })
     }
 }
 
@@ -890,8 +913,15 @@ impl<R: BufRead + Send> McapImuReader<R> {
         let Some(first) = &reader.pending else {
             return Ok(None);
         };
-        let view = ImuView::parse(&first.data)
-            .map_err(|(at, detail)| reader.error_at(ErrorKind::BadMessage { detail }, at as u64))?;
+        let view = ImuView::parse(&first.data).map_err(|(at, detail)| {
+            reader.error_at(
+                ErrorKind::BadMessage {
+                    message_type: schema_name(first),
+                    detail,
+                },
+                at as u64,
+            )
+        })?;
         reader.info.frame_id = Some(view.frame_id.to_owned());
         reader.info.header = first
             .channel
@@ -961,7 +991,14 @@ impl<R: BufRead + Send> McapImuReader<R> {
                 break;
             };
             let view = ImuView::parse(&message.data).map_err(|(at, detail)| {
-                self.error_at(ErrorKind::BadMessage { detail }, at as u64)
+                let message_type = schema_name(&message);
+                self.error_at(
+                    ErrorKind::BadMessage {
+                        message_type,
+                        detail,
+                    },
+                    at as u64,
+                )
             })?;
             let at = self.location(0);
             self.checker.push(view.sample(), || at, samples)?;

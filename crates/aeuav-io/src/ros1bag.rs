@@ -28,7 +28,7 @@ use std::io::{Read, Seek, SeekFrom};
 use fsft_core::{EventBuffer, SensorGeometry};
 
 use crate::OpenOptions;
-use crate::error::{Error, ErrorKind, Location, Result};
+use crate::error::{BagConnection, BagRecord, Error, ErrorKind, Limit, Location, Result};
 use crate::format::Format;
 use crate::source::{Bounds, EventSource, StreamInfo, TopicInfo, Trigger};
 
@@ -122,13 +122,48 @@ impl Connection {
     }
 }
 
+/// The message types of [`EVENT_TYPES`], as [`ErrorKind::NoEventTopic`] names them.
+const EVENT_TYPES_TEXT: &str = "dvs_msgs/EventArray or prophesee_event_msgs/EventArray";
+
+/// A record of the bag's framing (not a message inside it) that does not parse, at file `byte`.
 fn bad(detail: String, byte: u64, events_before: u64) -> Error {
     Error::new(
-        ErrorKind::BadMessage { detail },
+        ErrorKind::BadRecord {
+            container: "ROS 1 bag",
+            detail,
+        },
         Location::Byte(byte),
         events_before,
     )
 }
+
+/// Refuses a length a record claims over `limit` (the constant `limit_name`), at file `byte`,
+/// before anything is reserved for it.
+fn within(
+    what: &str,
+    claimed: u32,
+    (limit, limit_name): (u32, &'static str),
+    byte: u64,
+    events_before: u64,
+) -> Result<()> {
+    if claimed <= limit {
+        return Ok(());
+    }
+    Err(Error::new(
+        ErrorKind::OverLimit(Box::new(Limit {
+            what: format!("a ROS 1 bag {what}"),
+            claimed: u64::from(claimed),
+            limit: u64::from(limit),
+            unit: "bytes",
+            limit_name,
+        })),
+        Location::Byte(byte),
+        events_before,
+    ))
+}
+
+const HEADER_LIMIT: (u32, &str) = (MAX_HEADER_BYTES, "aeuav_io::ros1bag::MAX_HEADER_BYTES");
+const CHUNK_LIMIT: (u32, &str) = (MAX_CHUNK_BYTES, "aeuav_io::ros1bag::MAX_CHUNK_BYTES");
 
 fn truncated(detail: String, byte: u64, events_before: u64) -> Error {
     Error::new(
@@ -183,10 +218,7 @@ fn read_outer<R: Read>(
         return Ok(None);
     }
     let header_len = u32::from_le_bytes(len);
-    if header_len > MAX_HEADER_BYTES {
-        let detail = format!("record header of {header_len} bytes (at most {MAX_HEADER_BYTES})");
-        return Err(bad(detail, byte, 0));
-    }
+    within("record header", header_len, HEADER_LIMIT, byte, 0)?;
     let mut header = vec![0u8; header_len as usize];
     let cut = |what: &str| truncated(format!("the bag ends inside a record's {what}"), byte, 0);
     if !read_exact_or_end(source, &mut header, "a record header", byte)? && header_len > 0 {
@@ -196,10 +228,7 @@ fn read_outer<R: Read>(
         return Err(cut("data length"));
     }
     let data_len = u32::from_le_bytes(len);
-    if data_len > MAX_CHUNK_BYTES {
-        let detail = format!("record data of {data_len} bytes (at most {MAX_CHUNK_BYTES})");
-        return Err(bad(detail, byte, 0));
-    }
+    within("record's data", data_len, CHUNK_LIMIT, byte, 0)?;
     let data = if keep_data {
         let mut data = vec![0u8; data_len as usize];
         if !read_exact_or_end(source, &mut data, "a record's data", byte)? && data_len > 0 {
@@ -327,6 +356,8 @@ pub struct Ros1BagReader<R> {
     chunk_pos: usize,
     /// File offset of the current chunk record.
     chunk_byte: u64,
+    /// Whether `chunk` is one outer record of an unchunked bag, not a decompressed chunk.
+    unchunked: bool,
     /// The compressed data of the current chunk (reused).
     compressed: Vec<u8>,
     connections: Vec<Connection>,
@@ -355,9 +386,11 @@ impl<R: Read + Send> Ros1BagReader<R> {
     ) -> Result<Self> {
         let mut magic = [0u8; MAGIC.len()];
         if !read_exact_or_end(&mut source, &mut magic, "the bag magic", 0)? || magic != MAGIC {
-            return Err(bad(
-                "not a ROS 1 bag 2.0 (no #ROSBAG V2.0 magic)".into(),
-                0,
+            return Err(Error::new(
+                ErrorKind::BadHeader {
+                    detail: "not a ROS 1 bag 2.0 (no #ROSBAG V2.0 magic)".into(),
+                },
+                Location::Byte(0),
                 0,
             ));
         }
@@ -383,7 +416,10 @@ impl<R: Read + Send> Ros1BagReader<R> {
                         .iter()
                         .map(|t| format!("{} ({})", t.topic, t.schema))
                         .collect();
-                    return Err(Error::bare(ErrorKind::NoEventTopic { topics }));
+                    return Err(Error::bare(ErrorKind::NoEventTopic {
+                        expected: EVENT_TYPES_TEXT,
+                        topics,
+                    }));
                 }
                 (None, 1) => topic = Some(events[0].clone()),
                 (None, _) => {
@@ -402,6 +438,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
             chunk: Vec::new(),
             chunk_pos: 0,
             chunk_byte: 0,
+            unchunked: false,
             compressed: Vec::new(),
             connections: Vec::new(),
             topic,
@@ -439,11 +476,13 @@ impl<R: Read + Send> Ros1BagReader<R> {
                 return Ok(false);
             }
             let header_len = u32::from_le_bytes(len);
-            if header_len > MAX_HEADER_BYTES {
-                let detail =
-                    format!("record header of {header_len} bytes (at most {MAX_HEADER_BYTES})");
-                return Err(bad(detail, at, self.events_total));
-            }
+            within(
+                "record header",
+                header_len,
+                HEADER_LIMIT,
+                at,
+                self.events_total,
+            )?;
             let mut header = vec![0u8; header_len as usize];
             let cut = |what: &str, events: u64| {
                 truncated(format!("the bag ends inside a record's {what}"), at, events)
@@ -457,10 +496,13 @@ impl<R: Read + Send> Ros1BagReader<R> {
                 return Err(cut("data length", self.events_total));
             }
             let data_len = u32::from_le_bytes(len);
-            if data_len > MAX_CHUNK_BYTES {
-                let detail = format!("record data of {data_len} bytes (at most {MAX_CHUNK_BYTES})");
-                return Err(bad(detail, at, self.events_total));
-            }
+            within(
+                "record's data",
+                data_len,
+                CHUNK_LIMIT,
+                at,
+                self.events_total,
+            )?;
             self.offset = at + 8 + u64::from(header_len) + u64::from(data_len);
             let fields = Header::parse(&header)
                 .ok_or_else(|| bad("corrupt record header fields".into(), at, self.events_total))?;
@@ -505,6 +547,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
                     self.chunk = record;
                     self.chunk_pos = 0;
                     self.chunk_byte = at;
+                    self.unchunked = true;
                     return Ok(true);
                 }
                 Some(_) => {}
@@ -525,10 +568,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
         let size = fields
             .u32("size")
             .ok_or_else(|| bad("chunk record without size".into(), at, events))?;
-        if size > MAX_CHUNK_BYTES {
-            let detail = format!("chunk of {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})");
-            return Err(bad(detail, at, events));
-        }
+        within("chunk (uncompressed)", size, CHUNK_LIMIT, at, events)?;
         let compression = fields.text("compression").unwrap_or_default();
         self.chunk.clear();
         match compression.as_str() {
@@ -570,14 +610,43 @@ impl<R: Read + Send> Ros1BagReader<R> {
         }
         self.chunk_pos = 0;
         self.chunk_byte = at;
+        self.unchunked = false;
         Ok(())
     }
 
-    /// An error inside the current chunk: the chunk's file byte and the record's chunk byte.
+    /// A record of the current chunk (at `chunk_pos`, decompressed) that does not parse.
     fn in_chunk(&self, detail: &str, chunk_pos: usize) -> Error {
-        bad(
-            format!("{detail} (record at byte {chunk_pos} of the chunk, decompressed)"),
-            self.chunk_byte,
+        Error::new(
+            ErrorKind::BadRecord {
+                container: "ROS 1 bag",
+                detail: detail.to_owned(),
+            },
+            self.record_location(chunk_pos, None),
+            self.events_total,
+        )
+    }
+
+    /// The record at `chunk_pos` of the current chunk, and the connection (an index into
+    /// `self.connections`) of a message record.
+    fn record_location(&self, chunk_pos: usize, connection: Option<usize>) -> Location {
+        Location::BagRecord(Box::new(BagRecord {
+            file_byte: self.chunk_byte,
+            chunk_byte: (!self.unchunked).then_some(chunk_pos as u64),
+            connection: connection
+                .and_then(|i| self.connections.get(i))
+                .map(|c| BagConnection {
+                    id: c.id,
+                    topic: c.topic.clone(),
+                    message_type: c.message_type.clone(),
+                }),
+        }))
+    }
+
+    /// A fault of the message record at `chunk_pos` on connection `connection`.
+    fn in_message(&self, kind: ErrorKind, chunk_pos: usize, connection: usize) -> Error {
+        Error::new(
+            kind,
+            self.record_location(chunk_pos, Some(connection)),
             self.events_total,
         )
     }
@@ -618,7 +687,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
                     let conn = fields
                         .u32("conn")
                         .ok_or_else(|| self.in_chunk("message record without conn", pos))?;
-                    let Some(c) = self.connections.iter().find(|k| k.id == conn) else {
+                    let Some(index) = self.connections.iter().position(|k| k.id == conn) else {
                         return Err(self.in_chunk(
                             &format!(
                                 "message on connection {conn}, which no connection record defines"
@@ -626,6 +695,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
                             pos,
                         ));
                     };
+                    let c = &self.connections[index];
                     if is_event_type(&c.message_type) {
                         match &self.topic {
                             Some(t) if *t != c.topic => {}
@@ -635,7 +705,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
                                     self.info.event_topic.clone_from(&self.topic);
                                 }
                                 let data = data.to_vec();
-                                self.decode_message(&data, pos + data_start, events)?;
+                                self.decode_message(&data, pos, index, events)?;
                             }
                         }
                     }
@@ -648,9 +718,32 @@ impl<R: Read + Send> Ros1BagReader<R> {
         Ok(())
     }
 
-    /// Decodes one `EventArray` message whose data starts at byte `at` of the chunk.
-    fn decode_message(&mut self, data: &[u8], at: usize, events: &mut EventBuffer) -> Result<()> {
-        let cut = |what: &str| self.in_chunk(&format!("EventArray message cut in its {what}"), at);
+    /// Decodes the data of one `EventArray` message: the record at byte `at` of the chunk, on
+    /// connection `connection` (an index into `self.connections`).
+    fn decode_message(
+        &mut self,
+        data: &[u8],
+        at: usize,
+        connection: usize,
+        events: &mut EventBuffer,
+    ) -> Result<()> {
+        let bad_message = |detail: String| {
+            let message_type = self.connections[connection].message_type.as_str().into();
+            self.in_message(
+                ErrorKind::BadMessage {
+                    message_type,
+                    detail,
+                },
+                at,
+                connection,
+            )
+        };
+        let cut = |what: &str| {
+            bad_message(format!(
+                "the data ({} bytes) is cut in its {what}",
+                data.len()
+            ))
+        };
         let word = |p: usize| -> Option<u32> {
             Some(u32::from_le_bytes(data.get(p..p + 4)?.try_into().ok()?))
         };
@@ -666,10 +759,9 @@ impl<R: Read + Send> Ros1BagReader<R> {
         p += 12;
         let available = (data.len() - p) / EVENT_BYTES;
         if count > available {
-            return Err(self.in_chunk(
-                &format!("EventArray message says {count} events, its data holds {available}"),
-                at,
-            ));
+            return Err(bad_message(format!(
+                "the message says {count} events, its data holds {available}"
+            )));
         }
         let bounds = if let Some(b) = self.bounds {
             b
@@ -681,11 +773,7 @@ impl<R: Read + Send> Ros1BagReader<R> {
                 .ok_or_else(|| {
                     let detail =
                         format!("the first EventArray message gives width {width} height {height}");
-                    Error::new(
-                        ErrorKind::NoGeometry { detail },
-                        Location::Byte(self.chunk_byte),
-                        self.events_total,
-                    )
+                    self.in_message(ErrorKind::NoGeometry { detail }, at, connection)
                 })?;
             self.geometry = Some(geometry);
             self.info.geometry = Some(geometry);
@@ -701,10 +789,10 @@ impl<R: Read + Send> Ros1BagReader<R> {
             let x = u16::from_le_bytes([e[0], e[1]]);
             let y = u16::from_le_bytes([e[2], e[3]]);
             if bounds.excludes(u32::from(x), u32::from(y)) {
-                return Err(Error::new(
+                return Err(self.in_message(
                     bounds.outside(u32::from(x), u32::from(y)),
-                    Location::Byte(self.chunk_byte),
-                    self.events_total,
+                    at,
+                    connection,
                 ));
             }
             let secs = u32::from_le_bytes([e[4], e[5], e[6], e[7]]);
@@ -765,7 +853,10 @@ impl<R: Read + Send> Ros1BagReader<R> {
                         .iter()
                         .map(|c| format!("{} ({})", c.topic, c.message_type))
                         .collect();
-                    return Err(Error::bare(ErrorKind::NoEventTopic { topics }));
+                    return Err(Error::bare(ErrorKind::NoEventTopic {
+                        expected: EVENT_TYPES_TEXT,
+                        topics,
+                    }));
                 }
                 return Ok(events.len() > before);
             }
@@ -1126,8 +1217,10 @@ mod tests {
                 Ok(all) => assert_eq!(all, expected(), "cut at {len}"),
                 Err(e) => {
                     let text = e.to_string();
+                    assert!(!text.contains("EventPacket"), "cut at {len}: {text}");
                     assert!(
                         text.contains("at byte")
+                            || text.contains("at file byte")
                             || text.contains("no event topic")
                             || (len == 0 && matches!(e.kind, ErrorKind::Empty)),
                         "cut at {len}: {text}"
@@ -1155,11 +1248,31 @@ mod tests {
             .unwrap();
         let text = e.to_string();
         assert!(
-            text.contains("says 1000 events, its data holds 2"),
+            text.starts_with(
+                "bad dvs_msgs/EventArray message: the message says 1000 events, its data holds 2"
+            ),
             "{text}"
         );
-        assert!(text.contains(&format!("at byte {chunk_byte}")), "{text}");
+        assert!(
+            text.contains(&format!("of the chunk at file byte {chunk_byte} (connection 0 on /dvs/events, dvs_msgs/EventArray)")),
+            "{text}"
+        );
         assert!(text.contains("count.bag"), "{text}");
+        let Location::BagRecord(record) = &e.location else {
+            panic!("{:?}", e.location)
+        };
+        let BagRecord {
+            file_byte,
+            chunk_byte: Some(record_byte),
+            connection: Some(c),
+        } = &**record
+        else {
+            panic!("{record:?}")
+        };
+        assert_eq!(*file_byte, chunk_byte as u64);
+        // The message record follows the connection record in the chunk.
+        assert_eq!(*record_byte, connection(0, "/dvs/events", DVS).len() as u64);
+        assert_eq!((c.id, c.message_type.as_str()), (0, DVS));
 
         // A bz2 chunk, and an event outside the given geometry.
         let mut inner = connection(0, "/dvs/events", DVS);
@@ -1185,6 +1298,81 @@ mod tests {
             .unwrap();
         assert!(
             e.to_string().contains("event at (345, 259) lies outside"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_length_over_the_limit_is_over_limit_at_its_record() {
+        let bytes = sample_bag(DVS);
+        let chunk_byte = bag(&[], &[]).len();
+        let header_len = u32::from_le_bytes(bytes[chunk_byte..chunk_byte + 4].try_into().unwrap());
+        let data_len_at = chunk_byte + 4 + header_len as usize;
+        for (at, claimed, limit_name) in [
+            (
+                data_len_at,
+                0xFFFF_FF00,
+                "aeuav_io::ros1bag::MAX_CHUNK_BYTES",
+            ),
+            (
+                chunk_byte,
+                MAX_HEADER_BYTES + 1,
+                "aeuav_io::ros1bag::MAX_HEADER_BYTES",
+            ),
+        ] {
+            let mut patched = bytes.clone();
+            patched[at..at + 4].copy_from_slice(&u32::to_le_bytes(claimed));
+            let path = write_temp("over-limit.bag", &patched);
+            let e = crate::open(&path, &OpenOptions::default()).err().unwrap();
+            let ErrorKind::OverLimit(limit) = &e.kind else {
+                panic!("{e}")
+            };
+            assert_eq!(
+                (limit.claimed, limit.limit_name),
+                (u64::from(claimed), limit_name)
+            );
+            assert_eq!(e.location, Location::Byte(chunk_byte as u64), "{e}");
+            let text = e.to_string();
+            assert!(
+                text.contains("a ROS 1 bag record") && text.contains("over-limit.bag"),
+                "{text}"
+            );
+            std::fs::remove_file(path).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_bag_without_event_arrays_names_the_bag_types_and_its_own() {
+        let mut inner = connection(0, "/camera/image", "sensor_msgs/Image");
+        inner.extend(message(0, b"not events"));
+        let bytes = bag(
+            &[("none", inner, vec![(0, 1)])],
+            &[connection(0, "/camera/image", "sensor_msgs/Image")],
+        );
+        let path = write_temp("images.bag", &bytes);
+        let e = crate::open(&path, &OpenOptions::default()).err().unwrap();
+        assert!(matches!(e.kind, ErrorKind::NoEventTopic { .. }), "{e}");
+        let text = e.to_string();
+        assert!(
+            text.contains("(dvs_msgs/EventArray or prophesee_event_msgs/EventArray)")
+                && text.contains("/camera/image (sensor_msgs/Image)")
+                && !text.contains("EventPacket"),
+            "{text}"
+        );
+        std::fs::remove_file(path).unwrap();
+        // Streamed (no index read first): the same, from the connections met.
+        let e = open_reader(
+            std::io::Cursor::new(bytes),
+            std::path::Path::new("images.bag"),
+            &OpenOptions {
+                format: Some(Format::Rosbag1),
+                ..OpenOptions::default()
+            },
+        )
+        .err()
+        .unwrap();
+        assert!(
+            e.to_string().contains("/camera/image (sensor_msgs/Image)"),
             "{e}"
         );
     }

@@ -11,13 +11,13 @@ use std::path::{Path, PathBuf};
 use fsft_core::EventBuffer;
 
 use crate::OpenOptions;
-use crate::error::{Error, ErrorKind, Result};
+use crate::error::{Error, ErrorKind, Limit, Location, Result};
 use crate::source::{EventSource, StreamInfo, Trigger};
 
 /// The metadata file of a ROS 2 bag folder.
 pub const METADATA_FILE: &str = "metadata.yaml";
 /// Largest metadata file read, bytes.
-const MAX_METADATA_BYTES: u64 = 16 << 20;
+pub const MAX_METADATA_BYTES: u64 = 16 << 20;
 
 /// Whether `path` is a ROS 2 bag folder.
 #[must_use]
@@ -36,9 +36,17 @@ pub fn bag_files(folder: &Path) -> Result<Vec<PathBuf>> {
         .map_err(|e| Error::from(e).in_file(&metadata))?
         .len();
     if len > MAX_METADATA_BYTES {
-        return Err(bad(format!(
-            "{len} bytes of metadata (at most {MAX_METADATA_BYTES})"
-        )));
+        let limit = Limit {
+            what: format!("the bag's {METADATA_FILE}"),
+            claimed: len,
+            limit: MAX_METADATA_BYTES,
+            unit: "bytes",
+            limit_name: "aeuav_io::rosbag::MAX_METADATA_BYTES",
+        };
+        return Err(
+            Error::new(ErrorKind::OverLimit(Box::new(limit)), Location::Byte(0), 0)
+                .in_file(&metadata),
+        );
     }
     let text = std::fs::read_to_string(&metadata).map_err(|e| Error::from(e).in_file(&metadata))?;
     let mut files = Vec::new();
@@ -99,7 +107,8 @@ impl Ros2BagSource {
             format: Some(crate::Format::Mcap),
             ..options.clone()
         };
-        let current = crate::open(&files[0], &options)?;
+        // Each file's faults name that file, not the folder.
+        let current = crate::open(&files[0], &options).map_err(|e| e.in_file(&files[0]))?;
         let mut info = current.info().clone();
         info.path = Some(folder.to_path_buf());
         info.total_bytes = Some(
@@ -133,14 +142,19 @@ impl EventSource for Ros2BagSource {
         triggers: &mut Vec<Trigger>,
     ) -> Result<bool> {
         loop {
-            if self.current.read_chunk(events, triggers)? {
+            let file = &self.files[self.next - 1];
+            if self
+                .current
+                .read_chunk(events, triggers)
+                .map_err(|e| e.in_file(file))?
+            {
                 return Ok(true);
             }
             let Some(file) = self.files.get(self.next) else {
                 return Ok(false);
             };
             self.bytes_before += self.current.bytes_read();
-            self.current = crate::open(file, &self.options)?;
+            self.current = crate::open(file, &self.options).map_err(|e| e.in_file(file))?;
             self.next += 1;
         }
     }
