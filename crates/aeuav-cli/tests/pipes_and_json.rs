@@ -85,6 +85,24 @@ fn info_reads_a_pipe_as_it_reads_the_file() {
 }
 
 #[test]
+fn info_reads_a_ros2_bag_folder_as_its_mcap() {
+    let folder = json(&cli(&[
+        "info",
+        "--json",
+        &real("event_camera_py/test_events_2"),
+    ]));
+    let file = json(&cli(&[
+        "info",
+        "--json",
+        &real("event_camera_py/test_events_2/test_events_2_0.mcap"),
+    ]));
+    assert!(folder["events"].as_u64().is_some_and(|n| n > 0), "{folder}");
+    for key in ["events", "on_events", "first_micros", "last_micros"] {
+        assert_eq!(folder[key], file[key], "{key}");
+    }
+}
+
+#[test]
 fn a_stream_without_a_format_asks_for_in_format_and_an_empty_one_says_so() {
     let out = with_stdin(&["info", "-"], b"1,2,3\n4,5,6\n".to_vec());
     assert_clean_failure(&out, "unknown stream");

@@ -442,12 +442,22 @@ pub fn open_imu_reader<R: BufRead + Send + 'static>(
 }
 
 /// The IMU stream that goes with an event file: the file's own (see [`open_imu`]), else its
-/// sidecar `x.imu.csv` when there is one.
+/// sidecar `x.imu.csv` when there is one. For a ROS 2 bag folder the file's own stream is that
+/// of its one `.mcap` file; a bag split over several files is not searched for an IMU topic
+/// (its sidecar still is).
 ///
 /// # Errors
 /// As [`open_imu`].
 pub fn find_imu(events: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn ImuSource>>> {
-    if let Some(source) = open_imu(events, options)? {
+    let own = if crate::rosbag::is_ros2_bag(events) {
+        match crate::rosbag::bag_files(events)?.as_slice() {
+            [only] => open_imu(only, options)?,
+            _ => None,
+        }
+    } else {
+        open_imu(events, options)?
+    };
+    if let Some(source) = own {
         return Ok(Some(source));
     }
     let sidecar = sidecar_path(events);

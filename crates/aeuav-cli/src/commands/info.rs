@@ -126,6 +126,9 @@ fn print(json: &impl Serialize, text: &str) -> anyhow::Result<()> {
 
 fn is_imu_csv(path: &Path) -> anyhow::Result<bool> {
     use std::io::Read as _;
+    if path.is_dir() {
+        return Ok(false); // a ROS 2 bag folder: read as events
+    }
     let mut head = [0u8; 4096];
     let mut file =
         std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
