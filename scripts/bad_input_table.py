@@ -60,9 +60,9 @@ def run(args, inputs):
     return status, error, wall, rss_kb, before == after
 
 
-def ros1_bag(messages=20, per_message=1000, width=640, height=480):
+def ros1_bag(messages=20, per_message=1000, width=640, height=480, message_type=b"dvs_msgs/EventArray"):
     """A ROS 1 bag (format 2.0, indexed, one uncompressed chunk) of `dvs_msgs/EventArray`
-    messages on /dvs/events, written record by record as the ROS wiki's "Bags/Format/2.0" page
+    messages (or of that layout under `message_type`) on /dvs/events, written record by record as the ROS wiki's "Bags/Format/2.0" page
     gives them; returns the bytes and the file offset of the chunk record."""
 
     def fields(items):
@@ -79,7 +79,7 @@ def ros1_bag(messages=20, per_message=1000, width=640, height=480):
     conn = struct.pack("<I", 0)
     connection = record(
         [("op", b"\x07"), ("conn", conn), ("topic", b"/dvs/events")],
-        fields([("topic", b"/dvs/events"), ("type", b"dvs_msgs/EventArray"), ("md5sum", b"5e8beee5a6c107e504c2e78903c224b8"),
+        fields([("topic", b"/dvs/events"), ("type", message_type), ("md5sum", b"5e8beee5a6c107e504c2e78903c224b8"),
                 ("message_definition", b"std_msgs/Header header\nuint32 height\nuint32 width\ndvs_msgs/Event[] events\n")]),
     )
     chunk, index, t_us, start = connection, b"", 1_000_000, b""
@@ -256,6 +256,31 @@ def main():
     bogus_bag.write_bytes(bytes(bogus))
     case("ROS 1 bag whose chunk record claims 4 GB of data", ["info", bogus_bag], [bogus_bag])
     case("the same, converted", ["convert", bogus_bag, tmp / "bogus.mcap"], [bogus_bag])
+    # The first message's event count (after seq, stamp, frame_id "camera", height, width).
+    connection_len = 4 + struct.unpack_from("<I", bag, chunk_pos + 4 + header_len + 4)[0]
+    connection_len += 4 + struct.unpack_from("<I", bag, chunk_pos + 4 + header_len + 4 + connection_len)[0]
+    message_at = chunk_pos + 4 + header_len + 4 + connection_len
+    (message_header_len,) = struct.unpack_from("<I", bag, message_at)
+    count_at = message_at + 4 + message_header_len + 4 + 4 + 8 + 4 + 6 + 8
+    assert struct.unpack_from("<I", bag, count_at)[0] == 1000
+    counted = bytearray(bag)
+    struct.pack_into("<I", counted, count_at, 1_000_000)
+    count_bag = tmp / "bad-count.bag"
+    count_bag.write_bytes(bytes(counted))
+    case("ROS 1 bag whose first message says 10^6 events, holding 1000", ["info", count_bag], [count_bag])
+    images, _ = ros1_bag(message_type=b"sensor_msgs/Image")
+    images_bag = tmp / "images.bag"
+    images_bag.write_bytes(images)
+    case("ROS 1 bag whose only connection is `sensor_msgs/Image`", ["info", images_bag], [images_bag])
+    folder = tmp / "ros2-bag"
+    folder.mkdir()
+    mcap = (REAL / "event_camera_py/test_events_2/test_events_2_0.mcap").read_bytes()
+    (folder / "a.mcap").write_bytes(mcap)
+    (folder / "b.mcap").write_bytes(mcap[: len(mcap) * 9 // 10])
+    (folder / "metadata.yaml").write_text(
+        "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths:\n    - a.mcap\n    - b.mcap\n"
+    )
+    case("ROS 2 bag folder whose second file is cut at 90 %", ["info", folder], [folder / "a.mcap", folder / "b.mcap"])
 
     evt3 = REAL / "expelliarmus/evt3_sample.raw"
     copy = tmp / "same.raw"
