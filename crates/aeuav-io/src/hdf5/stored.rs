@@ -103,6 +103,56 @@ impl Scalar {
     #[must_use]
     pub fn read_i64(&self, record: &[u8]) -> i64 {
         let b = &record[self.offset..self.offset + self.size];
+        // One arm per width, each a fixed-size load: called once per field per event, so the
+        // variable-length copy of the general case (a `memcpy` call) was most of a plain read.
+        let signed = self.kind == ScalarKind::Signed;
+        let be = self.big_endian;
+        match (self.kind, self.size) {
+            (ScalarKind::Float, _) => self.read_f64(record) as i64,
+            (_, 1) if signed => i64::from(b[0].cast_signed()),
+            (_, 1) => i64::from(b[0]),
+            (_, 2) => {
+                let w = [b[0], b[1]];
+                let u = if be {
+                    u16::from_be_bytes(w)
+                } else {
+                    u16::from_le_bytes(w)
+                };
+                if signed {
+                    i64::from(u.cast_signed())
+                } else {
+                    i64::from(u)
+                }
+            }
+            (_, 4) => {
+                let w = [b[0], b[1], b[2], b[3]];
+                let u = if be {
+                    u32::from_be_bytes(w)
+                } else {
+                    u32::from_le_bytes(w)
+                };
+                if signed {
+                    i64::from(u.cast_signed())
+                } else {
+                    i64::from(u)
+                }
+            }
+            (_, 8) => {
+                let w = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+                // Unsigned wraps as before; signed is the same bits.
+                (if be {
+                    u64::from_be_bytes(w)
+                } else {
+                    u64::from_le_bytes(w)
+                })
+                .cast_signed()
+            }
+            _ => self.read_i64_any_width(b),
+        }
+    }
+
+    /// [`Self::read_i64`] for a width other than 1, 2, 4 or 8 bytes.
+    fn read_i64_any_width(&self, b: &[u8]) -> i64 {
         let mut w = [0u8; 8];
         if self.big_endian {
             for (i, &v) in b.iter().rev().enumerate() {
@@ -113,12 +163,11 @@ impl Scalar {
         }
         let raw = u64::from_le_bytes(w);
         match self.kind {
-            ScalarKind::Unsigned => raw as i64,
             ScalarKind::Signed => {
                 let shift = 64 - 8 * self.size as u32;
                 ((raw << shift) as i64) >> shift
             }
-            ScalarKind::Float => self.read_f64(record) as i64,
+            _ => raw as i64,
         }
     }
 
@@ -512,4 +561,39 @@ pub fn unknown_filter(filter: &PipelineFilter) -> String {
         "filter {} ({name}) is not supported (this reader decodes deflate, shuffle, fletcher32, lz4, zstd, blosc and ECF)",
         filter.id
     )
+}
+
+#[cfg(test)]
+mod scalar_tests {
+    use super::{Scalar, ScalarKind};
+
+    #[test]
+    fn fixed_width_reads_equal_the_any_width_rule() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for round in 0..2000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Every byte value at the sign bit's place turns up across the rounds.
+            let record = [state.to_le_bytes(), (state ^ round).to_be_bytes()].concat();
+            for size in 1..=8 {
+                for kind in [ScalarKind::Unsigned, ScalarKind::Signed] {
+                    for big_endian in [false, true] {
+                        let scalar = Scalar {
+                            offset: 3,
+                            size,
+                            kind,
+                            big_endian,
+                        };
+                        let bytes = &record[3..3 + size];
+                        assert_eq!(
+                            scalar.read_i64(&record),
+                            scalar.read_i64_any_width(bytes),
+                            "{scalar:?} of {bytes:02x?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
