@@ -99,7 +99,8 @@ impl Scalar {
 
     /// The value of element `record` (its bytes), as i64 (floats are not converted: see
     /// [`Self::read_f64`]).
-    #[inline]
+    #[inline(always)] // measured: out of line it was a fifth of a deflate read's profile
+    #[allow(clippy::inline_always)]
     #[must_use]
     pub fn read_i64(&self, record: &[u8]) -> i64 {
         let b = &record[self.offset..self.offset + self.size];
