@@ -26,6 +26,9 @@
 use std::collections::VecDeque;
 use std::io::{BufRead, Cursor, Read};
 
+/// The most bytes read before the first data line (a line without a newline, or comments).
+pub const MAX_PREFIX_BYTES: u64 = 16 << 20;
+
 /// Which characters separate fields.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Separators {
@@ -116,12 +119,23 @@ impl<R: BufRead> TextTable<R> {
         let mut prefix = Vec::new();
         let delimiter = loop {
             let start = prefix.len();
-            if input
+            let limit = (MAX_PREFIX_BYTES + 1).saturating_sub(start as u64);
+            if (&mut input)
+                .take(limit)
                 .read_until(b'\n', &mut prefix)
                 .map_err(TableError::Io)?
                 == 0
             {
                 break b',';
+            }
+            if prefix.len() as u64 > MAX_PREFIX_BYTES {
+                return Err(TableError::Malformed {
+                    line: prefix.iter().filter(|&&b| b == b'\n').count() + 1,
+                    message: format!(
+                        "no data line in the first {MAX_PREFIX_BYTES} bytes (the table's limit \
+                         on a line, comments and blank lines before the first row)"
+                    ),
+                });
             }
             let line = String::from_utf8_lossy(&prefix[start..]);
             let text = line.trim().trim_start_matches('\u{feff}').trim();
@@ -187,6 +201,14 @@ impl<R: BufRead> TextTable<R> {
             }
         }
         let line = self.line_of_record();
+        // A number table has no field over several lines: such a field is an unbalanced
+        // quote, which would take the rows after it into one record.
+        if self.record.iter().any(|field| field.contains('\n')) {
+            return Err(TableError::Malformed {
+                line,
+                message: "a quoted field runs over several lines (an unbalanced `\"`?)".into(),
+            });
+        }
         Ok(Some(Row {
             line,
             fields: self.pieces().collect(),
@@ -215,6 +237,32 @@ impl<R: BufRead> TextTable<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unbalanced_quote_is_an_error_not_the_rest_of_the_file() {
+        let text = "0,1,2,3,4,\"x\n1000,1,2,3,4\n2000,1,2,3,4\n";
+        let mut table = TextTable::new(text.as_bytes(), Separators::CommaOrWhitespace).unwrap();
+        match table.next_row() {
+            Err(TableError::Malformed { message, .. }) => {
+                assert!(message.contains("unbalanced"), "{message}");
+            }
+            other => panic!("expected an error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_endless_first_line_is_refused_at_the_limit() {
+        let endless = std::io::repeat(b'0').take(MAX_PREFIX_BYTES + 10);
+        let input = std::io::BufReader::new(endless);
+        match TextTable::new(input, Separators::CommaOrWhitespace) {
+            Err(TableError::Malformed { line, message }) => {
+                assert_eq!(line, 1);
+                assert!(message.contains("no data line"), "{message}");
+            }
+            Err(e) => panic!("expected the limit, got {e:?}"),
+            Ok(_) => panic!("expected the limit"),
+        }
+    }
 
     /// Every data row of `text`, as (line, fields).
     fn rows(text: &str, separators: Separators) -> Vec<(usize, Vec<String>)> {
