@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::error::{config_error, value_error};
+use crate::error::{DtypeError, config_error, value_error};
 
 /// A numpy column as Python receives it.
 pub(crate) type Column<'py, T> = Bound<'py, PyArray1<T>>;
@@ -29,6 +29,41 @@ pub(crate) fn columns_of(py: Python<'_>, events: fsft_core::EventBuffer) -> Colu
         PyArray1::from_vec(py, events.timestamp_micros),
         PyArray1::from_vec(py, events.polarity),
     )
+}
+
+/// A 1-D numpy array of `T`, or a `DtypeError` naming the argument, the dtype wanted and what
+/// was given (`x must be an array of dtype uint16, not float32`; `… not a list`); a numpy
+/// array of the right dtype with another number of dimensions is a `ValueError`. Never
+/// converts: a silent cast would wrap negative or fractional coordinates.
+pub(crate) fn column<'py, T: numpy::Element>(
+    value: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<numpy::PyReadonlyArray1<'py, T>> {
+    if let Ok(array) = value.cast::<PyArray1<T>>() {
+        return array
+            .try_readonly()
+            .map_err(|e| value_error(format!("{name}: {e}")));
+    }
+    let wanted = numpy::dtype::<T>(value.py()).str()?;
+    if let Ok(array) = value.cast::<numpy::PyUntypedArray>() {
+        use numpy::{PyArrayDescrMethods as _, PyUntypedArrayMethods as _};
+        let dtype = array.dtype();
+        if dtype.is_equiv_to(&numpy::dtype::<T>(value.py())) {
+            return Err(value_error(format!(
+                "{name} must be 1-D, not {}-D",
+                array.ndim()
+            )));
+        }
+        return Err(DtypeError::new_err(format!(
+            "{name} must be an array of dtype {wanted}, not {} (convert it with \
+             .astype(np.{wanted}) if its values fit)",
+            dtype.str()?
+        )));
+    }
+    Err(DtypeError::new_err(format!(
+        "{name} must be a numpy array of dtype {wanted}, not a {}",
+        value.get_type().name()?
+    )))
 }
 
 /// Borrows a 1-D contiguous array, or says which argument is wrong and why.

@@ -1,14 +1,16 @@
 //! The binding's exceptions and the one conversion into each. Each also derives from the
 //! builtin a Python caller would catch: `FormatError`, `ConfigError` and `AnnotationError` are
 //! `ValueError`s, a failing read is a `ReadError` (an `OSError`), a missing file a
-//! `MissingFileError` (a `FileNotFoundError`); all are `PyfsftError`s. Wrong arrays are plain
+//! `MissingFileError` (a `FileNotFoundError`); an array of the wrong dtype (or not an array) where
+//! events are expected is a `DtypeError` (a `TypeError`); all are `PyfsftError`s. Arrays of the
+//! right type but the wrong shape or layout (not contiguous, lengths that differ) are plain
 //! `ValueError`s.
 //!
 //! Multiple bases cannot be declared with `create_exception!`, so the classes are made once,
 //! with `type(name, bases, namespace)`, the first time the module or an error needs them.
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyException, PyFileNotFoundError, PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
@@ -99,11 +101,20 @@ static ANNOTATION: Class = Class {
     bases: |py| vec![py.get_type::<PyfsftError>(), py.get_type::<PyValueError>()],
 };
 
+static DTYPE: Class = Class {
+    cell: PyOnceLock::new(),
+    name: "DtypeError",
+    doc: "An array of the wrong dtype, or something else than an array, where events are \
+          expected (the message names the argument, the dtype wanted and the one given). Also a \
+          TypeError.",
+    bases: |py| vec![py.get_type::<PyfsftError>(), py.get_type::<PyTypeError>()],
+};
+
 /// Adds every exception class to the module.
 pub(crate) fn add_to(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("PyfsftError", py.get_type::<PyfsftError>())?;
-    for class in [&FORMAT, &READ, &MISSING, &CONFIG, &ANNOTATION] {
+    for class in [&FORMAT, &READ, &MISSING, &CONFIG, &ANNOTATION, &DTYPE] {
         m.add(class.name, class.get(py)?)?;
     }
     Ok(())
@@ -133,6 +144,15 @@ pub(crate) struct AnnotationError;
 impl AnnotationError {
     pub(crate) fn new_err(message: impl Into<String>) -> PyErr {
         ANNOTATION.err(message.into())
+    }
+}
+
+/// `pyfsft.DtypeError`.
+pub(crate) struct DtypeError;
+
+impl DtypeError {
+    pub(crate) fn new_err(message: impl Into<String>) -> PyErr {
+        DTYPE.err(message.into())
     }
 }
 

@@ -13,7 +13,7 @@ use fsft_core::{EventBuffer, EventPacket};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use crate::convert::{Columns, columns_of, contiguous, parse_sensor};
+use crate::convert::{Columns, column, columns_of, contiguous, parse_sensor};
 use crate::error::{FormatError, format_error, value_error};
 
 fn layout(text: Option<&str>) -> PyResult<Option<Hdf5Layout>> {
@@ -34,10 +34,10 @@ fn layout(text: Option<&str>) -> PyResult<Option<Hdf5Layout>> {
 pub fn write_hdf5(
     py: Python<'_>,
     path: PathBuf,
-    x: PyReadonlyArray1<'_, u16>,
-    y: PyReadonlyArray1<'_, u16>,
-    t: PyReadonlyArray1<'_, i64>,
-    p: PyReadonlyArray1<'_, u8>,
+    x: &Bound<'_, PyAny>,
+    y: &Bound<'_, PyAny>,
+    t: &Bound<'_, PyAny>,
+    p: &Bound<'_, PyAny>,
     sensor: (u16, u16),
     compression: &str,
     labels: Option<PyReadonlyArray1<'_, u8>>,
@@ -45,6 +45,12 @@ pub fn write_hdf5(
 ) -> PyResult<u64> {
     let geometry = parse_sensor(sensor)?;
     let compression: Compression = compression.parse().map_err(value_error)?;
+    let (x, y, t, p) = (
+        column::<u16>(x, "x")?,
+        column::<u16>(y, "y")?,
+        column::<i64>(t, "t")?,
+        column::<u8>(p, "p")?,
+    );
     let (x, y, t, p) = (
         contiguous(&x, "x")?,
         contiguous(&y, "y")?,

@@ -23,20 +23,80 @@ pub(crate) fn read_columns<'py>(
     geometry: Option<(u16, u16)>,
     topic: Option<String>,
 ) -> PyResult<(Columns<'py>, Option<(u16, u16)>)> {
+    let (columns, sensor, _) = read_events(py, path, format, geometry, topic)?;
+    Ok((columns, sensor))
+}
+
+/// Trigger columns: times (µs), channels, edges (1 rising, 0 falling).
+type TriggerColumns<'py> = (Column<'py, i64>, Column<'py, u8>, Column<'py, u8>);
+
+/// A whole recording: its event columns, its sensor when stated, its triggers.
+type RecordingColumns<'py> = (Columns<'py>, Option<(u16, u16)>, TriggerColumns<'py>);
+
+/// As `read_columns`, and the external triggers of the file (`(t, channel, value)` columns:
+/// `int64` µs, `uint8`, `uint8` 1 rising and 0 falling), in file order. Releases the GIL while
+/// reading.
+#[pyfunction]
+#[pyo3(signature = (path, *, format = None, geometry = None, topic = None))]
+pub(crate) fn read_events<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    format: Option<&str>,
+    geometry: Option<(u16, u16)>,
+    topic: Option<String>,
+) -> PyResult<RecordingColumns<'py>> {
     let options = open_options(format, geometry, topic)?;
-    let (events, sensor) = py
+    let (events, sensor, triggers) = py
         .detach(|| -> Result<_, aeuav_io::Error> {
             let mut source = aeuav_io::open(&path, &options)?;
             let sensor = source.info().geometry;
             let mut all = fsft_core::EventBuffer::with_capacity(expected_events(source.info()));
             let mut triggers = Vec::new();
-            while source.read_chunk(&mut all, &mut triggers)? {
-                triggers.clear();
-            }
-            Ok((all, sensor))
+            // Each chunk appends to both.
+            while source.read_chunk(&mut all, &mut triggers)? {}
+            Ok((all, sensor, triggers))
         })
         .map_err(|e| format_error(&e))?;
-    Ok((columns_of(py, events), sensor.map(|s| (s.width, s.height))))
+    let trigger_columns = (
+        PyArray1::from_iter(py, triggers.iter().map(|t| t.timestamp_micros)),
+        PyArray1::from_iter(py, triggers.iter().map(|t| t.channel)),
+        PyArray1::from_iter(py, triggers.iter().map(|t| t.value)),
+    );
+    Ok((
+        columns_of(py, events),
+        sensor.map(|s| (s.width, s.height)),
+        trigger_columns,
+    ))
+}
+
+/// What `aeuav-cli info --json` reports of the events of `path` (format, geometry, counts,
+/// time span, rates, topics, header), as that JSON text: one pass in constant memory, the GIL
+/// released. The IMU and HDF5 listings `info` adds are not part of it.
+#[pyfunction]
+#[pyo3(signature = (path, *, format = None, geometry = None, topic = None))]
+pub(crate) fn info_json(
+    py: Python<'_>,
+    path: PathBuf,
+    format: Option<&str>,
+    geometry: Option<(u16, u16)>,
+    topic: Option<String>,
+) -> PyResult<String> {
+    let options = open_options(format, geometry, topic)?;
+    let report = py
+        .detach(|| -> Result<_, aeuav_io::Error> {
+            let mut source = aeuav_io::open(&path, &options)?;
+            let mut stats = aeuav_io::StreamStats::default();
+            let (mut events, mut triggers) =
+                (fsft_core::EventBuffer::with_capacity(1 << 16), Vec::new());
+            while source.read_chunk(&mut events, &mut triggers)? {
+                stats.add(&events, &triggers);
+                events.clear();
+                triggers.clear();
+            }
+            Ok(stats.report(source.info()))
+        })
+        .map_err(|e| format_error(&e))?;
+    serde_json::to_string(&report).map_err(value_error)
 }
 
 /// Room for every event of a whole-file read, from the file size: growing the columns
@@ -83,16 +143,22 @@ pub(crate) fn open_options(
 pub(crate) fn write_columns(
     py: Python<'_>,
     path: PathBuf,
-    x: numpy::PyReadonlyArray1<'_, u16>,
-    y: numpy::PyReadonlyArray1<'_, u16>,
-    t: numpy::PyReadonlyArray1<'_, i64>,
-    p: numpy::PyReadonlyArray1<'_, u8>,
+    x: &Bound<'_, PyAny>,
+    y: &Bound<'_, PyAny>,
+    t: &Bound<'_, PyAny>,
+    p: &Bound<'_, PyAny>,
     sensor: (u16, u16),
     format: Option<&str>,
 ) -> PyResult<u64> {
-    use crate::convert::contiguous;
+    use crate::convert::{column, contiguous};
     let mut options = aeuav_io::WriteOptions::new(parse_sensor(sensor)?);
     options.format = open_options(format, None, None)?.format;
+    let (x, y, t, p) = (
+        column::<u16>(x, "x")?,
+        column::<u16>(y, "y")?,
+        column::<i64>(t, "t")?,
+        column::<u8>(p, "p")?,
+    );
     let (x, y, t, p) = (
         contiguous(&x, "x")?,
         contiguous(&y, "y")?,

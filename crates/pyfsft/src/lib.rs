@@ -9,8 +9,9 @@
 //! - Errors are typed and derive from the builtin a caller would catch: `pyfsft.FormatError`
 //!   (bad or unknown files; a `ValueError`), `ReadError` (an `OSError`) and `MissingFileError`
 //!   (a `FileNotFoundError`) under it, `pyfsft.ConfigError` (invalid configuration or box; a
-//!   `ValueError`), `AnnotationError` (a `ValueError`), all `pyfsft.PyfsftError`; wrong arrays
-//!   are `ValueError`s.
+//!   `ValueError`), `AnnotationError` (a `ValueError`), `DtypeError` (an array of the wrong dtype,
+//!   or no array, where events are expected; a `TypeError`), all `pyfsft.PyfsftError`; arrays of
+//!   the wrong shape or layout are `ValueError`s.
 //! - Long work (reading files, tracking a whole recording) releases the GIL.
 
 #![forbid(unsafe_code)]
@@ -61,6 +62,8 @@ fn _pyfsft(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<tracker::PyTracker>()?;
     m.add_class::<io::PyPacketReader>()?;
     m.add_function(wrap_pyfunction!(io::read_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(io::read_events, m)?)?;
+    m.add_function(wrap_pyfunction!(io::info_json, m)?)?;
     m.add_function(wrap_pyfunction!(io::write_columns, m)?)?;
     m.add_function(wrap_pyfunction!(io::read_track, m)?)?;
     m.add_function(wrap_pyfunction!(hdf5::read_hdf5, m)?)?;

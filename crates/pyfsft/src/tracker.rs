@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::config::PyTrackerConfig;
-use crate::convert::{Plane, contiguous, event_columns, parse_sensor, with_polarity};
+use crate::convert::{Plane, column, contiguous, event_columns, parse_sensor, with_polarity};
 use crate::error::{config_error, value_error};
 
 /// The tracker's output for one packet.
@@ -91,13 +91,18 @@ impl PyTracker {
     #[pyo3(signature = (x, y, t, p, *, start_us = None, end_us = None))]
     fn process(
         &mut self,
-        x: PyReadonlyArray1<'_, u16>,
-        y: PyReadonlyArray1<'_, u16>,
-        t: PyReadonlyArray1<'_, i64>,
+        x: &Bound<'_, PyAny>,
+        y: &Bound<'_, PyAny>,
+        t: &Bound<'_, PyAny>,
         p: &Bound<'_, PyAny>,
         start_us: Option<i64>,
         end_us: Option<i64>,
     ) -> PyResult<PyEstimate> {
+        let (x, y, t) = (
+            column::<u16>(x, "x")?,
+            column::<u16>(y, "y")?,
+            column::<i64>(t, "t")?,
+        );
         let (xs, ys, ts) = (
             contiguous(&x, "x")?,
             contiguous(&y, "y")?,
@@ -149,9 +154,9 @@ impl PyTracker {
                 .get_item(k)
                 .map_err(|_| value_error(format!("missing {name}")))
         };
-        let x: PyReadonlyArray1<'py, u16> = array(0, "x")?.extract()?;
-        let y: PyReadonlyArray1<'py, u16> = array(1, "y")?.extract()?;
-        let t: PyReadonlyArray1<'py, i64> = array(2, "t")?.extract()?;
+        let x = column::<u16>(&array(0, "x")?, "x")?;
+        let y = column::<u16>(&array(1, "y")?, "y")?;
+        let t = column::<i64>(&array(2, "t")?, "t")?;
         let p = array(3, "p")?;
         let (xs, ys, ts) = (
             contiguous(&x, "x")?,

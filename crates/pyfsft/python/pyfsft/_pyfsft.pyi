@@ -21,6 +21,7 @@ __all__ = [
     "MissingFileError",
     "ConfigError",
     "AnnotationError",
+    "DtypeError",
     "Annotation",
     "annotate_fit",
     "annotate_linear",
@@ -35,6 +36,8 @@ __all__ = [
     "Tracker",
     "PacketReader",
     "read_columns",
+    "read_events",
+    "info_json",
     "write_columns",
     "read_track",
     "read_hdf5",
@@ -53,6 +56,7 @@ class ReadError(FormatError, OSError): ...
 class MissingFileError(ReadError, FileNotFoundError): ...
 class ConfigError(PyfsftError, ValueError): ...
 class AnnotationError(PyfsftError, ValueError): ...
+class DtypeError(PyfsftError, TypeError): ...
 
 _Times: TypeAlias = Union[int, npt.ArrayLike]
 
@@ -210,6 +214,24 @@ def read_columns(
     geometry: Optional[Tuple[int, int]] = None,
     topic: Optional[str] = None,
 ) -> Tuple[_Columns, Optional[Tuple[int, int]]]: ...
+def read_events(
+    path: str,
+    *,
+    format: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+    topic: Optional[str] = None,
+) -> Tuple[
+    _Columns,
+    Optional[Tuple[int, int]],
+    Tuple[npt.NDArray[np.int64], npt.NDArray[np.uint8], npt.NDArray[np.uint8]],
+]: ...
+def info_json(
+    path: str,
+    *,
+    format: Optional[str] = None,
+    geometry: Optional[Tuple[int, int]] = None,
+    topic: Optional[str] = None,
+) -> str: ...
 def write_columns(
     path: str,
     x: npt.NDArray[np.uint16],
