@@ -2,7 +2,8 @@
 //! with its doc comment (its meaning, unit and default) above it, as `--config` reads it.
 //!
 //! The comments are the doc comments of `fsft_core`'s configuration types, read from their
-//! source at build time (`include_str!`), so they cannot drift from the types; a test checks
+//! source, which `fsft_core::SECTION_SOURCES` includes at build time (`include_str!` inside
+//! fsft-core, so each crate packages alone), so they cannot drift from the types; a test checks
 //! that every field of the defaults finds its comment.
 
 use std::fmt::Write as _;
@@ -13,54 +14,9 @@ use fsft_core::TrackerConfig;
 
 use crate::cli::{ConfigArgs, ConfigCommand};
 
-/// Each TOML section of `TrackerConfig`, the type behind it and that type's source.
-const SECTIONS: [(&str, &str, &str); 9] = [
-    (
-        "",
-        "TrackerConfig",
-        include_str!("../../../fsft-core/src/config/mod.rs"),
-    ),
-    (
-        "kalman",
-        "KalmanConfig",
-        include_str!("../../../fsft-core/src/config/kalman.rs"),
-    ),
-    (
-        "fast_path",
-        "FastPathConfig",
-        include_str!("../../../fsft-core/src/config/fast_path.rs"),
-    ),
-    (
-        "slow_path",
-        "SlowPathConfig",
-        include_str!("../../../fsft-core/src/config/slow_path.rs"),
-    ),
-    (
-        "ego_motion",
-        "EgoMotionConfig",
-        include_str!("../../../fsft-core/src/config/ego_motion.rs"),
-    ),
-    (
-        "evidence",
-        "EvidenceConfig",
-        include_str!("../../../fsft-core/src/config/evidence.rs"),
-    ),
-    (
-        "speed",
-        "SpeedConfig",
-        include_str!("../../../fsft-core/src/config/speed.rs"),
-    ),
-    (
-        "identity",
-        "IdentityConfig",
-        include_str!("../../../fsft-core/src/config/identity.rs"),
-    ),
-    (
-        "ablation",
-        "Ablation",
-        include_str!("../../../fsft-core/src/config/mod.rs"),
-    ),
-];
+/// Each TOML section of `TrackerConfig`, the type behind it and that type's source (from
+/// `fsft_core`, which includes its own files: a crate may only include what it packages).
+const SECTIONS: [(&str, &str, &str); 9] = fsft_core::SECTION_SOURCES;
 
 /// Runs `config`.
 pub fn run(args: &ConfigArgs) -> anyhow::Result<()> {

@@ -25,6 +25,28 @@ pub use speed::SpeedConfig;
 
 use crate::error::ConfigError;
 
+/// The source text of each configuration type, by TOML section of [`TrackerConfig`]:
+/// `(section, type name, the source file that defines the type)`, the root (`""`,
+/// `TrackerConfig`) first. Tools that print the defaults with every field's doc comment read
+/// the comments from here (`aeuav-cli config defaults`), so the text is the types' own and
+/// cannot drift from them; it lives in this crate because `cargo publish` packages each crate
+/// alone (another crate cannot `include_str!` these files).
+pub const SECTION_SOURCES: [(&str, &str, &str); 9] = [
+    ("", "TrackerConfig", include_str!("mod.rs")),
+    ("kalman", "KalmanConfig", include_str!("kalman.rs")),
+    ("fast_path", "FastPathConfig", include_str!("fast_path.rs")),
+    ("slow_path", "SlowPathConfig", include_str!("slow_path.rs")),
+    (
+        "ego_motion",
+        "EgoMotionConfig",
+        include_str!("ego_motion.rs"),
+    ),
+    ("evidence", "EvidenceConfig", include_str!("evidence.rs")),
+    ("speed", "SpeedConfig", include_str!("speed.rs")),
+    ("identity", "IdentityConfig", include_str!("identity.rs")),
+    ("ablation", "Ablation", include_str!("mod.rs")),
+];
+
 /// Which components run (the paper's ablation).
 #[allow(clippy::struct_excessive_bools)] // independent switches, one per component the paper ablates
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
