@@ -643,3 +643,172 @@ fn eval_and_bench_json_have_their_documented_shapes() {
     assert_eq!(bench["runs"][0]["variant"], "full");
     assert!(std::path::Path::new(bench["tables"].as_str().unwrap()).is_file());
 }
+
+#[test]
+fn render_json_has_its_documented_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, keyframes) = scene(dir.path(), "1", "5");
+    let csv = dir.path().join("track.csv").display().to_string();
+    let out = cli(&["track", &raw, "--init-from", &keyframes, "-o", &csv]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+
+    let gif = dir.path().join("out.gif").display().to_string();
+    let render = json(&cli(&[
+        "render", &raw, "--track", &csv, "--hz", "30", "-o", &gif, "--json",
+    ]));
+    assert_keys(
+        &render,
+        &[
+            "input",
+            "output",
+            "sensor",
+            "hz",
+            "frames",
+            "track_rows",
+            "truth",
+            "mcap",
+            "wall_s",
+        ],
+    );
+    assert_eq!(render["output"], gif.as_str());
+    assert_eq!(render["track_rows"], rows);
+    assert_eq!(render["truth"], false);
+    assert!(render["mcap"].is_null());
+    // 1 s at 30 Hz: 30 packets, give or take the one the scene's end cuts.
+    let frames = render["frames"].as_u64().unwrap();
+    assert!((29..=31).contains(&frames), "{frames} frames");
+    assert!(std::fs::metadata(&gif).unwrap().len() > 0);
+
+    let mcap = dir.path().join("out.mcap").display().to_string();
+    let render = json(&cli(&[
+        "render", &raw, "--track", &csv, "--hz", "30", "-o", &mcap, "--json",
+    ]));
+    assert_keys(&render["mcap"], &["images", "annotations", "estimates"]);
+    assert_eq!(render["mcap"]["images"], render["frames"]);
+    assert_eq!(render["mcap"]["annotations"], render["frames"]);
+    // One estimate per image: the track (120 Hz rows) has one at each 30 Hz frame's end.
+    assert_eq!(render["mcap"]["estimates"], render["frames"]);
+}
+
+#[test]
+fn demo_json_has_its_documented_shape_and_moves_the_text_to_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo_dir = dir.path().join("demo").display().to_string();
+    let out = cli(&["demo", "--duration", "1", "-o", &demo_dir, "--json"]);
+    let demo = json(&out);
+    // The text report moved to stderr; stdout is the one JSON object.
+    assert!(
+        stderr(&out).contains("reads back identical"),
+        "{}",
+        stderr(&out)
+    );
+    assert_keys(
+        &demo,
+        &[
+            "output",
+            "duration_s",
+            "seed",
+            "scenario",
+            "events",
+            "target_events",
+            "render_s",
+            "recordings",
+            "files",
+            "annotation",
+            "tracking",
+            "wall_s",
+        ],
+    );
+    let recordings = demo["recordings"].as_array().unwrap();
+    assert_eq!(recordings.len(), 2);
+    for r in recordings {
+        assert_keys(r, &["path", "bytes", "info"]);
+        assert_eq!(r["info"]["events"], demo["events"]);
+        let bytes = std::fs::metadata(r["path"].as_str().unwrap())
+            .unwrap()
+            .len();
+        assert_eq!(r["bytes"], bytes);
+    }
+    assert_eq!(recordings[1]["info"]["format"], "mcap");
+    assert_keys(
+        &demo["annotation"],
+        &[
+            "lambda_s3",
+            "keyframes",
+            "hz",
+            "frames",
+            "mean_iou",
+            "labels",
+        ],
+    );
+    assert_eq!(demo["annotation"]["mean_iou"].as_array().unwrap().len(), 2);
+    assert_keys(
+        &demo["annotation"]["labels"][0],
+        &["trajectory", "on_target", "shared", "extra", "missed", "f1"],
+    );
+    assert_keys(
+        &demo["tracking"],
+        &["hz", "packets", "sr_auc", "pr_20", "packets_per_sec"],
+    );
+    let gt = demo["files"]["gt"].as_str().unwrap();
+    let gt_rows = std::fs::read_to_string(gt).unwrap().lines().count() - 1;
+    assert_eq!(demo["annotation"]["frames"], gt_rows);
+    // -q with --json: only the JSON, nothing on stderr.
+    let quiet = cli(&["demo", "--duration", "1", "-o", &demo_dir, "--json", "-q"]);
+    assert!(quiet.status.success(), "{}", stderr(&quiet));
+    assert!(quiet.stderr.is_empty(), "{}", stderr(&quiet));
+    assert_eq!(json(&quiet)["events"], demo["events"]);
+}
+
+#[test]
+fn dataset_miniature_json_has_its_documented_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let tree = dir.path().join("tree").display().to_string();
+    let miniature = json(&cli(&[
+        "dataset",
+        "miniature",
+        "-o",
+        &tree,
+        "--flights",
+        "1",
+        "--records",
+        "2",
+        "--duration",
+        "1",
+        "--json",
+    ]));
+    assert_keys(
+        &miniature,
+        &[
+            "output",
+            "flights",
+            "duration_s",
+            "seed",
+            "records",
+            "wall_s",
+        ],
+    );
+    let records = miniature["records"].as_array().unwrap();
+    assert_eq!(records.len(), 2);
+    for r in records {
+        assert_keys(
+            r,
+            &[
+                "flight",
+                "name",
+                "split",
+                "events",
+                "target_events",
+                "keyframes",
+            ],
+        );
+        assert!(r["events"].as_u64().unwrap() > 0, "{r}");
+    }
+    // The tree reads back as `dataset info` sees it: the same records.
+    let info = json(&cli(&["dataset", "info", &tree, "--json"]));
+    assert!(
+        info.to_string()
+            .contains(records[0]["name"].as_str().unwrap())
+    );
+}

@@ -7,6 +7,7 @@ use std::io::Write as _;
 use aeuav_annotate::FitOptions;
 use aeuav_dataset::{Dataset, Record, RecordFacts, Selection};
 use anyhow::{Context, bail};
+use serde::Serialize;
 
 use crate::cli::{DatasetArgs, DatasetCommand, DatasetInfoArgs, DatasetLayoutArgs, MiniatureArgs};
 use crate::resolve::{assumptions, describe, select};
@@ -31,7 +32,29 @@ fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
     if options.flights == 0 || options.records_per_flight == 0 || options.duration_secs == 0 {
         bail!("--flights, --records and --duration must be at least 1");
     }
+    let started = std::time::Instant::now();
     let records = aeuav_dataset::write_miniature(&args.output, &options)?;
+    let json = MiniatureSummary {
+        output: args.output.display().to_string(),
+        flights: options.flights,
+        duration_s: options.duration_secs,
+        seed: options.seed,
+        records: records
+            .iter()
+            .map(|r| MiniatureRow {
+                flight: &r.flight,
+                name: &r.name,
+                split: r.split,
+                events: r.events,
+                target_events: r.target_events,
+                keyframes: r.keyframes,
+            })
+            .collect(),
+        wall_s: started.elapsed().as_secs_f64(),
+    };
+    if crate::ui::print_json(&json)? {
+        return Ok(());
+    }
     for r in &records {
         crate::note!(
             "{}/{} ({}): {} events, {} on the target, {} keyframes",
@@ -45,6 +68,28 @@ fn miniature(args: &MiniatureArgs) -> anyhow::Result<()> {
     }
     crate::note!("{} records → {}", records.len(), args.output.display());
     Ok(())
+}
+
+/// What `dataset miniature --json` prints (docs/CLI.md).
+#[derive(Debug, Serialize)]
+struct MiniatureSummary<'a> {
+    output: String,
+    flights: usize,
+    duration_s: u32,
+    seed: u64,
+    records: Vec<MiniatureRow<'a>>,
+    wall_s: f64,
+}
+
+/// One record of `dataset miniature --json`.
+#[derive(Debug, Serialize)]
+struct MiniatureRow<'a> {
+    flight: &'a str,
+    name: &'a str,
+    split: &'static str,
+    events: u64,
+    target_events: u64,
+    keyframes: usize,
 }
 
 fn secs(micros: i64) -> f64 {
