@@ -6,26 +6,38 @@ use std::path::Path;
 use aeuav_eval::run::PacketStream;
 use fsft_core::EventPacket;
 
-/// A byte progress bar on stderr for inputs large enough to take a moment; hidden when stderr is
+/// A byte progress bar on stderr for inputs large enough to take a moment (over 32 MiB: `info`,
+/// `convert`, `track`, `annotate --labels` read hundreds of MB a second); hidden when stderr is
 /// not a terminal, and under `-q`.
 pub fn progress_bar(total_bytes: Option<u64>) -> indicatif::ProgressBar {
     const SHOW_ABOVE_BYTES: u64 = 32 << 20;
     match total_bytes {
-        Some(total) if total > SHOW_ABOVE_BYTES && !crate::ui::get().quiet => {
-            let bar = indicatif::ProgressBar::with_draw_target(
-                Some(total),
-                indicatif::ProgressDrawTarget::stderr(),
-            );
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar
-        }
+        Some(total) if total > SHOW_ABOVE_BYTES => bytes_bar(Some(total)),
         _ => indicatif::ProgressBar::hidden(),
     }
+}
+
+/// A byte progress bar on stderr whatever the input's size, for work slow per byte (`render`
+/// draws and encodes a frame per packet); a spinner with the bytes read when the size is not
+/// known. Hidden when stderr is not a terminal, and under `-q`.
+pub fn bytes_bar(total_bytes: Option<u64>) -> indicatif::ProgressBar {
+    if crate::ui::get().quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        total_bytes,
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let template = if total_bytes.is_some() {
+        "{bar:40} {bytes}/{total_bytes} {bytes_per_sec} eta {eta} {msg}"
+    } else {
+        "{spinner} {bytes} {bytes_per_sec} {msg}"
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// A bar counting `total` units of work (`what`: "runs", "sequences") on stderr, with the

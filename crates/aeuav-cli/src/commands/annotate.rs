@@ -230,10 +230,13 @@ fn label(
     let (mut events, mut triggers, mut labels) = (EventBuffer::default(), Vec::new(), Vec::new());
     let mut counts = LabelCounts::default();
     let (mut decode_s, mut labelling_s) = (0.0f64, 0.0f64);
+    let bar = crate::shared::progress_bar(source.info().total_bytes);
     loop {
         let t0 = Instant::now();
-        let more = source.read_chunk(&mut events, &mut triggers)?; // aeuav-io's error names the file
+        let more = source.read_chunk(&mut events, &mut triggers);
         decode_s += t0.elapsed().as_secs_f64();
+        bar.set_position(source.bytes_read());
+        let more = more.inspect_err(|_| bar.finish_and_clear())?; // aeuav-io's error names the file
         if !more {
             break;
         }
@@ -245,6 +248,7 @@ fn label(
         events.clear();
         triggers.clear();
     }
+    bar.finish_and_clear();
     let mut out = writer.finish()?;
     out.flush()
         .with_context(|| format!("writing {}", labels_path.display()))?;

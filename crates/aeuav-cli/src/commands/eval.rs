@@ -76,16 +76,20 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     };
     let options = resolve::eval_options(&args.scoring, hz)?;
     let mut results = Vec::new();
+    let bar = crate::shared::count_bar(trackers.len() * sequences.len(), "sequences");
     for (name, dir) in &trackers {
         let mut missing = Vec::new();
         let result = suite::evaluate(name, &sequences, &options, |s| {
+            bar.set_message(format!("{name}: {}", s.name));
             let run = suite::read_run(dir, &s.name)?;
+            bar.inc(1);
             if run.is_none() {
                 missing.push(s.name.clone());
             }
             Ok(run)
         })
-        .with_context(|| format!("scoring {name} ({})", dir.display()))?;
+        .with_context(|| format!("scoring {name} ({})", dir.display()));
+        let result = result.inspect_err(|_| bar.finish_and_clear())?;
         if !missing.is_empty() {
             crate::note!(
                 "{name}: no results for {} sequence(s), scored as failures: {}",
@@ -98,6 +102,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         }
         results.push(result);
     }
+    bar.finish_and_clear();
     let report = Report {
         protocol: options.protocol,
         matching: options.matching(),
