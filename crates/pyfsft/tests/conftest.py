@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
-CLI = ROOT / "target" / "release" / "aeuav-cli"
+#: The command line the tests compare with: ``$AEUAV_CLI`` (``scripts/test-all`` sets it to the
+#: binary it builds beside the wheel), else ``target/release/aeuav-cli``.
+CLI = Path(os.environ.get("AEUAV_CLI") or ROOT / "target" / "release" / "aeuav-cli")
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,7 @@ import pyfsft
 from pyfsft import annotate
 
 ROOT = Path(__file__).resolve().parents[3]
-CLI = ROOT / "target" / "release" / "aeuav-cli"
+from conftest import CLI  # noqa: E402  ($AEUAV_CLI or target/release)
 
 
 def keyframes(n: int = 40, seed: int = 4) -> np.ndarray:

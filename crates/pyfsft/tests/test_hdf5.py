@@ -20,7 +20,7 @@ import pyfsft
 from pyfsft import annotate
 
 ROOT = Path(__file__).resolve().parents[3]
-CLI = ROOT / "target" / "release" / "aeuav-cli"
+from conftest import CLI  # noqa: E402  ($AEUAV_CLI or target/release)
 SHARED = ROOT.parent / "shared" / "data"
 HDF5 = SHARED / "derived" / "hdf5"
 

@@ -15,7 +15,7 @@ import pyfsft
 
 ROOT = Path(__file__).resolve().parents[3]
 REAL = ROOT.parent / "shared" / "data" / "real"
-CLI = ROOT / "target" / "release" / "aeuav-cli"
+from conftest import CLI  # noqa: E402  ($AEUAV_CLI or target/release)
 
 
 def real(relative: str) -> Path:

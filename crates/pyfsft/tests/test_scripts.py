@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]
-CLI = ROOT / "target" / "release" / "aeuav-cli"
+from conftest import CLI  # noqa: E402  ($AEUAV_CLI or target/release)
 SCRIPT = ROOT / "scripts" / "distractor_captures.py"
 
 
