@@ -34,8 +34,8 @@ pub struct Cli {
 /// How every command writes its files, shown under `--help`.
 pub const OUTPUTS_HELP: &str = "Outputs: every file is written beside its destination and renamed into place only when \
 complete and flushed to disk, so an error, a full disk or an interrupted run (Ctrl-C, a kill) \
-leaves the previous file (or nothing), never a torn one; a killed run may leave a hidden \
-`.NAME.PID.N.tmp` beside it. An output that is one of the inputs (the same file through any \
+leaves the previous file (or nothing), never a torn one; Ctrl-C, SIGTERM and SIGHUP also remove \
+the temporary file, and only SIGKILL may leave a hidden `.NAME.PID.N.tmp` beside it. An output that is one of the inputs (the same file through any \
 link) is refused before anything is written.";
 
 /// The commands.

@@ -29,6 +29,8 @@ mod commands;
 mod imu_feed;
 mod resolve;
 mod shared;
+#[cfg(unix)]
+mod signals;
 mod stdio;
 mod summary;
 mod ui;
@@ -40,6 +42,8 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
+    #[cfg(unix)]
+    signals::remove_outputs_on_termination();
     ui::set(ui::Ui {
         json: cli.json,
         quiet: cli.quiet,

@@ -167,3 +167,78 @@ fn a_killed_convert_leaves_the_previous_file() {
     );
     assert_eq!(std::fs::read_to_string(&output).unwrap(), "previous");
 }
+
+#[cfg(unix)]
+/// Starts `convert RAW OUTPUT` and sends it `signal` (`kill -SIGNAL`) once the temporary file
+/// beside OUTPUT holds data; returns how the process ended.
+fn convert_signalled_mid_write(raw: &str, output: &Path, signal: &str) -> std::process::ExitStatus {
+    let dir = output.parent().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
+        .args(["convert", raw, &output.display().to_string()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let signalled_mid_write = loop {
+        let written = temp_files(dir)
+            .iter()
+            .any(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
+        if written {
+            let sent = Command::new("kill")
+                .args([format!("-{signal}"), child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(sent.success(), "kill -{signal}");
+            break true;
+        }
+        if child.try_wait().unwrap().is_some() || started.elapsed() > Duration::from_secs(60) {
+            break false;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    };
+    let status = child.wait().unwrap();
+    assert!(signalled_mid_write, "convert finished before the {signal}");
+    status
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_and_sigterm_mid_write_leave_the_previous_file_and_no_temporary_file() {
+    use std::os::unix::process::ExitStatusExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, _) = scene(dir.path(), "1.0", "7");
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    for (signal, number) in [("TERM", 15), ("INT", 2)] {
+        // A previous file stays as it was.
+        let output = out_dir.join("out.csv");
+        std::fs::write(&output, "previous").unwrap();
+        let status = convert_signalled_mid_write(&raw, &output, signal);
+        assert_eq!(
+            status.signal(),
+            Some(number),
+            "{signal}: ended by {status:?}"
+        );
+        assert_eq!(std::fs::read_to_string(&output).unwrap(), "previous");
+        assert!(
+            temp_files(&out_dir).is_empty(),
+            "{signal}: {:?}",
+            temp_files(&out_dir)
+        );
+        // No previous file: none appears, torn or whole.
+        let fresh = out_dir.join("fresh.csv");
+        let status = convert_signalled_mid_write(&raw, &fresh, signal);
+        assert_eq!(
+            status.signal(),
+            Some(number),
+            "{signal}: ended by {status:?}"
+        );
+        assert!(!fresh.exists(), "{signal}: {} appeared", fresh.display());
+        assert!(
+            temp_files(&out_dir).is_empty(),
+            "{signal}: {:?}",
+            temp_files(&out_dir)
+        );
+        std::fs::remove_file(&output).unwrap();
+    }
+}

@@ -10,7 +10,9 @@
 //! destination and syncs the directory. Dropping the guard without committing removes the
 //! temporary file, so an error, a panic or a full disk leaves the previous file, or nothing.
 //! A signal that kills the process (SIGINT, SIGTERM, SIGKILL) leaves the previous file too, and
-//! at worst the temporary file beside it.
+//! at worst the temporary file beside it. Every temporary file not yet committed or dropped is
+//! listed for [`remove_pending_outputs`], which a handler of SIGINT and SIGTERM calls before the
+//! process ends (`aeuav-cli` does), so that only SIGKILL can leave one.
 //!
 //! A destination that exists and is not a regular file (`/dev/null`, `/dev/full`, a FIFO) is
 //! written in place: there is nothing to keep, and a rename would replace the device node.
@@ -20,11 +22,37 @@
 use std::fs::{self, File};
 use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 /// Numbers the temporary files of this process.
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// The temporary files of this process's outputs that are neither committed nor dropped, for
+/// [`remove_pending_outputs`]. Held while a temporary file is created, renamed into place or
+/// removed, so that the list and the directory agree whenever another thread looks.
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> MutexGuard<'static, Vec<PathBuf>> {
+    // The list stays consistent under a panic (each change is one push or retain).
+    PENDING.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Removes the temporary file of every output of this process that is neither committed nor
+/// dropped, for a handler of SIGINT or SIGTERM about to end the process: each destination keeps
+/// its previous file, or stays absent (a commit already renaming finishes first). Returns how
+/// many files it removed.
+///
+/// Call it only on the way out: it keeps the list locked until the process ends, so that no
+/// output is created or put in place after it, and every later create, commit or drop of an
+/// output waits forever.
+#[must_use = "the count of temporary files removed (0: there were none)"]
+pub fn remove_pending_outputs() -> usize {
+    let list = pending();
+    let removed = list.iter().filter(|p| fs::remove_file(p).is_ok()).count();
+    std::mem::forget(list);
+    removed
+}
 
 /// Faults of the output guard. Each names the destination.
 #[derive(Debug, thiserror::Error)]
@@ -174,6 +202,7 @@ impl AtomicOutput {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let mut listed = pending();
         let (temp, file) = loop {
             let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
             let temp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
@@ -195,11 +224,17 @@ impl AtomicOutput {
                 }
             }
         };
+        listed.push(temp.clone());
+        drop(listed);
         if let Some(meta) = fs::metadata(&target).ok().filter(fs::Metadata::is_file) {
             // Best effort: the new file keeps the old one's mode.
             let _ = fs::set_permissions(&temp, meta.permissions());
         }
-        Self::assemble(destination, &target, Some(temp), file)
+        Self::assemble(destination, &target, Some(temp.clone()), file).inspect_err(|_| {
+            let mut listed = pending();
+            let _ = fs::remove_file(&temp);
+            listed.retain(|p| *p != temp);
+        })
     }
 
     fn assemble(
@@ -246,8 +281,11 @@ impl AtomicOutput {
             source,
         };
         self.file.sync_all().map_err(commit_error)?;
-        fs::rename(&temp, &self.target).map_err(commit_error)?;
+        let mut listed = pending();
+        fs::rename(&temp, &self.target).map_err(commit_error)?; // dropping `self` then removes it
         self.temp = None;
+        listed.retain(|p| *p != temp);
+        drop(listed);
         if let Some(dir) = temp.parent() {
             // Best effort: makes the rename itself durable.
             let _ = File::open(dir).and_then(|d| d.sync_all());
@@ -259,7 +297,9 @@ impl AtomicOutput {
 impl Drop for AtomicOutput {
     fn drop(&mut self) {
         if let Some(temp) = self.temp.take() {
-            let _ = fs::remove_file(temp);
+            let mut listed = pending();
+            let _ = fs::remove_file(&temp);
+            listed.retain(|p| *p != temp);
         }
     }
 }
@@ -335,6 +375,32 @@ mod tests {
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|e| e == "tmp"))
             .collect()
+    }
+
+    #[test]
+    fn pending_outputs_are_listed_until_committed_or_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let listed = |dir: &Path| -> Vec<PathBuf> {
+            pending()
+                .iter()
+                .filter(|p| p.starts_with(dir))
+                .cloned()
+                .collect()
+        };
+        let (kept, mut file) = AtomicOutput::create(dir.path().join("kept.csv")).unwrap();
+        let (dropped, _) = AtomicOutput::create(dir.path().join("dropped.csv")).unwrap();
+        file.write_all(b"x").unwrap();
+        let mut on_disk = temp_files(dir.path());
+        let mut in_list = listed(dir.path());
+        on_disk.sort();
+        in_list.sort();
+        assert_eq!(in_list.len(), 2);
+        assert_eq!(in_list, on_disk, "the list is what lies in the directory");
+        drop(dropped);
+        kept.commit().unwrap();
+        assert!(listed(dir.path()).is_empty());
+        assert!(temp_files(dir.path()).is_empty());
+        assert_eq!(fs::read(dir.path().join("kept.csv")).unwrap(), b"x");
     }
 
     #[test]
