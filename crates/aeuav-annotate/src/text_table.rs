@@ -117,7 +117,9 @@ impl<R: BufRead> TextTable<R> {
     /// [`TableError::Io`] when `input` fails.
     pub fn new(mut input: R, separators: Separators) -> Result<Self, TableError> {
         let mut prefix = Vec::new();
+        let mut lines = 0;
         let delimiter = loop {
+            lines += 1;
             let start = prefix.len();
             let limit = (MAX_PREFIX_BYTES + 1).saturating_sub(start as u64);
             if (&mut input)
@@ -130,7 +132,7 @@ impl<R: BufRead> TextTable<R> {
             }
             if prefix.len() as u64 > MAX_PREFIX_BYTES {
                 return Err(TableError::Malformed {
-                    line: prefix.iter().filter(|&&b| b == b'\n').count() + 1,
+                    line: lines,
                     message: format!(
                         "no data line in the first {MAX_PREFIX_BYTES} bytes (the table's limit \
                          on a line, comments and blank lines before the first row)"
