@@ -213,7 +213,12 @@ pub(crate) fn bad_text(e: std::io::Error, line: u64) -> Error {
 
 /// Reads line `number` (starting at file byte `at`) into `line`, cleared first, taking at most
 /// [`MAX_LINE_BYTES`]; returns its length (0 at the end of the input).
-fn read_line<R: BufRead>(source: &mut R, line: &mut String, number: u64, at: u64) -> Result<usize> {
+pub(crate) fn read_line<R: BufRead>(
+    source: &mut R,
+    line: &mut String,
+    number: u64,
+    at: u64,
+) -> Result<usize> {
     line.clear();
     let n = Read::by_ref(source)
         .take(MAX_LINE_BYTES as u64 + 1)

@@ -530,13 +530,17 @@ pub fn is_imu_csv_header(head: &[u8]) -> bool {
     std::str::from_utf8(&head[..line_end]).is_ok_and(|line| imu_columns(line).is_some())
 }
 
-/// A streaming reader of IMU CSV (see the module docs).
+/// A streaming reader of IMU CSV (see the module docs). Its lines are held to the event CSV's
+/// [`crate::csv::MAX_LINE_BYTES`]: a longer one, or a file without line breaks, is refused at
+/// its line and byte.
 pub struct CsvImuReader<R> {
     source: R,
     columns: [usize; 7],
     nanoseconds: bool,
     line: String,
     line_number: u64,
+    /// Bytes read, for the offset of a line over the limit.
+    bytes: u64,
     checker: ImuChecker,
     info: ImuStreamInfo,
     finished: bool,
@@ -550,13 +554,11 @@ impl<R: BufRead + Send> CsvImuReader<R> {
     /// [`ErrorKind::BadHeader`] naming the missing column, I/O faults.
     pub fn new(mut source: R, options: &ImuReadOptions) -> Result<Self> {
         let mut line = String::new();
-        let mut line_number = 0;
+        let (mut line_number, mut bytes) = (0, 0);
         let (columns, nanoseconds) = loop {
-            line.clear();
-            let n = source
-                .read_line(&mut line)
-                .map_err(|e| crate::csv::bad_text(e, line_number + 1))?;
+            let n = crate::csv::read_line(&mut source, &mut line, line_number + 1, bytes)?;
             line_number += 1;
+            bytes += n as u64;
             let text = line.trim();
             if n == 0 || !(text.is_empty() || text.starts_with('#')) || imu_columns(text).is_some()
             {
@@ -584,6 +586,7 @@ impl<R: BufRead + Send> CsvImuReader<R> {
             nanoseconds,
             line,
             line_number,
+            bytes,
             checker: ImuChecker::new(options),
             info,
             finished: false,
@@ -640,12 +643,14 @@ impl<R: BufRead + Send> ImuSource for CsvImuReader<R> {
         }
         let before = samples.len();
         for _ in 0..SAMPLES_PER_CHUNK {
-            self.line.clear();
-            let n = self.source.read_line(&mut self.line).map_err(|e| {
-                let mut err = crate::csv::bad_text(e, self.line_number + 1);
-                err.events_before = self.checker.checks().accepted;
-                err
-            })?;
+            let (number, at) = (self.line_number + 1, self.bytes);
+            let n = crate::csv::read_line(&mut self.source, &mut self.line, number, at).map_err(
+                |mut err| {
+                    err.events_before = self.checker.checks().accepted;
+                    err
+                },
+            )?;
+            self.bytes += n as u64;
             if n == 0 {
                 self.finished = true;
                 self.checker.finish();
@@ -830,6 +835,17 @@ mod tests {
         let err =
             read_all(&mut reader(short.into_bytes(), &ImuReadOptions::default())).unwrap_err();
         assert_eq!(err.location, Location::Line(2));
+        let long = format!(
+            "t_us,gx,gy,gz,ax,ay,az\n0,{}\n",
+            "0".repeat(crate::csv::MAX_LINE_BYTES)
+        );
+        let mut reader =
+            CsvImuReader::new(std::io::Cursor::new(long), &ImuReadOptions::default()).unwrap();
+        let err = reader.read_chunk(&mut Vec::new()).unwrap_err().to_string();
+        assert!(
+            err.contains("MAX_LINE_BYTES") && err.contains("line 2"),
+            "{err}"
+        );
         let Err(err) = CsvImuReader::new(&b"t_us,gx,gy,gz,ax,ay\n"[..], &ImuReadOptions::default())
         else {
             panic!("a header without az opened");
