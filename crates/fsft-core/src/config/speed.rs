@@ -85,7 +85,6 @@ pub struct SpeedConfig {
     /// 1 takes off all of it. Never below half the measured size. Default 0.5 (by day the box
     /// then follows the truth's size; a night target's lights spread less than its body's box
     /// and lose by it: docs/BENCHMARKS.md, "Fast targets").
-    ///
     pub blur_correction: f32,
 }
 

@@ -89,13 +89,9 @@ impl Blobs {
             }
         }
         // Seeds: the occupied cells that overlap the predicted box (half its size each way).
-        let (x0, y0) = region.origin(region_center);
-        let to_cell = |v: f32, origin: i32| -> usize {
-            ((v - origin as f32).max(0.0) as usize / cell).min(cells - 1)
-        };
         let (hw, hh) = (box_size.0 / 2.0, box_size.1 / 2.0);
-        let (c0, c1) = (to_cell(predicted.0 - hw, x0), to_cell(predicted.0 + hw, x0));
-        let (r0, r1) = (to_cell(predicted.1 - hh, y0), to_cell(predicted.1 + hh, y0));
+        let (c0, c1, r0, r1) = self.cells_around(region, region_center, predicted, (hw, hh));
+        let state = &mut self.state[..cells * cells];
         let mut len = 0;
         for r in r0..=r1 {
             for c in c0..=c1 {
@@ -149,17 +145,35 @@ impl Blobs {
         at: (f32, f32),
         reach: f32,
     ) -> bool {
-        let (cells, cell) = (self.cells, self.cell);
+        let cells = self.cells;
         if !self.found || cells == 0 {
             return false;
         }
+        let (c0, c1, r0, r1) = self.cells_around(region, region_center, at, (reach, reach));
+        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&OCCUPIED))
+    }
+
+    /// The cells (first and last column, first and last row, clamped to the grid) the
+    /// rectangle of half sides `half` px around `at` covers, in the region image centred at
+    /// `region_center` (after [`Self::select`] set the grid).
+    fn cells_around(
+        &self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        at: (f32, f32),
+        half: (f32, f32),
+    ) -> (usize, usize, usize, usize) {
+        let (cells, cell) = (self.cells, self.cell);
         let (x0, y0) = region.origin(region_center);
         let to_cell = |v: f32, origin: i32| -> usize {
             ((v - origin as f32).max(0.0) as usize / cell).min(cells - 1)
         };
-        let (c0, c1) = (to_cell(at.0 - reach, x0), to_cell(at.0 + reach, x0));
-        let (r0, r1) = (to_cell(at.1 - reach, y0), to_cell(at.1 + reach, y0));
-        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&OCCUPIED))
+        (
+            to_cell(at.0 - half.0, x0),
+            to_cell(at.0 + half.0, x0),
+            to_cell(at.1 - half.1, y0),
+            to_cell(at.1 + half.1, y0),
+        )
     }
 
     /// Forgets the last selection: no blob until the next [`Self::select`].

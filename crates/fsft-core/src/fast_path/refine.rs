@@ -45,22 +45,11 @@ pub(crate) fn mean_shift(
         // half-integers), in integers: exact, and a branch-free loop over each row.
         let (mut count, mut sx2, mut sy2) = (0u64, 0u64, 0u64);
         for r in r0..r1 {
-            let (mut row_count, mut row_sx2) = (0u32, 0u32);
-            let row = (c0..c1).zip(&pixels[r * side + c0..r * side + c1]);
-            if let Some(blob) = blob {
-                let mask = blob.row_mask(r);
-                for (c, &v) in row {
-                    let on = u32::from(v > 0.0) * mask(c);
-                    row_count += on;
-                    row_sx2 += on * (2 * c as u32 + 1);
-                }
-            } else {
-                for (c, &v) in row {
-                    let on = u32::from(v > 0.0);
-                    row_count += on;
-                    row_sx2 += on * (2 * c as u32 + 1);
-                }
-            }
+            let row = &pixels[r * side + c0..r * side + c1];
+            let (row_count, row_sx2) = match blob {
+                Some(blob) => row_sums(row, c0, blob.row_mask(r)),
+                None => row_sums(row, c0, |_| 1),
+            };
             count += u64::from(row_count);
             sx2 += u64::from(row_sx2);
             sy2 += u64::from(row_count) * (2 * r as u64 + 1);
@@ -78,4 +67,17 @@ pub(crate) fn mean_shift(
         }
     }
     found.then_some(at)
+}
+
+/// The on pixels of `row` (its first column `c0`) that `mask` keeps: their count and twice the
+/// sum of their column centres. One loop, monomorphised for each mask.
+#[inline]
+fn row_sums(row: &[f32], c0: usize, mask: impl Fn(usize) -> u32) -> (u32, u32) {
+    let (mut count, mut sx2) = (0u32, 0u32);
+    for (c, &v) in (c0..).zip(row) {
+        let on = u32::from(v > 0.0) * mask(c);
+        count += on;
+        sx2 += on * (2 * c as u32 + 1);
+    }
+    (count, sx2)
 }
