@@ -108,38 +108,29 @@ impl Scalar {
         // variable-length copy of the general case (a `memcpy` call) was most of a plain read.
         let signed = self.kind == ScalarKind::Signed;
         let be = self.big_endian;
+        // A fixed-width load of `$u` (its signed twin `$i`), widened to i64.
+        macro_rules! load {
+            ($u:ty, $n:literal) => {{
+                let w: [u8; $n] = std::array::from_fn(|i| b[i]);
+                let u = if be {
+                    <$u>::from_be_bytes(w)
+                } else {
+                    <$u>::from_le_bytes(w)
+                };
+                if signed {
+                    i64::from(u.cast_signed())
+                } else {
+                    i64::from(u)
+                }
+            }};
+        }
         match (self.kind, self.size) {
             (ScalarKind::Float, _) => self.read_f64(record) as i64,
-            (_, 1) if signed => i64::from(b[0].cast_signed()),
-            (_, 1) => i64::from(b[0]),
-            (_, 2) => {
-                let w = [b[0], b[1]];
-                let u = if be {
-                    u16::from_be_bytes(w)
-                } else {
-                    u16::from_le_bytes(w)
-                };
-                if signed {
-                    i64::from(u.cast_signed())
-                } else {
-                    i64::from(u)
-                }
-            }
-            (_, 4) => {
-                let w = [b[0], b[1], b[2], b[3]];
-                let u = if be {
-                    u32::from_be_bytes(w)
-                } else {
-                    u32::from_le_bytes(w)
-                };
-                if signed {
-                    i64::from(u.cast_signed())
-                } else {
-                    i64::from(u)
-                }
-            }
+            (_, 1) => load!(u8, 1),
+            (_, 2) => load!(u16, 2),
+            (_, 4) => load!(u32, 4),
             (_, 8) => {
-                let w = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+                let w: [u8; 8] = std::array::from_fn(|i| b[i]);
                 // Unsigned wraps as before; signed is the same bits.
                 (if be {
                     u64::from_be_bytes(w)
