@@ -344,6 +344,48 @@ fn a_look_alike_that_crosses_near_the_target_does_not_take_the_track() {
     );
 }
 
+/// The centre error at the end of the crossing scene with a look-alike of side `side` px that
+/// passes `miss` px from the target at `speed` px/s, with another object followed up to
+/// `reach` box sides away (0: not followed).
+fn final_error_with(reach: f32, side: f32, miss: f32, speed: f32) -> f32 {
+    let (scene, events, duration) = crossing_scene_with(miss, side, speed);
+    let mut config = TrackerConfig::default();
+    config.identity.neighbour_reach_box_sides = reach;
+    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
+    let mut last = None;
+    for packet in events.packets_at_rate(60.0, 0, duration) {
+        last = Some(tracker.process(&packet));
+    }
+    let last = last.expect("packets");
+    let truth = scene.truth_at(last.timestamp_micros);
+    (last.bbox.cx - truth.cx).hypot(last.bbox.cy - truth.cy)
+}
+
+#[test]
+fn look_alikes_that_touch_the_target_take_it_less_often_when_followed() {
+    // Eighteen crossings: look-alikes of 16 and 24 px whose closest approach is 16 to 24 px
+    // below the target's centre (they touch or overlap it), at 160 to 360 px/s. Joined to the
+    // target, a look-alike pulls the blob's centroid a little each packet, inside the gate;
+    // followed while it was apart, its prediction parts the blob. The track is taken when it
+    // ends more than two box sides from the target.
+    let mut taken = [0, 0];
+    for side in [16.0, 24.0] {
+        for miss in [16.0, 20.0, 24.0] {
+            for speed in [160.0, 240.0, 360.0] {
+                for (k, reach) in [2.0, 0.0].into_iter().enumerate() {
+                    let error = final_error_with(reach, side, miss, speed);
+                    taken[k] += usize::from(error > 48.0);
+                }
+            }
+        }
+    }
+    let [followed, not_followed] = taken;
+    assert!(
+        followed + 2 <= not_followed,
+        "taken {followed} times of 18 when followed, {not_followed} times when not"
+    );
+}
+
 /// The mean of the box's width over the truth's, after the first 50 ms of 150 ms at 1 kHz.
 fn mean_width_ratio(config: TrackerConfig, scene: &MovingSquare) -> f32 {
     let (duration, after) = (150_000, 50_000);

@@ -28,10 +28,15 @@
 //! about a sixth of the box side) to the predicted box, so a separate object inside the
 //! refinement's window does not pull it; one that touches the target is part of it.
 //!
+//! Two objects that touch are one blob, and its centroid lies between them. So the nearest
+//! other object within `neighbour_reach_box_sides` is followed while it is apart (its position
+//! and velocity); when it joins the target's blob, the cells nearer its predicted centre than
+//! the target's are not the target's (the fast pathway's `neighbour` module). 0 turns this off.
+//!
 //! None of this is in the paper; the defaults are this project's, chosen on the crowded suite
 //! of seed 1 and reported on seed 2 (docs/BENCHMARKS.md, "Distractors").
 
-use super::check::positive;
+use super::check::{non_negative, positive};
 use crate::error::ConfigError;
 
 /// The gate on the fast pathway's measurement.
@@ -50,6 +55,9 @@ pub struct IdentityConfig {
     pub gate_floor_box_sides: f32,
     /// Window of the refinement run again from the prediction, box sides. Default 1.
     pub reseek_window_box_sides: f32,
+    /// How far from the target another object is followed, so the two can be parted when they
+    /// touch, box sides (the larger side); 0: not followed. Default 2.
+    pub neighbour_reach_box_sides: f32,
 }
 
 impl Default for IdentityConfig {
@@ -58,6 +66,7 @@ impl Default for IdentityConfig {
             gate_sigmas: 4.0,
             gate_floor_box_sides: 0.25,
             reseek_window_box_sides: 1.0,
+            neighbour_reach_box_sides: 2.0,
         }
     }
 }
@@ -69,6 +78,10 @@ impl IdentityConfig {
         positive(
             "identity.reseek_window_box_sides",
             self.reseek_window_box_sides,
+        )?;
+        non_negative(
+            "identity.neighbour_reach_box_sides",
+            self.neighbour_reach_box_sides,
         )
     }
 }
@@ -88,5 +101,18 @@ mod tests {
             let err = c.validate().unwrap_err().to_string();
             assert!(err.contains("identity.gate_sigmas"), "{err}");
         }
+        for bad in [-1.0, f32::NAN, f32::INFINITY] {
+            let c = IdentityConfig {
+                neighbour_reach_box_sides: bad,
+                ..IdentityConfig::default()
+            };
+            let err = c.validate().unwrap_err().to_string();
+            assert!(err.contains("identity.neighbour_reach_box_sides"), "{err}");
+        }
+        let off = IdentityConfig {
+            neighbour_reach_box_sides: 0.0,
+            ..IdentityConfig::default()
+        };
+        assert!(off.validate().is_ok(), "0 turns the following off");
     }
 }

@@ -41,11 +41,32 @@ pub(crate) struct Blobs {
     found: bool,
     /// The target blob's bounding cells: first and last column, first and last row.
     span: (usize, usize, usize, usize),
+    /// The target blob's cells.
+    target_cells: usize,
 }
 
 /// Cell states.
 const OCCUPIED: u8 = 1;
 const TARGET: u8 = 2;
+/// A cell of the target's blob nearer a neighbour's predicted centre than the target's
+/// ([`Blobs::split_towards`]).
+const SPLIT: u8 = 3;
+/// Rounds of the two means that part two objects that touch.
+const SPLIT_ITERATIONS: usize = 3;
+/// Objects [`Blobs::nearest_other`] floods before it gives up (noise and clutter are passed
+/// over).
+const MAX_OTHER_TRIES: usize = 4;
+/// Flag on a cell the neighbour's flood ([`Blobs::nearest_other`]) reached.
+const SEEN: u8 = 4;
+
+/// Another object's blob near the target ([`Blobs::nearest_other`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct OtherBlob {
+    /// The centroid of its cells' centres, sensor px.
+    pub centroid: (f32, f32),
+    /// Whether it holds cells split off the target's blob: the two touch.
+    pub merged: bool,
+}
 
 impl Blobs {
     /// Planes for a region image of side up to `max_side` px and cells down to the smallest.
@@ -59,6 +80,7 @@ impl Blobs {
             cell: CELL_PX.0,
             found: false,
             span: (0, 0, 0, 0),
+            target_cells: 0,
         }
     }
 
@@ -124,7 +146,174 @@ impl Blobs {
             }
         }
         self.span = span;
+        self.target_cells = len;
         self.found
+    }
+
+    /// Parts the target's blob between the target and another object that touches it: two
+    /// means over its cells, started from the two predicted centres `target` and `other`
+    /// ([`SPLIT_ITERATIONS`] rounds of giving each cell to the nearer centre and moving each
+    /// centre to its cells' centroid); the cells given to the other object are no longer the
+    /// target's. Returns how many, and the other object's centre (after a [`Self::select`]
+    /// that found the blob; in the region image centred at `region_center`).
+    pub(crate) fn split_towards(
+        &mut self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        target: (f32, f32),
+        other: (f32, f32),
+    ) -> (usize, (f32, f32)) {
+        if !self.found {
+            return (0, other);
+        }
+        let (c0, c1, r0, r1) = self.span;
+        let mut centres = [target, other];
+        let mut moved = 0;
+        for _ in 0..SPLIT_ITERATIONS {
+            let mut sums = [(0.0f32, 0.0f32, 0.0f32); 2];
+            moved = 0;
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    let k = r * self.cells + c;
+                    if !matches!(self.state[k], TARGET | SPLIT) {
+                        continue;
+                    }
+                    let at = self.cell_center(region, region_center, r, c);
+                    let d = |p: (f32, f32)| (at.0 - p.0).powi(2) + (at.1 - p.1).powi(2);
+                    let side = usize::from(d(centres[1]) < d(centres[0]));
+                    self.state[k] = if side == 1 { SPLIT } else { TARGET };
+                    moved += side;
+                    let s = &mut sums[side];
+                    *s = (s.0 + at.0, s.1 + at.1, s.2 + 1.0);
+                }
+            }
+            for (centre, (sx, sy, n)) in centres.iter_mut().zip(sums) {
+                if n > 0.0 {
+                    *centre = (sx / n, sy / n);
+                }
+            }
+        }
+        (moved, centres[1])
+    }
+
+    /// Whether a cell of the target's blob lies within `reach` px of `at` (a square; after a
+    /// [`Self::select`], in the region image centred at `region_center`).
+    pub(crate) fn target_within(
+        &self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        at: (f32, f32),
+        reach: f32,
+    ) -> bool {
+        let cells = self.cells;
+        if !self.found || cells == 0 {
+            return false;
+        }
+        let (c0, c1, r0, r1) = self.cells_around(region, region_center, at, (reach, reach));
+        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&TARGET))
+    }
+
+    /// The object apart from the target's blob nearest `reference`: the 8-connected occupied
+    /// cells (or cells split off the target's) around the occupied cell nearest it within
+    /// `reach` px (a square), when that object holds between `cells_ratio.0` and
+    /// `cells_ratio.1` times the target blob's cells (a smaller one is noise, a larger one
+    /// clutter, not an object like it). After a
+    /// [`Self::select`] that found the blob; allocates nothing.
+    pub(crate) fn nearest_other(
+        &mut self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        reference: (f32, f32),
+        reach: f32,
+        cells_ratio: (f32, f32),
+    ) -> Option<OtherBlob> {
+        let cells = self.cells;
+        if !self.found || cells == 0 {
+            return None;
+        }
+        let (c0, c1, r0, r1) = self.cells_around(region, region_center, reference, (reach, reach));
+        let target_cells = self.target_cells as f32;
+        let min_cells = ((cells_ratio.0 * target_cells).ceil() as usize).max(2);
+        let max_cells = (cells_ratio.1 * target_cells).ceil() as usize;
+        // The nearest object first; noise or clutter nearer than it is passed over.
+        for _ in 0..MAX_OTHER_TRIES {
+            let mut nearest = None;
+            let mut best = f32::INFINITY;
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    if matches!(self.state[r * cells + c], OCCUPIED | SPLIT) {
+                        let at = self.cell_center(region, region_center, r, c);
+                        let d = (at.0 - reference.0).powi(2) + (at.1 - reference.1).powi(2);
+                        if d < best {
+                            best = d;
+                            nearest = Some(r * cells + c);
+                        }
+                    }
+                }
+            }
+            let (len, other) = self.flood_other(region, region_center, nearest?);
+            if (min_cells..=max_cells).contains(&len) {
+                return Some(other);
+            }
+        }
+        None
+    }
+
+    /// Floods the object apart from the target's blob that holds cell `start` (8-connected
+    /// occupied cells, or cells parted off the target's), flagging its cells seen; returns
+    /// its cells and the object.
+    fn flood_other(
+        &mut self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        start: usize,
+    ) -> (usize, OtherBlob) {
+        let cells = self.cells;
+        let (mut len, mut head) = (1, 0);
+        self.queue[0] = start as u32;
+        let mut merged = self.state[start] == SPLIT;
+        self.state[start] |= SEEN;
+        let (mut sx, mut sy) = (0.0f32, 0.0f32);
+        while head < len {
+            let k = self.queue[head] as usize;
+            head += 1;
+            let (r, c) = (k / cells, k % cells);
+            let at = self.cell_center(region, region_center, r, c);
+            (sx, sy) = (sx + at.0, sy + at.1);
+            for nr in r.saturating_sub(1)..=(r + 1).min(cells - 1) {
+                for nc in c.saturating_sub(1)..=(c + 1).min(cells - 1) {
+                    let n = nr * cells + nc;
+                    if matches!(self.state[n], OCCUPIED | SPLIT) {
+                        merged |= self.state[n] == SPLIT;
+                        self.state[n] |= SEEN;
+                        self.queue[len] = n as u32;
+                        len += 1;
+                    }
+                }
+            }
+        }
+        let other = OtherBlob {
+            centroid: (sx / len as f32, sy / len as f32),
+            merged,
+        };
+        (len, other)
+    }
+
+    /// The centre of cell (`r`, `c`) in sensor px, in the region image centred at
+    /// `region_center`.
+    fn cell_center(
+        &self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        r: usize,
+        c: usize,
+    ) -> (f32, f32) {
+        let (x0, y0) = region.origin(region_center);
+        let cell = self.cell as f32;
+        (
+            x0 as f32 + (c as f32 + 0.5) * cell,
+            y0 as f32 + (r as f32 + 0.5) * cell,
+        )
     }
 
     /// The target blob's width and height, px (whole cells; meaningful after a
@@ -256,5 +445,70 @@ mod tests {
         let region = region_with(side, &square(52, 32, 6));
         assert!(!blobs.select(&region, center, center, (12.0, 12.0)));
         assert!(!blobs.found());
+    }
+
+    /// Filled squares of side `2 half` at the given centres.
+    fn squares(at: &[(usize, usize)], half: usize) -> Vec<(usize, usize)> {
+        let mut v = Vec::new();
+        for &(cx, cy) in at {
+            for y in cy - half..cy + half {
+                for x in cx - half..cx + half {
+                    v.push((x, y));
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn two_objects_that_touch_are_parted_between_their_centres() {
+        // The target at (32, 32) and a look-alike touching it at (44, 32): one blob, until the
+        // two predicted centres part it.
+        let side = 64;
+        let region = region_with(side, &squares(&[(32, 32), (44, 32)], 6));
+        let center = (32.0, 32.0);
+        let mut blobs = Blobs::new(side);
+        assert!(blobs.select(&region, center, center, (12.0, 12.0)));
+        assert_eq!(blobs.row_mask(32)(44), 1, "joined");
+        let (parted, other) = blobs.split_towards(&region, center, center, (45.0, 33.0));
+        assert!(parted > 0);
+        assert!(
+            (other.0 - 44.0).abs() <= 2.0 && (other.1 - 32.0).abs() <= 2.0,
+            "the look-alike's centre {other:?}"
+        );
+        for x in 26..38 {
+            assert_eq!(blobs.row_mask(32)(x), 1, "the target's column {x}");
+        }
+        for x in 40..50 {
+            assert_eq!(blobs.row_mask(32)(x), 0, "the look-alike's column {x}");
+        }
+    }
+
+    #[test]
+    fn the_nearest_other_object_is_neither_noise_nor_clutter() {
+        let side = 64;
+        let center = (32.0, 32.0);
+        let mut on = squares(&[(32, 32), (52, 32)], 6);
+        on.push((32, 44)); // a noise pixel, nearer than the other square
+        let region = region_with(side, &on);
+        let mut blobs = Blobs::new(side);
+        assert!(blobs.select(&region, center, center, (12.0, 12.0)));
+        let other = blobs
+            .nearest_other(&region, center, center, 24.0, (0.25, 3.0))
+            .expect("the other square");
+        assert!(!other.merged);
+        assert!(
+            (other.centroid.0 - 52.0).abs() <= 2.0 && (other.centroid.1 - 32.0).abs() <= 2.0,
+            "{other:?}"
+        );
+        // A texture much larger than the target is clutter.
+        let mut on = squares(&[(32, 32)], 6);
+        on.extend((0..side).flat_map(|y| (44..side).map(move |x| (x, y))));
+        let region = region_with(side, &on);
+        assert!(blobs.select(&region, center, center, (12.0, 12.0)));
+        assert_eq!(
+            blobs.nearest_other(&region, center, center, 24.0, (0.25, 3.0)),
+            None
+        );
     }
 }

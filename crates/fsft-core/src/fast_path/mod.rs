@@ -11,12 +11,16 @@
 //! - [`spectrum`]: planned 2-D FFT magnitude spectra and their normalized correlation.
 //! - `region_image`, `patch`, `template`, `refine`: the occupancy around the prediction, the
 //!   apodised patches cut from it, the template and the mean-shift refinement.
+//! - `blobs`, `neighbour`: the target's blob in the region image (with the identity gate), and
+//!   the nearest other object, followed so a look-alike that touches the target can be parted
+//!   from it.
 
 mod blobs;
 pub(crate) mod candidates;
 pub(crate) mod direction;
 pub(crate) mod event_filter;
 mod evidence;
+mod neighbour;
 mod patch;
 mod refine;
 mod region_image;
@@ -27,9 +31,10 @@ use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::EventPacket;
 use crate::region::{PixelRegion, SCAN_BLOCK, select};
-use blobs::Blobs;
+use blobs::{Blobs, OtherBlob};
 use direction::{GradientFit, MotionMoments, PlaneFit};
 use event_filter::{EventWindow, FilterStats, Leaving};
+use neighbour::Neighbour;
 use patch::PatchSampler;
 use region_image::RegionImage;
 use spectrum::Fft2d;
@@ -55,6 +60,12 @@ pub(crate) struct Prior {
     /// Whether the refinement keeps to the target's blob this packet (the identity gate runs
     /// and the target is not fast).
     pub keep_to_blob: bool,
+    /// How far from the target another object is followed, px (0: not followed; see the
+    /// `neighbour` module).
+    pub neighbour_reach_px: f32,
+    /// The background's image velocity near the target from the ego-motion stage, px/s
+    /// (`None` without it).
+    pub background_velocity: Option<(f32, f32)>,
 }
 
 impl Prior {
@@ -96,6 +107,8 @@ pub(crate) struct FastPath {
     region: RegionImage,
     /// The target's blob in the region image (with the identity gate).
     blobs: Blobs,
+    /// The nearest other object, followed while it is near (with the identity gate).
+    neighbour: Neighbour,
     sampler: PatchSampler,
     fft: Fft2d,
     patch: Vec<f32>,
@@ -141,6 +154,7 @@ impl FastPath {
             window: EventWindow::new(sensor, f.window_micros),
             region: RegionImage::with_max_side(region_side, max_side, bin),
             blobs: Blobs::new(if ablation.identity { max_side } else { 0 }),
+            neighbour: Neighbour::default(),
             sampler: PatchSampler::new(n, f.spectral_window),
             fft: Fft2d::new(n),
             patch: vec![0.0; n * n],
@@ -176,6 +190,7 @@ impl FastPath {
             self.config.max_search_radius_px,
         ));
         self.template.clear();
+        self.neighbour.clear();
         self.event_velocity = None;
         self.other_near = None;
         self.initialized = false;
@@ -328,11 +343,14 @@ impl FastPath {
         }
         let (p, q) = (prior.predicted, prior.position);
         let mut measured = (p.0 + delta.0, p.1 + delta.1);
+        let mut parted = false;
         if prior.keep_to_blob {
             let found = self.blobs.select(&self.region, p, p, prior.box_size);
             self.other_near = found.then(|| self.another_object_near(prior));
+            parted = found && self.part_from_neighbour(prior);
         } else {
             self.blobs.forget();
+            self.neighbour.clear();
         }
         if fast.refinement == Refinement::EventCentroid {
             // The window is the box grown by the patch scale: a target whose events lie on its
@@ -349,8 +367,52 @@ impl FastPath {
         Some(Measurement {
             position: measured,
             rho,
-            learnable: true,
+            // The best patch holds the other object too.
+            learnable: !parted,
         })
+    }
+
+    /// After a [`Blobs::select`] that found the target's blob: follows the nearest other
+    /// object, and when the one followed has joined the target's blob, parts it off; returns
+    /// whether any cell was parted (see the `neighbour` module).
+    fn part_from_neighbour(&mut self, prior: &Prior) -> bool {
+        if prior.neighbour_reach_px <= 0.0 {
+            return false;
+        }
+        let p = prior.predicted;
+        let side = prior.box_size.0.max(prior.box_size.1);
+        let target_velocity = prior.velocity.unwrap_or((0.0, 0.0));
+        let ratio = neighbour::CELLS_RATIO;
+        let Some(at) = self.neighbour.parting(
+            prior.dt_secs,
+            target_velocity,
+            prior.background_velocity,
+            side,
+        ) else {
+            let other =
+                self.blobs
+                    .nearest_other(&self.region, p, p, prior.neighbour_reach_px, ratio);
+            self.neighbour
+                .observe(other, prior.dt_secs, p, side, prior.neighbour_reach_px);
+            return false;
+        };
+        let near = neighbour::ASSOCIATION_BOX_SIDES * side;
+        let apart = self.blobs.nearest_other(&self.region, p, at, near, ratio);
+        let (sighting, parted) = match apart {
+            Some(o) => (Some(o), 0),
+            None if self.blobs.target_within(&self.region, p, at, near) => {
+                let (parted, centroid) = self.blobs.split_towards(&self.region, p, p, at);
+                let merged = OtherBlob {
+                    centroid,
+                    merged: true,
+                };
+                (Some(merged), parted)
+            }
+            None => (None, 0),
+        };
+        self.neighbour
+            .observe(sighting, prior.dt_secs, p, side, prior.neighbour_reach_px);
+        parted > 0
     }
 
     /// After a [`Blobs::select`] that found the target's blob: whether something else lies

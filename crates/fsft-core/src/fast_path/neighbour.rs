@@ -19,9 +19,10 @@
 //! moves with the background (the ego-motion stage's estimate, when it runs): neither parts the
 //! blob.
 //!
-//! The constants are this project's, set by reasoning rather than tuned (the reach, the one
-//! number that is a setting, was left at 2 box sides); measured in docs/BENCHMARKS.md,
-//! "Look-alikes that touch the target".
+//! The constants are this project's. [`MAX_RESIDUAL_BOX_SIDES`] was chosen on the crowded suite
+//! of seed 1 (0.1, 0.2, 0.3) and [`MIN_SEEN`] between 3 and 4 there; the others are set by
+//! reasoning, and the reach (the one setting) was left at 2 box sides. Measured in
+//! docs/BENCHMARKS.md, "Look-alikes that touch the target".
 
 /// Packets an object must be seen apart from the target before its prediction parts them.
 pub(crate) const MIN_SEEN: u32 = 4;

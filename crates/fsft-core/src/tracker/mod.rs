@@ -397,6 +397,14 @@ impl Tracker {
             dt_secs,
             now_micros,
             keep_to_blob: self.config.ablation.identity && !self.kalman_says_fast(),
+            neighbour_reach_px: self.config.identity.neighbour_reach_box_sides
+                * self.box_size.0.max(self.box_size.1),
+            background_velocity: self
+                .config
+                .ablation
+                .ego_motion
+                .then(|| self.ego.last_velocity())
+                .flatten(),
         }
     }
 
