@@ -314,7 +314,15 @@ fn crossing_scene() -> (MovingSquare, EventBuffer, i64) {
 }
 
 fn final_error(config: TrackerConfig) -> f32 {
-    let (scene, events, duration) = crossing_scene();
+    final_error_in(config, crossing_scene())
+}
+
+/// The centre error at the end of a scene (its target, its events and its length, µs) tracked
+/// at 60 Hz.
+fn final_error_in(
+    config: TrackerConfig,
+    (scene, events, duration): (MovingSquare, EventBuffer, i64),
+) -> f32 {
     let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
     let mut last = None;
     for packet in events.packets_at_rate(60.0, 0, duration) {
@@ -348,17 +356,9 @@ fn a_look_alike_that_crosses_near_the_target_does_not_take_the_track() {
 /// passes `miss` px from the target at `speed` px/s, with another object followed up to
 /// `reach` box sides away (0: not followed).
 fn final_error_with(reach: f32, side: f32, miss: f32, speed: f32) -> f32 {
-    let (scene, events, duration) = crossing_scene_with(miss, side, speed);
     let mut config = TrackerConfig::default();
     config.identity.neighbour_reach_box_sides = reach;
-    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
-    let mut last = None;
-    for packet in events.packets_at_rate(60.0, 0, duration) {
-        last = Some(tracker.process(&packet));
-    }
-    let last = last.expect("packets");
-    let truth = scene.truth_at(last.timestamp_micros);
-    (last.bbox.cx - truth.cx).hypot(last.bbox.cy - truth.cy)
+    final_error_in(config, crossing_scene_with(miss, side, speed))
 }
 
 #[test]

@@ -205,12 +205,25 @@ impl Blobs {
         at: (f32, f32),
         reach: f32,
     ) -> bool {
+        self.any_within(region, region_center, at, reach, TARGET)
+    }
+
+    /// Whether a cell in `state` lies within `reach` px of `at` (a square, in the region image
+    /// centred at `region_center`), after a [`Self::select`] that found the blob.
+    fn any_within(
+        &self,
+        region: &RegionImage,
+        region_center: (f32, f32),
+        at: (f32, f32),
+        reach: f32,
+        state: u8,
+    ) -> bool {
         let cells = self.cells;
         if !self.found || cells == 0 {
             return false;
         }
         let (c0, c1, r0, r1) = self.cells_around(region, region_center, at, (reach, reach));
-        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&TARGET))
+        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&state))
     }
 
     /// The object apart from the target's blob nearest `reference`: the 8-connected occupied
@@ -334,12 +347,7 @@ impl Blobs {
         at: (f32, f32),
         reach: f32,
     ) -> bool {
-        let cells = self.cells;
-        if !self.found || cells == 0 {
-            return false;
-        }
-        let (c0, c1, r0, r1) = self.cells_around(region, region_center, at, (reach, reach));
-        (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&OCCUPIED))
+        self.any_within(region, region_center, at, reach, OCCUPIED)
     }
 
     /// The cells (first and last column, first and last row, clamped to the grid) the
