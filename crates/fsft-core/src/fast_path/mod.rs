@@ -339,6 +339,7 @@ impl FastPath {
         stats.candidates = self.candidates.len();
         let (rho, delta) = self.best_candidate(prior.predicted);
         if rho < fast.match_threshold {
+            self.neighbour_unseen(prior);
             return None;
         }
         let (p, q) = (prior.predicted, prior.position);
@@ -347,7 +348,11 @@ impl FastPath {
         if prior.keep_to_blob {
             let found = self.blobs.select(&self.region, p, p, prior.box_size);
             self.other_near = found.then(|| self.another_object_near(prior));
-            parted = found && self.part_from_neighbour(prior);
+            if found {
+                parted = self.part_from_neighbour(prior);
+            } else {
+                self.neighbour_unseen(prior);
+            }
         } else {
             self.blobs.forget();
             self.neighbour.clear();
@@ -370,6 +375,14 @@ impl FastPath {
             // The best patch holds the other object too.
             learnable: !parted,
         })
+    }
+
+    /// A packet without the target's blob: the followed object goes unseen (its clock runs on).
+    fn neighbour_unseen(&mut self, prior: &Prior) {
+        let side = prior.box_size.0.max(prior.box_size.1);
+        let reach = prior.neighbour_reach_px;
+        self.neighbour
+            .observe(None, prior.dt_secs, prior.predicted, side, reach);
     }
 
     /// After a [`Blobs::select`] that found the target's blob: follows the nearest other
