@@ -48,7 +48,7 @@ pub(crate) struct Blobs {
 /// Cell states.
 const OCCUPIED: u8 = 1;
 const TARGET: u8 = 2;
-/// A cell of the target's blob nearer a neighbour's predicted centre than the target's
+/// A cell of the target's blob given to another object that touches it
 /// ([`Blobs::split_towards`]).
 const SPLIT: u8 = 3;
 /// Rounds of the two means that part two objects that touch.
@@ -230,8 +230,8 @@ impl Blobs {
     /// cells (or cells split off the target's) around the occupied cell nearest it within
     /// `reach` px (a square), when that object holds between `cells_ratio.0` and
     /// `cells_ratio.1` times the target blob's cells (a smaller one is noise, a larger one
-    /// clutter, not an object like it). After a
-    /// [`Self::select`] that found the blob; allocates nothing.
+    /// clutter, not an object like it). After a [`Self::select`] that found the blob;
+    /// allocates nothing.
     pub(crate) fn nearest_other(
         &mut self,
         region: &RegionImage,
