@@ -59,15 +59,6 @@ const MAX_OTHER_TRIES: usize = 4;
 /// Flag on a cell the neighbour's flood ([`Blobs::nearest_other`]) reached.
 const SEEN: u8 = 4;
 
-/// Another object's blob near the target ([`Blobs::nearest_other`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct OtherBlob {
-    /// The centroid of its cells' centres, sensor px.
-    pub centroid: (f32, f32),
-    /// Whether it holds cells split off the target's blob: the two touch.
-    pub merged: bool,
-}
-
 impl Blobs {
     /// Planes for a region image of side up to `max_side` px and cells down to the smallest.
     pub(crate) fn new(max_side: usize) -> Self {
@@ -167,6 +158,7 @@ impl Blobs {
             return (0, other);
         }
         let (c0, c1, r0, r1) = self.span;
+        let origin = region.origin(region_center);
         let mut centres = [target, other];
         let mut moved = 0;
         for _ in 0..SPLIT_ITERATIONS {
@@ -178,7 +170,7 @@ impl Blobs {
                     if !matches!(self.state[k], TARGET | SPLIT) {
                         continue;
                     }
-                    let at = self.cell_center(region, region_center, r, c);
+                    let at = self.cell_center(origin, r, c);
                     let d = |p: (f32, f32)| (at.0 - p.0).powi(2) + (at.1 - p.1).powi(2);
                     let side = usize::from(d(centres[1]) < d(centres[0]));
                     self.state[k] = if side == 1 { SPLIT } else { TARGET };
@@ -226,8 +218,9 @@ impl Blobs {
         (r0..=r1).any(|r| self.state[r * cells + c0..=r * cells + c1].contains(&state))
     }
 
-    /// The object apart from the target's blob nearest `reference`: the 8-connected occupied
-    /// cells (or cells split off the target's) around the occupied cell nearest it within
+    /// The centroid (of its cells' centres, sensor px) of the object apart from the target's
+    /// blob nearest `reference`: the 8-connected occupied cells around the occupied cell
+    /// nearest it within
     /// `reach` px (a square), when that object holds between `cells_ratio.0` and
     /// `cells_ratio.1` times the target blob's cells (a smaller one is noise, a larger one
     /// clutter, not an object like it). After a [`Self::select`] that found the blob;
@@ -239,7 +232,7 @@ impl Blobs {
         reference: (f32, f32),
         reach: f32,
         cells_ratio: (f32, f32),
-    ) -> Option<OtherBlob> {
+    ) -> Option<(f32, f32)> {
         let cells = self.cells;
         if !self.found || cells == 0 {
             return None;
@@ -248,14 +241,15 @@ impl Blobs {
         let target_cells = self.target_cells as f32;
         let min_cells = ((cells_ratio.0 * target_cells).ceil() as usize).max(2);
         let max_cells = (cells_ratio.1 * target_cells).ceil() as usize;
+        let origin = region.origin(region_center);
         // The nearest object first; noise or clutter nearer than it is passed over.
         for _ in 0..MAX_OTHER_TRIES {
             let mut nearest = None;
             let mut best = f32::INFINITY;
             for r in r0..=r1 {
                 for c in c0..=c1 {
-                    if matches!(self.state[r * cells + c], OCCUPIED | SPLIT) {
-                        let at = self.cell_center(region, region_center, r, c);
+                    if self.state[r * cells + c] == OCCUPIED {
+                        let at = self.cell_center(origin, r, c);
                         let d = (at.0 - reference.0).powi(2) + (at.1 - reference.1).powi(2);
                         if d < best {
                             best = d;
@@ -264,40 +258,33 @@ impl Blobs {
                     }
                 }
             }
-            let (len, other) = self.flood_other(region, region_center, nearest?);
+            let (len, centroid) = self.flood_other(origin, nearest?);
             if (min_cells..=max_cells).contains(&len) {
-                return Some(other);
+                return Some(centroid);
             }
         }
         None
     }
 
     /// Floods the object apart from the target's blob that holds cell `start` (8-connected
-    /// occupied cells, or cells parted off the target's), flagging its cells seen; returns
-    /// its cells and the object.
-    fn flood_other(
-        &mut self,
-        region: &RegionImage,
-        region_center: (f32, f32),
-        start: usize,
-    ) -> (usize, OtherBlob) {
+    /// occupied cells), flagging its cells seen; returns its cells and their centres'
+    /// centroid, sensor px (`origin`: the region image's top-left sensor pixel).
+    fn flood_other(&mut self, origin: (i32, i32), start: usize) -> (usize, (f32, f32)) {
         let cells = self.cells;
         let (mut len, mut head) = (1, 0);
         self.queue[0] = start as u32;
-        let mut merged = self.state[start] == SPLIT;
         self.state[start] |= SEEN;
         let (mut sx, mut sy) = (0.0f32, 0.0f32);
         while head < len {
             let k = self.queue[head] as usize;
             head += 1;
             let (r, c) = (k / cells, k % cells);
-            let at = self.cell_center(region, region_center, r, c);
+            let at = self.cell_center(origin, r, c);
             (sx, sy) = (sx + at.0, sy + at.1);
             for nr in r.saturating_sub(1)..=(r + 1).min(cells - 1) {
                 for nc in c.saturating_sub(1)..=(c + 1).min(cells - 1) {
                     let n = nr * cells + nc;
-                    if matches!(self.state[n], OCCUPIED | SPLIT) {
-                        merged |= self.state[n] == SPLIT;
+                    if self.state[n] == OCCUPIED {
                         self.state[n] |= SEEN;
                         self.queue[len] = n as u32;
                         len += 1;
@@ -305,23 +292,12 @@ impl Blobs {
                 }
             }
         }
-        let other = OtherBlob {
-            centroid: (sx / len as f32, sy / len as f32),
-            merged,
-        };
-        (len, other)
+        (len, (sx / len as f32, sy / len as f32))
     }
 
-    /// The centre of cell (`r`, `c`) in sensor px, in the region image centred at
-    /// `region_center`.
-    fn cell_center(
-        &self,
-        region: &RegionImage,
-        region_center: (f32, f32),
-        r: usize,
-        c: usize,
-    ) -> (f32, f32) {
-        let (x0, y0) = region.origin(region_center);
+    /// The centre of cell (`r`, `c`) in sensor px, for a region image whose top-left sensor
+    /// pixel is `origin`.
+    fn cell_center(&self, (x0, y0): (i32, i32), r: usize, c: usize) -> (f32, f32) {
         let cell = self.cell as f32;
         (
             x0 as f32 + (c as f32 + 0.5) * cell,
@@ -504,9 +480,8 @@ mod tests {
         let other = blobs
             .nearest_other(&region, center, center, 24.0, (0.25, 3.0))
             .expect("the other square");
-        assert!(!other.merged);
         assert!(
-            (other.centroid.0 - 52.0).abs() <= 2.0 && (other.centroid.1 - 32.0).abs() <= 2.0,
+            (other.0 - 52.0).abs() <= 2.0 && (other.1 - 32.0).abs() <= 2.0,
             "{other:?}"
         );
         // A texture much larger than the target is clutter.

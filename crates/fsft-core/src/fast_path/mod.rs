@@ -31,10 +31,10 @@ use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::EventPacket;
 use crate::region::{PixelRegion, SCAN_BLOCK, select};
-use blobs::{Blobs, OtherBlob};
+use blobs::Blobs;
 use direction::{GradientFit, MotionMoments, PlaneFit};
 use event_filter::{EventWindow, FilterStats, Leaving};
-use neighbour::Neighbour;
+use neighbour::{Neighbour, Sighting};
 use patch::PatchSampler;
 use region_image::RegionImage;
 use spectrum::Fft2d;
@@ -402,9 +402,10 @@ impl FastPath {
             prior.background_velocity,
             side,
         ) else {
-            let other =
-                self.blobs
-                    .nearest_other(&self.region, p, p, prior.neighbour_reach_px, ratio);
+            let other = self
+                .blobs
+                .nearest_other(&self.region, p, p, prior.neighbour_reach_px, ratio)
+                .map(Sighting::Apart);
             self.neighbour
                 .observe(other, prior.dt_secs, p, side, prior.neighbour_reach_px);
             return false;
@@ -412,14 +413,10 @@ impl FastPath {
         let near = neighbour::ASSOCIATION_BOX_SIDES * side;
         let apart = self.blobs.nearest_other(&self.region, p, at, near, ratio);
         let (sighting, parted) = match apart {
-            Some(o) => (Some(o), 0),
+            Some(seen) => (Some(Sighting::Apart(seen)), 0),
             None if self.blobs.target_within(&self.region, p, at, near) => {
-                let (parted, centroid) = self.blobs.split_towards(&self.region, p, p, at);
-                let merged = OtherBlob {
-                    centroid,
-                    merged: true,
-                };
-                (Some(merged), parted)
+                let (parted, share) = self.blobs.split_towards(&self.region, p, p, at);
+                (Some(Sighting::Joined(share)), parted)
             }
             None => (None, 0),
         };

@@ -42,6 +42,14 @@ pub(crate) const ASSOCIATION_BOX_SIDES: f32 = 0.75;
 /// noise, larger is clutter).
 pub(crate) const CELLS_RATIO: (f32, f32) = (0.25, 3.0);
 
+/// Where the followed object was seen in a packet, sensor px: its own blob's centroid, or the
+/// centre of its share of the target's blob once the two have joined.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Sighting {
+    Apart((f32, f32)),
+    Joined((f32, f32)),
+}
+
 /// The line fitted to an object's sightings.
 #[derive(Clone, Copy, Debug)]
 struct Line {
@@ -155,13 +163,12 @@ impl Neighbour {
         }
     }
 
-    /// Takes the packet's sighting: `other` is the nearest object apart from the target
-    /// (`None` when there was none within the reach), `dt_secs` the packet's length, `target`
+    /// Takes the packet's sighting (`None` when the object was not seen), `dt_secs` the packet's length, `target`
     /// the target's predicted position, `side_px` its box side and `reach_px` how far from the
     /// target an object is followed.
     pub(crate) fn observe(
         &mut self,
-        other: Option<super::blobs::OtherBlob>,
+        sighting: Option<Sighting>,
         dt_secs: f32,
         target: (f32, f32),
         side_px: f32,
@@ -169,8 +176,8 @@ impl Neighbour {
     ) {
         let dt = dt_secs.max(1e-4);
         if self.seen() == 0 {
-            if let Some(o) = other.filter(|o| !o.merged) {
-                self.add(o.centroid);
+            if let Some(Sighting::Apart(at)) = sighting {
+                self.add(at);
             }
             return;
         }
@@ -179,21 +186,21 @@ impl Neighbour {
         let near = |at: (f32, f32)| {
             (at.0 - predicted.0).hypot(at.1 - predicted.1) <= ASSOCIATION_BOX_SIDES * side_px
         };
-        match other {
-            Some(o) if !o.merged && near(o.centroid) => {
-                self.add(o.centroid);
+        match sighting {
+            Some(Sighting::Apart(at)) if near(at) => {
+                self.add(at);
                 self.misses = 0;
                 self.merged_secs = 0.0;
             }
-            Some(o) if o.merged && self.seen() >= MIN_SEEN => {
+            Some(Sighting::Joined(at)) if self.seen() >= MIN_SEEN => {
                 // Its share of the joined blob: the line goes on from it.
-                self.add(o.centroid);
+                self.add(at);
                 self.merged_secs += dt;
             }
-            Some(o) if !o.merged && self.seen() < MIN_SEEN => {
+            Some(Sighting::Apart(at)) if self.seen() < MIN_SEEN => {
                 // Another object, before this one was established: follow that one instead.
                 self.clear();
-                self.add(o.centroid);
+                self.add(at);
                 return;
             }
             _ => self.misses += 1,
@@ -209,18 +216,10 @@ impl Neighbour {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fast_path::blobs::OtherBlob;
 
     const DT: f32 = 1.0 / 60.0;
     const SIDE: f32 = 12.0;
     const REACH: f32 = 24.0;
-
-    fn apart(at: (f32, f32)) -> OtherBlob {
-        OtherBlob {
-            centroid: at,
-            merged: false,
-        }
-    }
 
     #[test]
     fn an_object_seen_apart_is_predicted_along_its_line() {
@@ -233,7 +232,7 @@ mod tests {
                 n.parting(DT, (0.0, 0.0), None, SIDE).is_some(),
                 k >= MIN_SEEN as usize
             );
-            n.observe(Some(apart(at)), DT, (100.0, 100.0), SIDE, REACH);
+            n.observe(Some(Sighting::Apart(at)), DT, (100.0, 100.0), SIDE, REACH);
         }
         let at = n.parting(DT, (0.0, 0.0), None, SIDE).expect("established");
         let want = 80.0 + 120.0 * DT * 6.0;
@@ -242,11 +241,7 @@ mod tests {
             "{at:?}"
         );
         // Joined to the target, it still parts the blob.
-        let merged = Some(OtherBlob {
-            centroid: at,
-            merged: true,
-        });
-        n.observe(merged, DT, (100.0, 100.0), SIDE, REACH);
+        n.observe(Some(Sighting::Joined(at)), DT, (100.0, 100.0), SIDE, REACH);
         assert!(n.parting(DT, (0.0, 0.0), None, SIDE).is_some());
         // Unseen for more than `MAX_MISSES` packets, it is forgotten.
         for _ in 0..=MAX_MISSES {
@@ -261,7 +256,13 @@ mod tests {
         let mut n = Neighbour::default();
         for k in 0..8 {
             let x = 100.0 + 60.0 * DT * k as f32;
-            n.observe(Some(apart((x + 10.0, 100.0))), DT, (x, 100.0), SIDE, REACH);
+            n.observe(
+                Some(Sighting::Apart((x + 10.0, 100.0))),
+                DT,
+                (x, 100.0),
+                SIDE,
+                REACH,
+            );
         }
         assert!(n.parting(DT, (60.0, 0.0), None, SIDE).is_none());
         assert!(
