@@ -294,6 +294,14 @@ fn join(parent: &str, name: &str) -> String {
     }
 }
 
+/// Whether `name` can name a link: HDF5 refuses an empty name, `.` and any name holding `/`.
+/// A corrupt symbol table can hold such names, and joined to the group's path they would name
+/// the group itself (`/` + `` is `/`) or some other object, so the walk skips them: a root
+/// holding two links named `` otherwise listed the root 4,096 times (a fuzzed file).
+fn is_link_name(name: &str) -> bool {
+    !name.is_empty() && name != "." && !name.contains('/')
+}
+
 fn walk(
     file: &hdf5_pure::File,
     group: &hdf5_pure::Group,
@@ -310,6 +318,7 @@ fn walk(
         attributes: group.attrs().map(attribute_text).unwrap_or_default(),
     });
     let mut datasets = group.datasets().unwrap_or_default();
+    datasets.retain(|n| is_link_name(n));
     datasets.sort();
     for name in datasets {
         if out.len() >= MAX_LISTED_OBJECTS {
@@ -344,6 +353,7 @@ fn walk(
         });
     }
     let mut groups = group.groups().unwrap_or_default();
+    groups.retain(|n| is_link_name(n));
     groups.sort();
     for name in groups {
         let full = join(path, &name);
@@ -380,7 +390,13 @@ fn attribute_text(map: std::collections::HashMap<String, AttrValue>) -> Vec<(Str
 /// (DSEC), x/y/t/p columns in one group, or one compound dataset with x, y, t, p fields.
 #[must_use]
 pub fn guess_layout(objects: &[ObjectInfo]) -> Option<Hdf5Layout> {
-    let has = |p: &str| objects.iter().any(|o| o.path == p && o.dataset.is_some());
+    // A set, not a scan per name: up to MAX_LISTED_OBJECTS groups each ask for a dozen names.
+    let datasets: std::collections::HashSet<&str> = objects
+        .iter()
+        .filter(|o| o.dataset.is_some())
+        .map(|o| o.path.as_str())
+        .collect();
+    let has = |p: &str| datasets.contains(p);
     if has(PROPHESEE_EVENTS) {
         return Some(Hdf5Layout::Compound {
             events: PROPHESEE_EVENTS.into(),
@@ -1400,4 +1416,119 @@ pub fn listing_text(objects: &[ObjectInfo]) -> String {
         }
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const UNDEFINED: u64 = u64::MAX;
+
+    /// The smallest old-style HDF5 file (superblock version 0, a version-1 object header, a
+    /// symbol table with its v1 B-tree, symbol node and local heap) whose root group holds
+    /// `links` entries, each named by its offset in the local heap `names` and pointing back
+    /// at the root's own object header. The shape of a fuzzed file that timed out.
+    fn root_linking_to_itself(names: &[u8], links: &[u64]) -> Vec<u8> {
+        let u64le = |v: u64| v.to_le_bytes();
+        let (superblock_len, header_len, heap_len, btree_len) = (96, 40, 32, 48);
+        let header_at = superblock_len;
+        let heap_at = header_at + header_len;
+        let names_at = heap_at + heap_len;
+        let names_len = names.len().next_multiple_of(8) as u64;
+        let btree_at = names_at + names_len;
+        let snod_at = btree_at + btree_len;
+        let end = snod_at + 8 + 40 * links.len() as u64;
+        let mut b = Vec::new();
+        // Superblock v0: offsets and lengths of 8 bytes, group K 4 and 16.
+        b.extend_from_slice(b"\x89HDF\r\n\x1a\n");
+        b.extend_from_slice(&[0, 0, 0, 0, 0, 8, 8, 0]);
+        b.extend_from_slice(&4u16.to_le_bytes());
+        b.extend_from_slice(&16u16.to_le_bytes());
+        b.extend_from_slice(&0u32.to_le_bytes());
+        for v in [0, UNDEFINED, end, UNDEFINED] {
+            b.extend_from_slice(&u64le(v));
+        }
+        // The root's symbol table entry, caching its B-tree and heap.
+        for v in [0, header_at] {
+            b.extend_from_slice(&u64le(v));
+        }
+        b.extend_from_slice(&1u32.to_le_bytes());
+        b.extend_from_slice(&0u32.to_le_bytes());
+        for v in [btree_at, heap_at] {
+            b.extend_from_slice(&u64le(v));
+        }
+        // Object header v1 with one symbol table message (type 0x11).
+        b.extend_from_slice(&[1, 0]);
+        b.extend_from_slice(&1u16.to_le_bytes());
+        b.extend_from_slice(&1u32.to_le_bytes());
+        b.extend_from_slice(&24u32.to_le_bytes());
+        b.extend_from_slice(&[0; 4]);
+        b.extend_from_slice(&0x11u16.to_le_bytes());
+        b.extend_from_slice(&16u16.to_le_bytes());
+        b.extend_from_slice(&[0; 4]);
+        for v in [btree_at, heap_at] {
+            b.extend_from_slice(&u64le(v));
+        }
+        // Local heap holding the names.
+        b.extend_from_slice(b"HEAP\0\0\0\0");
+        for v in [names_len, UNDEFINED, names_at] {
+            b.extend_from_slice(&u64le(v));
+        }
+        b.extend_from_slice(names);
+        b.resize(b.len() + (names_len as usize - names.len()), 0);
+        // Group B-tree leaf with one child, the symbol node.
+        b.extend_from_slice(b"TREE\0\0");
+        b.extend_from_slice(&1u16.to_le_bytes());
+        for v in [UNDEFINED, UNDEFINED, 0, snod_at, 0] {
+            b.extend_from_slice(&u64le(v));
+        }
+        // Symbol node: every entry points at the root's object header.
+        b.extend_from_slice(b"SNOD\x01\0");
+        b.extend_from_slice(&(links.len() as u16).to_le_bytes());
+        for &name in links {
+            for v in [name, header_at] {
+                b.extend_from_slice(&u64le(v));
+            }
+            b.extend_from_slice(&[0; 24]);
+        }
+        assert_eq!(b.len() as u64, end);
+        b
+    }
+
+    fn listing(bytes: Vec<u8>) -> Vec<ObjectInfo> {
+        let file = hdf5_pure::File::from_bytes(bytes).unwrap();
+        let mut out = Vec::new();
+        walk(&file, &file.root(), "/", 0, &mut out);
+        out
+    }
+
+    #[test]
+    fn links_with_empty_names_are_not_walked_as_the_group_itself() {
+        // Two links named "" (heap offset 0): joined to "/" each named the root again, a
+        // tree 16 deep listing the root 4,096 times (10 s under the fuzzer for one file).
+        let bytes = root_linking_to_itself(b"\0", &[0, 0]);
+        let objects = listing(bytes.clone());
+        let paths: Vec<&str> = objects.iter().map(|o| o.path.as_str()).collect();
+        assert_eq!(paths, ["/"]);
+        let e = Hdf5Reader::from_bytes(bytes, &Hdf5Options::default())
+            .err()
+            .expect("no events in it");
+        assert!(matches!(e.kind, ErrorKind::NotEvents { .. }), "{e}");
+        assert!(e.to_string().contains("datasets found: none;"), "{e}");
+    }
+
+    #[test]
+    fn a_group_linking_to_itself_stops_at_the_depth_and_listing_limits() {
+        // Named links back to the root are legal HDF5: the walk follows them to MAX_DEPTH,
+        // and lists MAX_LISTED_OBJECTS at most, and guessing a layout over that is quick.
+        let objects = listing(root_linking_to_itself(b"\0a\0b\0\0\0\0", &[1, 3]));
+        assert_eq!(objects.len(), MAX_LISTED_OBJECTS);
+        assert_eq!(objects[1].path, "/a");
+        assert!(
+            objects
+                .iter()
+                .all(|o| o.path.matches('/').count() <= MAX_DEPTH + 1)
+        );
+        assert!(guess_layout(&objects).is_none());
+    }
 }
