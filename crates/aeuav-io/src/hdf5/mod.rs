@@ -734,6 +734,7 @@ impl Hdf5Reader {
                 } else {
                     let fields = compound_fields(
                         &stored.datatype,
+                        stored.element_bytes,
                         &[
                             &["x"],
                             &["y"],
@@ -807,8 +808,12 @@ impl Hdf5Reader {
             matches!(&layout, Hdf5Layout::Compound { events, .. } if events == PROPHESEE_EVENTS);
         let triggers = if is_prophesee && objects.iter().any(|o| o.path == PROPHESEE_TRIGGERS) {
             let stored = open(PROPHESEE_TRIGGERS)?;
-            let fields = compound_fields(&stored.datatype, &[&["p"], &["t"], &["id"]])
-                .map_err(|d| not_events(PROPHESEE_TRIGGERS, d))?;
+            let fields = compound_fields(
+                &stored.datatype,
+                stored.element_bytes,
+                &[&["p"], &["t"], &["id"]],
+            )
+            .map_err(|d| not_events(PROPHESEE_TRIGGERS, d))?;
             let cursor =
                 ColumnCursor::new(stored, Some("p")).map_err(|e| named(stored_error(e, 0)))?;
             Some(TriggerCursor {
@@ -870,7 +875,8 @@ impl Hdf5Reader {
         self.info
             .header
             .push(("indexes_offset".into(), offset.to_string()));
-        let fields = compound_fields(&stored.datatype, &[&["id"], &["ts"]]).map_err(|detail| {
+        let fields = compound_fields(&stored.datatype, stored.element_bytes, &[&["id"], &["ts"]])
+            .map_err(|detail| {
             Error::bare(ErrorKind::Hdf5 {
                 dataset: PROPHESEE_INDEXES.into(),
                 detail,
@@ -886,7 +892,15 @@ impl Hdf5Reader {
                 let r = cursor.record(i);
                 let (id, ts) = (fields[0].read_i64(r), fields[1].read_i64(r));
                 if ts >= 0 {
-                    table.push((id as u64, ts - offset));
+                    let absolute = ts.checked_sub(offset).ok_or_else(|| {
+                        Error::bare(ErrorKind::Hdf5 {
+                            dataset: PROPHESEE_INDEXES.into(),
+                            detail: format!(
+                                "entry ts {ts} µs minus the offset attribute {offset} overflows i64"
+                            ),
+                        })
+                    })?;
+                    table.push((id as u64, absolute));
                 }
             }
             cursor.taken = cursor.valid;
@@ -915,7 +929,18 @@ impl Hdf5Reader {
             for i in cursor.taken..cursor.valid {
                 let ms = table.len() as i64;
                 let index = cursor.scalar.read_i64(cursor.record(i));
-                table.push((index.max(0) as u64, ms * 1000 + t_offset));
+                let t = ms
+                    .checked_mul(1000)
+                    .and_then(|t| t.checked_add(t_offset))
+                    .ok_or_else(|| {
+                        Error::bare(ErrorKind::Hdf5 {
+                            dataset: path.into(),
+                            detail: format!(
+                                "entry {ms} ms plus t_offset {t_offset} µs overflows i64"
+                            ),
+                        })
+                    })?;
+                table.push((index.max(0) as u64, t));
             }
             cursor.taken = cursor.valid;
         }
@@ -1042,8 +1067,11 @@ impl Hdf5Reader {
             self.skip -= drop;
         }
         if self.time_shift != 0 {
-            for t in &mut events.timestamp_micros[before..] {
-                *t -= self.time_shift;
+            for (i, t) in events.timestamp_micros[before..].iter_mut().enumerate() {
+                *t = shifted(*t, self.time_shift).ok_or_else(|| {
+                    let at = self.events_total + i as u64;
+                    Error::new(shift_overflow(*t, self.time_shift), Location::Unknown, at)
+                })?;
             }
         }
         for i in before..events.len() {
@@ -1071,7 +1099,11 @@ impl Hdf5Reader {
             }
             while tc.cursor.taken < tc.cursor.valid {
                 let r = tc.cursor.record(tc.cursor.taken);
-                let t = tc.fields[1].read_i64(r) - self.time_shift;
+                let stored_t = tc.fields[1].read_i64(r);
+                let t = shifted(stored_t, self.time_shift).ok_or_else(|| {
+                    let kind = shift_overflow(stored_t, self.time_shift);
+                    Error::new(kind, Location::Unknown, self.events_total)
+                })?;
                 if until.is_some_and(|u| t > u) {
                     return Ok(());
                 }
@@ -1106,8 +1138,12 @@ fn scalar_micros(scalar: &Scalar, record: &[u8], unit: TimeUnit) -> i64 {
 }
 
 /// The scalars of the compound fields named (each by its accepted names).
+/// The fields `names` (each by any of its accepted names) of a compound `datatype` whose
+/// elements are `element_bytes` long, or why not: a missing field, a non-number, or a field
+/// that does not lie inside the element (a corrupt type message can place it anywhere).
 fn compound_fields(
     datatype: &Datatype,
+    element_bytes: usize,
     names: &[&[&str]],
 ) -> std::result::Result<Vec<Scalar>, String> {
     let Datatype::Compound { members, .. } = datatype else {
@@ -1125,9 +1161,33 @@ fn compound_fields(
                 .ok_or_else(|| {
                     format!("no field {} in {}", accepted[0], stored::describe(datatype))
                 })?;
-            Scalar::of(&m.datatype, m.byte_offset as usize)
+            let scalar = Scalar::of(&m.datatype, m.byte_offset as usize)?;
+            if scalar.offset.saturating_add(scalar.size) > element_bytes {
+                return Err(format!(
+                    "field {} at bytes {}..{} runs past its {element_bytes}-byte element",
+                    m.name,
+                    m.byte_offset,
+                    m.byte_offset.saturating_add(scalar.size as u64)
+                ));
+            }
+            Ok(scalar)
         })
         .collect()
+}
+
+/// A stored time with the root `time_shift` taken off; `None` when that overflows i64.
+fn shifted(t: i64, time_shift: i64) -> Option<i64> {
+    t.checked_sub(time_shift)
+}
+
+/// The error of a time the `time_shift` attribute cannot be taken off.
+fn shift_overflow(t: i64, time_shift: i64) -> ErrorKind {
+    ErrorKind::Hdf5 {
+        dataset: "/".into(),
+        detail: format!(
+            "time {t} µs minus the root attribute time_shift {time_shift} overflows i64"
+        ),
+    }
 }
 
 /// `geometry` (`WxH`), else `format`'s `width=`/`height=`.
@@ -1515,6 +1575,46 @@ mod tests {
             .expect("no events in it");
         assert!(matches!(e.kind, ErrorKind::NotEvents { .. }), "{e}");
         assert!(e.to_string().contains("datasets found: none;"), "{e}");
+    }
+
+    /// A compound of 16-byte records `id i64 @0, ts i64 @ts_at`, as `/CD/indexes` is (built
+    /// with `ts` at 8, which the builder checks, then moved as a corrupt type message can).
+    fn index_type(ts_at: u64) -> Datatype {
+        let mut datatype = hdf5_pure::CompoundTypeBuilder::with_size(16)
+            .i64_field("id", 0)
+            .i64_field("ts", 8)
+            .build()
+            .unwrap();
+        if let Datatype::Compound { members, .. } = &mut datatype {
+            members[1].byte_offset = ts_at;
+        }
+        datatype
+    }
+
+    #[test]
+    fn a_compound_field_past_its_element_is_refused_not_read() {
+        // A fuzzed `/CD/indexes` type placed `ts` at byte 536,870,910 of a 16-byte record:
+        // reading it sliced out of the record and panicked.
+        let e = compound_fields(&index_type(536_870_910), 16, &[&["id"], &["ts"]]).unwrap_err();
+        assert_eq!(
+            e,
+            "field ts at bytes 536870910..536870918 runs past its 16-byte element"
+        );
+        let e = compound_fields(&index_type(9), 16, &[&["id"], &["ts"]]).unwrap_err();
+        assert!(e.contains("bytes 9..17"), "{e}");
+        let fields = compound_fields(&index_type(8), 16, &[&["id"], &["ts"]]).unwrap();
+        assert_eq!((fields[1].offset, fields[1].size), (8, 8));
+    }
+
+    #[test]
+    fn a_time_shift_that_overflows_is_an_error_not_a_wrapped_time() {
+        assert_eq!(shifted(5_856, 5_000), Some(856));
+        assert_eq!(shifted(i64::MIN + 1, 2), None);
+        let kind = shift_overflow(i64::MIN + 1, 2);
+        assert!(
+            kind.to_string().contains("time_shift 2 overflows"),
+            "{kind}"
+        );
     }
 
     #[test]
