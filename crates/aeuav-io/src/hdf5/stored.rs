@@ -202,14 +202,15 @@ pub fn describe(datatype: &Datatype) -> String {
         } => format!(
             "{}{}{}",
             if layout.signed { "i" } else { "u" },
-            size * 8,
+            // In u64: a corrupt type message can claim any u32 size (a fuzzed file's overflowed).
+            u64::from(*size) * 8,
             if matches!(byte_order, DatatypeByteOrder::BigEndian) {
                 " BE"
             } else {
                 ""
             }
         ),
-        Datatype::FloatingPoint { size, .. } => format!("f{}", size * 8),
+        Datatype::FloatingPoint { size, .. } => format!("f{}", u64::from(*size) * 8),
         Datatype::Compound { size, members } => {
             let fields: Vec<String> = members
                 .iter()
@@ -558,6 +559,26 @@ pub fn unknown_filter(filter: &PipelineFilter) -> String {
 #[cfg(test)]
 mod scalar_tests {
     use super::{Scalar, ScalarKind};
+
+    #[test]
+    fn a_type_claiming_any_size_is_described_not_overflowed() {
+        // A fuzzed datatype message: an integer of 0x2000_0000 bytes (its bits overflow u32).
+        let huge = hdf5_pure::Datatype::FixedPoint {
+            size: 0x2000_0000,
+            byte_order: hdf5_pure::DatatypeByteOrder::LittleEndian,
+            layout: hdf5_pure::FixedPointLayout {
+                signed: false,
+                bit_offset: 0,
+                bit_precision: 0,
+            },
+        };
+        assert_eq!(super::describe(&huge), "u4294967296");
+        assert!(
+            Scalar::of(&huge, 0)
+                .unwrap_err()
+                .contains("536870912-byte integers")
+        );
+    }
 
     #[test]
     fn fixed_width_reads_equal_the_any_width_rule() {
