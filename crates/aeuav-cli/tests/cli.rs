@@ -1086,6 +1086,117 @@ fn info_shows_the_imu_stream_of_a_recording_and_of_a_sim_sidecar() {
     assert!(!dir.path().join("s.imu.csv").exists());
 }
 
+/// The IMU summary `track` prints, without the stream's name: "N samples to the tracker, M of
+/// P packets used its rotation…".
+fn imu_summary(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("samples to the tracker"))
+        .unwrap_or_else(|| panic!("no IMU summary in: {stderr}"));
+    line.rsplit_once(": ").unwrap().1.to_owned()
+}
+
+#[test]
+fn track_reads_the_imu_of_a_ros2_bag_split_over_two_files() {
+    use aeuav_io::imu::ImuChannel;
+    use aeuav_io::mcap::McapWriter;
+
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("scene.mcap");
+    let mcap_name = mcap.display().to_string();
+    cli_ok(&["sim", "--duration", "0.25", "--seed", "3", "-o", &mcap_name]);
+    let keyframes = dir.path().join("scene.keyframes.csv").display().to_string();
+
+    // The same recording as a ROS 2 bag of two files, cut in the middle of its span.
+    let whole = aeuav_io::read_all(&mcap, &aeuav_io::OpenOptions::default()).unwrap();
+    let mut imu = aeuav_io::open_imu(&mcap, &aeuav_io::ImuReadOptions::default())
+        .unwrap()
+        .expect("sim writes the IMU into the MCAP file");
+    let samples = aeuav_io::imu::read_all(imu.as_mut()).unwrap();
+    let channel = ImuChannel {
+        metadata: imu.info().header.clone(),
+        ..ImuChannel::default()
+    };
+    let e = &whole.events;
+    let ts = &e.timestamp_micros;
+    let cut = i64::midpoint(ts[0], ts[ts.len() - 1]);
+    let bag = dir.path().join("bag");
+    std::fs::create_dir(&bag).unwrap();
+    let mut names = String::new();
+    for (k, (from, to)) in [(i64::MIN, cut), (cut, i64::MAX)].into_iter().enumerate() {
+        let name = format!("bag_{k}.mcap");
+        let file = std::fs::File::create(bag.join(&name)).unwrap();
+        let geometry = whole.info.geometry.unwrap();
+        let mut writer = McapWriter::new(file, geometry, "/events", 1000).unwrap();
+        let (a, b) = (
+            ts.partition_point(|&t| t < from),
+            ts.partition_point(|&t| t < to),
+        );
+        let packet = fsft_core::EventPacket::new(
+            &e.x[a..b],
+            &e.y[a..b],
+            &ts[a..b],
+            &e.polarity[a..b],
+            ts[a],
+            ts[b - 1] + 1,
+        )
+        .unwrap();
+        writer.write(&packet, &[]).unwrap();
+        let part: Vec<_> = samples
+            .iter()
+            .filter(|s| (from..to).contains(&s.timestamp_micros))
+            .copied()
+            .collect();
+        assert!(!part.is_empty(), "IMU samples in file {k}");
+        writer.write_imu(&channel, &part).unwrap();
+        writer.finish().unwrap();
+        let _ = writeln!(names, "    - {name}");
+    }
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        format!(
+            "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths:\n{names}"
+        ),
+    )
+    .unwrap();
+    let bag_name = bag.display().to_string();
+
+    let info: serde_json::Value =
+        serde_json::from_slice(&cli_ok(&["info", "--json", &bag_name]).stdout).unwrap();
+    assert_eq!(info["imu"]["samples"], samples.len());
+
+    // Tracked from the bag (its IMU found, as `--imu auto` does, or named): the rows and the
+    // IMU use of the single file.
+    let track = |input: &str, output: &str, imu: &str| {
+        let out = cli_ok(&[
+            "track",
+            input,
+            "--init-from",
+            &keyframes,
+            "--imu",
+            imu,
+            "-o",
+            output,
+        ]);
+        let rows: Vec<String> = std::fs::read_to_string(output)
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_owned()) // without latency_us
+            .collect();
+        (rows, imu_summary(&out))
+    };
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let single = track(&mcap_name, &path("single.csv"), "auto");
+    assert!(
+        single.1.starts_with(&format!("{} samples", samples.len())),
+        "{}",
+        single.1
+    );
+    assert_eq!(track(&bag_name, &path("bag.csv"), "auto"), single);
+    assert_eq!(track(&bag_name, &path("named.csv"), &bag_name), single);
+}
+
 #[test]
 fn sim_suite_renders_the_fast_family_and_refuses_bad_steps() {
     let dir = tempfile::tempdir().unwrap();

@@ -388,24 +388,25 @@ pub fn sidecar_path(events: &Path) -> PathBuf {
 }
 
 /// Opens the IMU stream stored in `path` itself: an IMU CSV, the `IMUS` stream of an AEDAT4
-/// file, the `sensor_msgs/msg/Imu` topic of an MCAP file. `Ok(None)` when the file holds none
-/// (an event format without IMU, an AEDAT4 file without an `IMUS` stream, an MCAP file without
-/// an Imu topic).
+/// file, the `sensor_msgs/msg/Imu` topic of an MCAP file or of a ROS 2 bag folder's `.mcap`
+/// files ([`crate::rosbag::Ros2BagImuSource`]). `Ok(None)` when the file holds none (an event
+/// format without IMU, an AEDAT4 file without an `IMUS` stream, an MCAP file or bag without an
+/// Imu topic).
 ///
 /// # Errors
-/// An unreadable file, a malformed header, several Imu topics and none chosen; each names the file.
+/// An unreadable file, a malformed header, several Imu topics and none chosen; each names the
+/// file (in a bag, the `.mcap` file at fault).
 pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn ImuSource>>> {
+    if crate::rosbag::is_ros2_bag(path) {
+        let bag = crate::rosbag::Ros2BagImuSource::open(path, options)?;
+        return Ok(bag.map(|b| Box::new(b) as Box<dyn ImuSource>));
+    }
     let named = |e: Error| e.in_file(path);
     let file = File::open(path).map_err(|e| named(e.into()))?;
     let mut reader = BufReader::with_capacity(crate::READ_BUFFER_BYTES, file);
     let head = reader.fill_buf().map_err(|e| named(e.into()))?;
     let source: Option<Box<dyn ImuSource>> = if head.starts_with(MCAP_MAGIC) {
-        // The summary at the end of the file lists the topics before any message is read.
-        let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
-        let file_bytes = seekable.metadata().ok().map(|m| m.len());
-        // As for events: without a readable summary the file is read from the start.
-        let summary = crate::mcap::read_summary(&mut seekable).ok().flatten();
-        crate::mcap::McapImuReader::new(reader, options, summary.as_ref(), file_bytes)
+        open_mcap_imu(reader, path, options)
             .map_err(named)?
             .map(|r| Box::new(r) as Box<dyn ImuSource>)
     } else {
@@ -416,6 +417,20 @@ pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn 
         info.path = Some(path.to_path_buf());
         Box::new(NamedImuSource { inner, info }) as Box<dyn ImuSource>
     }))
+}
+
+/// The Imu topic of the MCAP file at `path`, read through `reader` (the file, opened): the
+/// summary at the end of the file lists the topics before any message is read; as for events,
+/// without a readable summary the file is read from the start. Errors do not name the file.
+pub(crate) fn open_mcap_imu(
+    reader: BufReader<File>,
+    path: &Path,
+    options: &ImuReadOptions,
+) -> Result<Option<crate::mcap::McapImuReader<BufReader<File>>>> {
+    let mut seekable = File::open(path)?;
+    let file_bytes = seekable.metadata().ok().map(|m| m.len());
+    let summary = crate::mcap::read_summary(&mut seekable).ok().flatten();
+    crate::mcap::McapImuReader::new(reader, options, summary.as_ref(), file_bytes)
 }
 
 /// Opens the IMU stream of any buffered byte source, recognised by its content as
@@ -442,22 +457,15 @@ pub fn open_imu_reader<R: BufRead + Send + 'static>(
 }
 
 /// The IMU stream that goes with an event file: the file's own (see [`open_imu`]), else its
-/// sidecar `x.imu.csv` when there is one. For a ROS 2 bag folder the file's own stream is that
-/// of its one `.mcap` file; a bag split over several files is not searched for an IMU topic
-/// (its sidecar still is).
+/// sidecar `x.imu.csv` when there is one. For a ROS 2 bag folder the file's own stream is its
+/// Imu topic read across its `.mcap` files in the metadata's order, as its events are, and
+/// checked as one stream: a sample in a later file that does not follow the last one kept is
+/// skipped and counted (or is an error under [`OnBadSample::Fail`]), as within a file.
 ///
 /// # Errors
 /// As [`open_imu`].
 pub fn find_imu(events: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn ImuSource>>> {
-    let own = if crate::rosbag::is_ros2_bag(events) {
-        match crate::rosbag::bag_files(events)?.as_slice() {
-            [only] => open_imu(only, options)?,
-            _ => None,
-        }
-    } else {
-        open_imu(events, options)?
-    };
-    if let Some(source) = own {
+    if let Some(source) = open_imu(events, options)? {
         return Ok(Some(source));
     }
     let sidecar = sidecar_path(events);

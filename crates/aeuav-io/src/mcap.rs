@@ -227,6 +227,18 @@ fn is_imu_schema(name: &str) -> bool {
     name == IMU_SCHEMA || name == "sensor_msgs/Imu"
 }
 
+/// The `sensor_msgs/msg/Imu` topics a summary lists, sorted, each once.
+pub(crate) fn imu_topics(summary: &mcap::Summary) -> Vec<String> {
+    summary
+        .channels
+        .values()
+        .filter(|c| c.schema.as_ref().is_some_and(|s| is_imu_schema(&s.name)))
+        .map(|c| c.topic.clone())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect()
+}
+
 fn is_event_schema(name: &str) -> bool {
     name == EVENT_PACKET_SCHEMA || name == "event_camera_msgs/EventPacket"
 }
@@ -849,8 +861,18 @@ pub struct McapImuReader<R> {
     pending: Option<mcap::Message<'static>>,
     message_index: u64,
     checker: ImuChecker,
+    end: StreamEnd,
     info: ImuStreamInfo,
     finished: bool,
+}
+
+/// What the end of an [`McapImuReader`]'s file is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StreamEnd {
+    /// The end of the stream: a short stream's nominal period is settled there.
+    Stream,
+    /// One file of a longer stream (a ROS 2 bag's): the checks go on in the next file.
+    File,
 }
 
 impl<R: BufRead + Send> McapImuReader<R> {
@@ -869,14 +891,7 @@ impl<R: BufRead + Send> McapImuReader<R> {
     ) -> Result<Option<Self>> {
         let mut topic = options.topic.clone();
         if let Some(summary) = summary {
-            let imu: Vec<String> = summary
-                .channels
-                .values()
-                .filter(|c| c.schema.as_ref().is_some_and(|s| is_imu_schema(&s.name)))
-                .map(|c| c.topic.clone())
-                .collect::<std::collections::BTreeSet<_>>()
-                .into_iter()
-                .collect();
+            let imu = imu_topics(summary);
             match (&topic, imu.len()) {
                 (Some(t), _) if !imu.contains(t) => {
                     let detail = format!(
@@ -903,6 +918,7 @@ impl<R: BufRead + Send> McapImuReader<R> {
             pending: None,
             message_index: 0,
             checker: ImuChecker::new(options),
+            end: StreamEnd::Stream,
             info: ImuStreamInfo {
                 format: Some(Format::Mcap),
                 ..ImuStreamInfo::default()
@@ -931,6 +947,24 @@ impl<R: BufRead + Send> McapImuReader<R> {
             .collect();
         reader.info.stream.clone_from(&reader.topic);
         Ok(Some(reader))
+    }
+
+    /// The topic read.
+    pub(crate) fn topic(&self) -> Option<&str> {
+        self.topic.as_deref()
+    }
+
+    /// Makes this file one part of a longer stream: its samples go through `checker` (the
+    /// checks of the files before it, which this reader holds until
+    /// [`hand_back_checks`](Self::hand_back_checks)), and its end settles nothing.
+    pub(crate) fn continue_checks(&mut self, checker: &mut ImuChecker) {
+        std::mem::swap(&mut self.checker, checker);
+        self.end = StreamEnd::File;
+    }
+
+    /// Returns the checks taken by [`continue_checks`](Self::continue_checks) to `checker`.
+    pub(crate) fn hand_back_checks(&mut self, checker: &mut ImuChecker) {
+        std::mem::swap(&mut self.checker, checker);
     }
 
     fn location(&self, payload_byte: u64) -> Location {
@@ -987,7 +1021,9 @@ impl<R: BufRead + Send> McapImuReader<R> {
             };
             let Some(message) = next else {
                 self.finished = true;
-                self.checker.finish();
+                if self.end == StreamEnd::Stream {
+                    self.checker.finish();
+                }
                 break;
             };
             let view = ImuView::parse(&message.data).map_err(|(at, detail)| {
