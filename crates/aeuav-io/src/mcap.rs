@@ -1352,6 +1352,54 @@ impl<W: Write + Seek> McapWriter<W> {
 mod tests {
     use super::*;
 
+    /// An MCAP file whose one uncompressed chunk says its records take 2 bytes, then 16 zero
+    /// bytes: the record header read at the chunk's start runs 7 bytes past it. The shape of
+    /// three inputs the `imu` fuzz target found (252–294 bytes): the `mcap` crate subtracts the
+    /// record from the chunk's remaining bytes and underflows (a panic where overflow checks are
+    /// on, as in tests and fuzzing; a wrapped count in release).
+    fn record_straddling_its_chunk() -> Vec<u8> {
+        let mut b = crate::format::MCAP_MAGIC.to_vec();
+        let string = |b: &mut Vec<u8>, s: &str| {
+            b.extend_from_slice(&(s.len() as u32).to_le_bytes());
+            b.extend_from_slice(s.as_bytes());
+        };
+        b.push(0x01); // header: profile, library
+        b.extend_from_slice(&(4 + 4 + 4 + 8_u64).to_le_bytes());
+        string(&mut b, "ros2");
+        string(&mut b, "aeuav-io");
+        b.push(0x06); // chunk: start, end, uncompressed size, crc, compression, records
+        b.extend_from_slice(&(8 + 8 + 8 + 4 + 4 + 8 + 2_u64).to_le_bytes());
+        b.extend_from_slice(&[0; 8 + 8 + 8 + 4]);
+        string(&mut b, "");
+        b.extend_from_slice(&2_u64.to_le_bytes());
+        b.extend_from_slice(&[0; 2 + 16]);
+        b
+    }
+
+    #[test]
+    fn a_record_running_past_its_chunk_is_an_error_for_events_and_imu() {
+        let bytes = record_straddling_its_chunk();
+        let options = crate::OpenOptions {
+            format: Some(Format::Mcap),
+            ..crate::OpenOptions::default()
+        };
+        let name = std::path::Path::new("straddle.mcap");
+        let read = crate::open_reader(std::io::Cursor::new(bytes.clone()), name, &options)
+            .and_then(|mut source| {
+                let (mut events, mut triggers) = (EventBuffer::default(), Vec::new());
+                while source.read_chunk(&mut events, &mut triggers)? {}
+                Ok(events.len())
+            });
+        assert!(read.is_err(), "{read:?}");
+
+        let imu =
+            crate::imu::open_imu_reader(std::io::Cursor::new(bytes), &ImuReadOptions::default())
+                .and_then(|source| {
+                    source.map_or(Ok(0), |mut s| Ok(crate::imu::read_all(s.as_mut())?.len()))
+                });
+        assert!(imu.is_err(), "{imu:?}");
+    }
+
     fn message(events: Vec<u8>, encoding: &str) -> EventPacketMsg {
         EventPacketMsg {
             header: Header {
