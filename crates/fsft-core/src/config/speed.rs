@@ -32,7 +32,7 @@
 //! Before the template is first built, a target already fast enough for a shorter window gets
 //! it, and the Kalman filter starts at the events' velocity. The slow pathway's accumulation and
 //! time-surface decay shrink with the window (a 20 ms accumulation smears such a target over
-//! ten times its size).
+//! ten times its size), and its ROI with them: it covers the motion over the accumulation used.
 //!
 //! The sizes measured from events (the extent of the window's events, the slow pathway's
 //! detection box) grow with the motion over their span `T`: `|v_x|·T` more columns and

@@ -46,7 +46,9 @@ pub(crate) struct TargetState {
     pub search_growth_px: f32,
     /// The events an activation accumulates span this far back, µs (`accumulation_micros`
     /// scaled with the fast pathway's window under the speed adaptation, `time_surface_tau_micros`
-    /// with it).
+    /// with it). The ROI covers the target's motion over this span, not over
+    /// `accumulation_micros`: a fast target's ROI sized for 20 ms of motion is capped at the
+    /// largest and sampled in blocks, and its few-pixel box measured in them.
     pub accumulation_micros: i64,
 }
 
@@ -225,7 +227,7 @@ impl SlowPath {
         let side = roi_side(
             target.bbox.w.max(target.bbox.h),
             target.speed_px_per_sec,
-            slow.accumulation_micros as f32 * 1e-6,
+            target.accumulation_micros.min(slow.accumulation_micros) as f32 * 1e-6,
             slow.roi_scale,
             (lo, hi),
         );
@@ -260,5 +262,38 @@ impl SlowIngest<'_> {
                 self.history.push(xs[k], ys[k], ts[k]);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SlowPath, TargetState};
+    use crate::config::SlowPathConfig;
+    use crate::geometry::{BoundingBox, SensorGeometry};
+
+    #[test]
+    fn a_fast_targets_roi_covers_its_motion_over_the_shortened_accumulation() {
+        // A 15 × 5 px target at 7,000 px/s, its accumulation shortened to 2 ms: 20 ms of
+        // motion (280 px) would cap the ROI at 256 px, sampled in blocks coarser than its
+        // height; 2 ms of it (14 px each way) leave the ROI at one sample per pixel.
+        let config = SlowPathConfig::default();
+        let slow = SlowPath::new(config, true, SensorGeometry::EVK4_HD);
+        let target = |accumulation_micros| TargetState {
+            bbox: BoundingBox {
+                cx: 640.0,
+                cy: 360.0,
+                w: 15.0,
+                h: 5.0,
+            },
+            speed_px_per_sec: 7000.0,
+            lost: false,
+            search_growth_px: 0.0,
+            accumulation_micros,
+        };
+        let short = slow.roi_side(&target(2000));
+        assert_eq!(short, 73, "3 × 15 px + 2 × 7,000 px/s × 2 ms");
+        assert!(short <= config.max_roi_samples);
+        // At the configured accumulation, the motion over it.
+        assert_eq!(slow.roi_side(&target(20_000)), config.roi_px_range.1);
     }
 }
