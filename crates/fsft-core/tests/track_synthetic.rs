@@ -278,6 +278,44 @@ fn a_fast_square_is_kept_at_1_khz_with_the_window_following_its_speed() {
     );
 }
 
+#[test]
+fn a_target_that_leaves_its_initial_box_within_the_first_packet_is_followed() {
+    // An 8 px square at 12,000 px/s, given at the first packet's start, with a first packet
+    // of 2 ms: by its end the square is 24 px (three sides) from the box, and no template can
+    // be cut there. The next packet looks where the events' velocity took it.
+    let scene = MovingSquare {
+        side_px: 8.0,
+        start_center_in_sensor: Point2::new(100.0, 360.0),
+        velocity_px_per_sec: fsft_core::Velocity::new(12_000.0, 0.0),
+        step_micros: 20,
+        ..MovingSquare::default()
+    };
+    let duration = 60_000;
+    let mut events = EventBuffer::default();
+    scene.render(duration, &mut events);
+    let mut tracker =
+        Tracker::new(TrackerConfig::default(), scene.sensor, scene.truth_at(0)).expect("valid");
+    let first_end = 2000;
+    let n = events.timestamp_micros.partition_point(|&t| t < first_end);
+    let first = events.packet(0..n, 0, first_end);
+    let mut errors = Vec::new();
+    for packet in std::iter::once(first).chain(events.packets_at_rate(1000.0, first_end, duration))
+    {
+        let estimate = tracker.process(&packet);
+        let truth = scene.truth_at(packet.end_micros());
+        if estimate.status == TrackStatus::Tracking {
+            let error = (estimate.bbox.cx - truth.cx).hypot(estimate.bbox.cy - truth.cy);
+            errors.push((packet.end_micros(), error));
+        }
+    }
+    let (mean, worst) = mean_and_worst_after(&errors, 10_000);
+    assert!(
+        errors.len() > 40 && mean < 3.0 && worst < 8.0,
+        "{} tracking packets, mean {mean} px, worst {worst} px",
+        errors.len()
+    );
+}
+
 /// The target square (24 px, 60 px/s), and a look-alike of side `side` px with no background
 /// noise of its own whose closest approach, at 1 s, is `miss` px below the target's centre,
 /// moving `speed` px/s along x: the two scenes' events merged in time order.

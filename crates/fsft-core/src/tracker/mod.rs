@@ -39,6 +39,7 @@ use crate::packet::EventPacket;
 use crate::region::RegionScan;
 use crate::slow_path::{SlowPath, TargetState};
 use deferred::Deferred;
+use speed::Start;
 
 /// Measurements after which a start at the events' velocity is no longer undone.
 const ESTABLISHED_AFTER_UPDATES: u32 = 3;
@@ -95,6 +96,10 @@ pub struct Tracker {
     /// adaptation), until the track is established: a start that carried the prediction past
     /// the box in one packet and found nothing there is undone.
     moving_start: Option<((f32, f32), (f32, f32))>,
+    /// The initial box's centre and the time it stands for (the first packet's start), µs:
+    /// a fast target found moving before the template is built is placed where its events'
+    /// velocity carried it since.
+    initial: Option<(i64, (f32, f32))>,
     /// Time since the last accepted measurement or detection, s (drift awareness widens the
     /// slow pathway's search with it).
     unobserved_secs: f32,
@@ -154,6 +159,7 @@ impl Tracker {
             misses: 0,
             updates: 0,
             moving_start: None,
+            initial: None,
             unobserved_secs: 0.0,
             diagnostics: PacketDiagnostics::default(),
             deferred: None,
@@ -194,6 +200,7 @@ impl Tracker {
         self.misses = 0;
         self.updates = 0;
         self.moving_start = None;
+        self.initial = None;
         self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
@@ -272,24 +279,42 @@ impl Tracker {
         let end = packet.end_micros();
         let dt_secs = match self.last_end_micros {
             Some(last) => (end - last) as f32 * 1e-6,
-            None => (end - packet.start_micros()) as f32 * 1e-6,
+            None => {
+                self.initial = Some((packet.start_micros(), self.position));
+                (end - packet.start_micros()) as f32 * 1e-6
+            }
         };
         self.last_end_micros = Some(end);
         let prior = self.predict(dt_secs, end);
         let fit = self.scan_packet(packet, &prior);
         self.fast.fill_region(prior.predicted, end);
         if !self.fast.is_initialized() {
-            let moving = self.start_moving(&prior);
-            if !self.fast.try_initialize(prior.predicted) && moving {
-                // No template yet: the filter waits at rest where it is, so a velocity measured
-                // on a packet too sparse to build one cannot carry the box away.
-                let k = &self.config.kalman;
-                self.kalman.reset(prior.predicted, &k.initial_stds());
-            } else if moving {
-                self.moving_start = Some((prior.predicted, self.velocity()));
-            }
+            let start = self.start_moving(&prior);
+            let built = self.fast.try_initialize(prior.predicted);
             self.position = prior.predicted;
-            self.slow.record(end, prior.predicted);
+            match start {
+                Start::AtRest => {}
+                Start::Moving { carried } if !built => {
+                    if let Some(at) = carried.filter(|_| self.config.ablation.kalman) {
+                        // No template: the target already left the box it was given (a fast
+                        // one, and a first packet of milliseconds). The next packet looks
+                        // where the events' velocity took it.
+                        let (x, y) = prior.predicted;
+                        self.kalman.shift_position((at.0 - x, at.1 - y));
+                        self.position = at;
+                    } else {
+                        // No template yet: the filter waits at rest where it is, so a velocity
+                        // measured on a packet too sparse to build one cannot carry the box
+                        // away.
+                        let k = &self.config.kalman;
+                        self.kalman.reset(prior.predicted, &k.initial_stds());
+                    }
+                }
+                Start::Moving { .. } => {
+                    self.moving_start = Some((prior.predicted, self.velocity()));
+                }
+            }
+            self.slow.record(end, self.position);
             return self.estimate(end, 0.0, TrackStatus::Initializing);
         }
         let mut located = LocateStats::default();

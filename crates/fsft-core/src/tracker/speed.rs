@@ -11,17 +11,21 @@ impl Tracker {
     /// box already move fast enough for a shorter window (a target that crosses its size in
     /// milliseconds), the window is shortened before the template is cut from it and the
     /// Kalman filter starts at the events' velocity, with a velocity uncertainty of half its
-    /// speed (a slow target starts at rest, as without it). Returns whether it did.
-    pub(super) fn start_moving(&mut self, prior: &Prior) -> bool {
+    /// speed (a slow target starts at rest, as without it).
+    ///
+    /// The initial box stands for the first packet's start; [`Start::Moving`] carries where
+    /// the events' velocity took it since, while that is within `speed.max_reach_px` of it
+    /// (the farthest the search can reach).
+    pub(super) fn start_moving(&mut self, prior: &Prior) -> Start {
         if !self.config.ablation.speed_adaptation {
-            return false;
+            return Start::AtRest;
         }
         let Some((vx, vy)) = self.fast.event_velocity() else {
-            return false;
+            return Start::AtRest;
         };
         let adapted = self.speed_adapted(prior.dt_secs);
         if adapted.window_micros >= self.config.fast_path.window_micros {
-            return false;
+            return Start::AtRest;
         }
         self.fast
             .adapt(adapted.window_micros, adapted.max_radius_px);
@@ -32,7 +36,12 @@ impl Tracker {
             self.kalman.reset_moving(prior.predicted, (vx, vy), &stds);
         }
         self.diagnostics.window_micros = adapted.window_micros;
-        true
+        let reach = self.config.speed.max_reach_px;
+        let carried = self.initial.and_then(|(t0, (x0, y0))| {
+            let secs = (prior.now_micros - t0) as f32 * 1e-6;
+            (secs > 0.0 && vx.hypot(vy) * secs <= reach).then(|| (x0 + vx * secs, y0 + vy * secs))
+        });
+        Start::Moving { carried }
     }
 
     /// With the speed adaptation and a window it shortened: the measurement moved forward by
@@ -145,4 +154,14 @@ impl Tracker {
             ),
         )
     }
+}
+
+/// How [`Tracker::start_moving`] started the filter before the first template.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Start {
+    /// At rest at the box (a slow target, or no velocity from the events).
+    AtRest,
+    /// At the events' velocity from the box; `carried`: where that velocity took the initial
+    /// box since the first packet's start, when within reach.
+    Moving { carried: Option<(f32, f32)> },
 }
