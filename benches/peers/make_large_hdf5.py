@@ -1,10 +1,10 @@
 """A large Prophesee-layout HDF5 file for the bounded-memory check (docs/BENCHMARKS.md): the
 300,000 events of ``../shared/data/derived/hdf5/evk4_gzip.hdf5`` tiled ``--copies`` times, each
 copy shifted by the span of the events (so time keeps moving forward), written with h5py into
-``/CD/events`` (deflate level 4, 16,384-event chunks, as the fixture) in slices, so this script's
-own memory stays at one copy.
+``/CD/events`` (deflate level 4, 16,384-event chunks, as the fixture; or no filter with
+``--no-compression``) in slices, so this script's own memory stays at one copy.
 
-    python benches/peers/make_large_hdf5.py OUT.h5 [--copies 134]
+    python benches/peers/make_large_hdf5.py OUT.h5 [--copies 134] [--no-compression]
 
 134 copies are 40.2 M events: 643 MB as h5py's 16-byte records, 523 MB as our reader's 13-byte
 columns. The output goes wherever you say (a temporary folder), never into the repository.
@@ -25,6 +25,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("out", type=Path)
     parser.add_argument("--copies", type=int, default=134)
+    parser.add_argument("--no-compression", action="store_true", help="no filter on /CD/events")
     args = parser.parse_args()
     with h5py.File(FIXTURE, "r") as f:
         events = f["CD/events"][:]
@@ -36,7 +37,7 @@ def main() -> None:
             f.attrs[key] = value
         out = f.create_dataset(
             "CD/events", shape=(n * args.copies,), dtype=events.dtype, chunks=(16384,),
-            compression="gzip", compression_opts=4,
+            **({} if args.no_compression else {"compression": "gzip", "compression_opts": 4}),
         )
         for k in range(args.copies):
             copy = events.copy()
