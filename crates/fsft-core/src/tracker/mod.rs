@@ -277,12 +277,11 @@ impl Tracker {
         // An activation left from the previous packet runs first, as `process` would have.
         self.run_deferred();
         let end = packet.end_micros();
-        let dt_secs = match self.last_end_micros {
-            Some(last) => (end - last) as f32 * 1e-6,
-            None => {
-                self.initial = Some((packet.start_micros(), self.position));
-                (end - packet.start_micros()) as f32 * 1e-6
-            }
+        let dt_secs = if let Some(last) = self.last_end_micros {
+            (end - last) as f32 * 1e-6
+        } else {
+            self.initial = Some((packet.start_micros(), self.position));
+            (end - packet.start_micros()) as f32 * 1e-6
         };
         self.last_end_micros = Some(end);
         let prior = self.predict(dt_secs, end);

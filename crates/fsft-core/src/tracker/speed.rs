@@ -39,7 +39,7 @@ impl Tracker {
         let reach = self.config.speed.max_reach_px;
         let carried = self.initial.and_then(|(t0, (x0, y0))| {
             let secs = (prior.now_micros - t0) as f32 * 1e-6;
-            (secs > 0.0 && vx.hypot(vy) * secs <= reach).then(|| (x0 + vx * secs, y0 + vy * secs))
+            (secs > 0.0 && vx.hypot(vy) * secs <= reach).then_some((x0 + vx * secs, y0 + vy * secs))
         });
         Start::Moving { carried }
     }
