@@ -171,7 +171,11 @@ fn a_killed_convert_leaves_the_previous_file() {
 #[cfg(unix)]
 /// Starts `convert RAW OUTPUT` and sends it `signal` (`kill -SIGNAL`) once the temporary file
 /// beside OUTPUT holds data; returns how the process ended.
-fn convert_signalled_mid_write(raw: &str, output: &Path, signal: &str) -> std::process::ExitStatus {
+fn convert_signalled_mid_write(
+    raw: &str,
+    output: &Path,
+    (signal, name): (rustix::process::Signal, &str),
+) -> std::process::ExitStatus {
     let dir = output.parent().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_aeuav-cli"))
         .args(["convert", raw, &output.display().to_string()])
@@ -184,11 +188,8 @@ fn convert_signalled_mid_write(raw: &str, output: &Path, signal: &str) -> std::p
             .iter()
             .any(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
         if written {
-            let sent = Command::new("kill")
-                .args([format!("-{signal}"), child.id().to_string()])
-                .status()
-                .unwrap();
-            assert!(sent.success(), "kill -{signal}");
+            let pid = rustix::process::Pid::from_child(&child);
+            rustix::process::kill_process(pid, signal).expect("kill");
             break true;
         }
         if child.try_wait().unwrap().is_some() || started.elapsed() > Duration::from_secs(60) {
@@ -197,7 +198,7 @@ fn convert_signalled_mid_write(raw: &str, output: &Path, signal: &str) -> std::p
         std::thread::sleep(Duration::from_micros(200));
     };
     let status = child.wait().unwrap();
-    assert!(signalled_mid_write, "convert finished before the {signal}");
+    assert!(signalled_mid_write, "convert finished before the {name}");
     status
 }
 
@@ -209,11 +210,12 @@ fn sigint_and_sigterm_mid_write_leave_the_previous_file_and_no_temporary_file() 
     let (raw, _) = scene(dir.path(), "1.0", "7");
     let out_dir = dir.path().join("out");
     std::fs::create_dir(&out_dir).unwrap();
-    for (signal, number) in [("TERM", 15), ("INT", 2)] {
+    use rustix::process::Signal;
+    for (kill, signal, number) in [(Signal::TERM, "TERM", 15), (Signal::INT, "INT", 2)] {
         // A previous file stays as it was.
         let output = out_dir.join("out.csv");
         std::fs::write(&output, "previous").unwrap();
-        let status = convert_signalled_mid_write(&raw, &output, signal);
+        let status = convert_signalled_mid_write(&raw, &output, (kill, signal));
         assert_eq!(
             status.signal(),
             Some(number),
@@ -227,7 +229,7 @@ fn sigint_and_sigterm_mid_write_leave_the_previous_file_and_no_temporary_file() 
         );
         // No previous file: none appears, torn or whole.
         let fresh = out_dir.join("fresh.csv");
-        let status = convert_signalled_mid_write(&raw, &fresh, signal);
+        let status = convert_signalled_mid_write(&raw, &fresh, (kill, signal));
         assert_eq!(
             status.signal(),
             Some(number),
