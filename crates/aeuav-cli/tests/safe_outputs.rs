@@ -205,12 +205,12 @@ fn convert_signalled_mid_write(
 #[cfg(unix)]
 #[test]
 fn sigint_and_sigterm_mid_write_leave_the_previous_file_and_no_temporary_file() {
+    use rustix::process::Signal;
     use std::os::unix::process::ExitStatusExt as _;
     let dir = tempfile::tempdir().unwrap();
     let (raw, _) = scene(dir.path(), "1.0", "7");
     let out_dir = dir.path().join("out");
     std::fs::create_dir(&out_dir).unwrap();
-    use rustix::process::Signal;
     for (kill, signal, number) in [(Signal::TERM, "TERM", 15), (Signal::INT, "INT", 2)] {
         // A previous file stays as it was.
         let output = out_dir.join("out.csv");
