@@ -616,9 +616,10 @@ pub struct InputArgs {
 /// The observer's IMU, for the tracker's ego-motion stage.
 #[derive(Debug, Args)]
 pub struct ImuInputArgs {
-    /// IMU samples: `auto` (the file's own stream — AEDAT4 `IMUS`, MCAP `sensor_msgs/msg/Imu` —
-    /// else an `x.imu.csv` beside it), `none`, or a file (IMU CSV, AEDAT4, MCAP). Without one
-    /// the tracker estimates the background's motion from the events.
+    /// IMU samples: `auto` (the file's own stream — AEDAT4 `IMUS`, MCAP `sensor_msgs/msg/Imu`,
+    /// across every file of a ROS 2 bag folder — else an `x.imu.csv` beside it), `none`, or a
+    /// file (IMU CSV, AEDAT4, MCAP) or a ROS 2 bag folder. Without one the tracker estimates the
+    /// background's motion from the events.
     #[arg(long, value_name = "auto|none|PATH", default_value = "auto")]
     pub imu: ImuChoice,
     /// IMU clock minus camera clock, µs (the samples are stamped on the IMU's clock).
