@@ -406,7 +406,8 @@ pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn 
     let mut reader = BufReader::with_capacity(crate::READ_BUFFER_BYTES, file);
     let head = reader.fill_buf().map_err(|e| named(e.into()))?;
     let source: Option<Box<dyn ImuSource>> = if head.starts_with(MCAP_MAGIC) {
-        open_mcap_imu(reader, path, options)
+        let (summary, bytes) = crate::mcap::summary_of(path).map_err(named)?;
+        crate::mcap::McapImuReader::new(reader, options, summary.as_ref(), bytes)
             .map_err(named)?
             .map(|r| Box::new(r) as Box<dyn ImuSource>)
     } else {
@@ -417,20 +418,6 @@ pub fn open_imu(path: &Path, options: &ImuReadOptions) -> Result<Option<Box<dyn 
         info.path = Some(path.to_path_buf());
         Box::new(NamedImuSource { inner, info }) as Box<dyn ImuSource>
     }))
-}
-
-/// The Imu topic of the MCAP file at `path`, read through `reader` (the file, opened): the
-/// summary at the end of the file lists the topics before any message is read; as for events,
-/// without a readable summary the file is read from the start. Errors do not name the file.
-pub(crate) fn open_mcap_imu(
-    reader: BufReader<File>,
-    path: &Path,
-    options: &ImuReadOptions,
-) -> Result<Option<crate::mcap::McapImuReader<BufReader<File>>>> {
-    let mut seekable = File::open(path)?;
-    let file_bytes = seekable.metadata().ok().map(|m| m.len());
-    let summary = crate::mcap::read_summary(&mut seekable).ok().flatten();
-    crate::mcap::McapImuReader::new(reader, options, summary.as_ref(), file_bytes)
 }
 
 /// Opens the IMU stream of any buffered byte source, recognised by its content as

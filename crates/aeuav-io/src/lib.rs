@@ -129,11 +129,7 @@ pub fn open(path: impl AsRef<Path>, options: &OpenOptions) -> Result<Box<dyn Eve
         // The index section at the end lists the topics before any message is read.
         Box::new(ros1bag::open(path, options)?)
     } else if format == Format::Mcap {
-        // The summary at the end of the file lists the topics before any message is read. A
-        // file without a readable one (a recording cut off before its summary) is read from
-        // the start: its intact messages come first, then the fault at its byte.
-        let mut seekable = File::open(path).map_err(|e| named(e.into()))?;
-        let summary = mcap::read_summary(&mut seekable).ok().flatten();
+        let (summary, _) = mcap::summary_of(path).map_err(named)?;
         Box::new(mcap::McapReader::new(reader, options, summary.as_ref(), total).map_err(named)?)
     } else {
         let options = OpenOptions {

@@ -243,6 +243,19 @@ fn is_event_schema(name: &str) -> bool {
     name == EVENT_PACKET_SCHEMA || name == "event_camera_msgs/EventPacket"
 }
 
+/// The summary of the MCAP file at `path`, which lists its topics before any message is read,
+/// and the file's length. The summary is `None` when the file has none or it does not parse:
+/// such a file (a recording cut off before its summary) is read from the start, its intact
+/// messages first, then the fault at its byte.
+///
+/// # Errors
+/// The file cannot be opened.
+pub(crate) fn summary_of(path: &std::path::Path) -> Result<(Option<mcap::Summary>, Option<u64>)> {
+    let mut file = std::fs::File::open(path)?;
+    let bytes = file.metadata().ok().map(|m| m.len());
+    Ok((read_summary(&mut file).ok().flatten(), bytes))
+}
+
 /// Reads the summary section of a seekable MCAP file (`None` when the file has none).
 ///
 /// # Errors

@@ -269,9 +269,7 @@ fn open_file_imu(
     seen: &mut std::collections::BTreeSet<String>,
 ) -> Result<Option<FileImuReader>> {
     let named = |e: Error| e.in_file(file);
-    let mut seekable = File::open(file).map_err(|e| named(e.into()))?;
-    let file_bytes = seekable.metadata().ok().map(|m| m.len());
-    let summary = crate::mcap::read_summary(&mut seekable).ok().flatten();
+    let (summary, file_bytes) = crate::mcap::summary_of(file).map_err(named)?;
     if let Some(summary) = &summary {
         let topics = crate::mcap::imu_topics(summary);
         let listed = options.topic.as_ref().is_none_or(|t| topics.contains(t));
