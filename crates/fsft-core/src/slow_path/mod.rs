@@ -227,7 +227,7 @@ impl SlowPath {
         let side = roi_side(
             target.bbox.w.max(target.bbox.h),
             target.speed_px_per_sec,
-            target.accumulation_micros.min(slow.accumulation_micros) as f32 * 1e-6,
+            target.accumulation_micros as f32 * 1e-6,
             slow.roi_scale,
             (lo, hi),
         );

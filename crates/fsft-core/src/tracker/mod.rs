@@ -294,7 +294,7 @@ impl Tracker {
             match start {
                 Start::AtRest => {}
                 Start::Moving { carried } if !built => {
-                    if let Some(at) = carried.filter(|_| self.config.ablation.kalman) {
+                    if let Some(at) = carried {
                         // No template: the target already left the box it was given (a fast
                         // one, and a first packet of milliseconds). The next packet looks
                         // where the events' velocity took it.

@@ -37,10 +37,14 @@ impl Tracker {
         }
         self.diagnostics.window_micros = adapted.window_micros;
         let reach = self.config.speed.max_reach_px;
-        let carried = self.initial.and_then(|(t0, (x0, y0))| {
-            let secs = (prior.now_micros - t0) as f32 * 1e-6;
-            (secs > 0.0 && vx.hypot(vy) * secs <= reach).then_some((x0 + vx * secs, y0 + vy * secs))
-        });
+        let carried = self
+            .initial
+            .filter(|_| self.config.ablation.kalman)
+            .and_then(|(t0, (x0, y0))| {
+                let secs = (prior.now_micros - t0) as f32 * 1e-6;
+                (secs > 0.0 && vx.hypot(vy) * secs <= reach)
+                    .then_some((x0 + vx * secs, y0 + vy * secs))
+            });
         Start::Moving { carried }
     }
 
@@ -162,6 +166,6 @@ pub(super) enum Start {
     /// At rest at the box (a slow target, or no velocity from the events).
     AtRest,
     /// At the events' velocity from the box; `carried`: where that velocity took the initial
-    /// box since the first packet's start, when within reach.
+    /// box since the first packet's start, when within reach (and with the Kalman filter).
     Moving { carried: Option<(f32, f32)> },
 }
