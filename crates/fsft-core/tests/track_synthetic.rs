@@ -140,6 +140,17 @@ fn late_iou(
     init: fsft_core::BoundingBox,
     from_micros: i64,
 ) -> f64 {
+    late_iou_with_margin(config, scene, init, from_micros, 1.0)
+}
+
+/// [`late_iou`] against the truth's box grown `margin` times about its centre.
+fn late_iou_with_margin(
+    config: TrackerConfig,
+    scene: &MovingSquare,
+    init: fsft_core::BoundingBox,
+    from_micros: i64,
+    margin: f32,
+) -> f64 {
     let duration = 1_500_000;
     let mut events = EventBuffer::default();
     scene.render(duration, &mut events);
@@ -148,7 +159,13 @@ fn late_iou(
     for packet in events.packets_at_rate(120.0, 0, duration) {
         let estimate = tracker.process(&packet);
         if packet.end_micros() > from_micros {
-            ious.push(estimate.bbox.iou(&scene.truth_at(packet.end_micros())));
+            let truth = scene.truth_at(packet.end_micros());
+            let truth = fsft_core::BoundingBox {
+                w: truth.w * margin,
+                h: truth.h * margin,
+                ..truth
+            };
+            ious.push(estimate.bbox.iou(&truth));
         }
     }
     ious.iter().sum::<f64>() / ious.len() as f64
@@ -191,14 +208,45 @@ fn the_slow_pathway_corrects_a_wrong_initial_size() {
 fn drift_awareness_sizes_the_box_from_the_target_events() {
     let scene = MovingSquare::default();
     let init = oversized_start(&scene);
-    // Without the slow pathway, the extent of the target's events alone brings the box to size.
+    // Without the slow pathway, the extent of the target's events alone brings the box to size
+    // when it is taken as the box (no calibration: the next test has it).
     let mut config = TrackerConfig::variant(Variant::WithoutCorrection);
+    config.evidence.extent_calibration_micros = 0;
     let sized = late_iou(config.clone(), &scene, init, 800_000);
     config.ablation.drift_awareness = false;
     let fixed_size = late_iou(config, &scene, init, 800_000);
     assert!(
         sized > 0.65 && fixed_size < 0.5,
         "with drift awareness {sized}, without {fixed_size}"
+    );
+}
+
+#[test]
+fn the_box_keeps_its_initial_relation_to_the_target_events() {
+    // What the events show of a target is not its box: a night target's lights span less
+    // than its body. Here the box is 1.3 times the square whose edges fire. Taken as the box,
+    // the extent shrinks the box to the square; calibrated on the first extents, it keeps the
+    // initial box's relation to them (and follows the square's changes of size by as much).
+    let margin = 1.3;
+    let scene = MovingSquare::default();
+    let truth = scene.truth_at(0);
+    let init = fsft_core::BoundingBox {
+        w: truth.w * margin,
+        h: truth.h * margin,
+        ..truth
+    };
+    let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
+    // A ratio of 1.3 (the default clamps it to 1.2).
+    calibrated.evidence.max_extent_ratio = 1.5;
+    let mut taken_as_box = calibrated.clone();
+    taken_as_box.evidence.extent_calibration_micros = 0;
+    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin);
+    let without = late_iou_with_margin(taken_as_box, &scene, init, 800_000, margin);
+    // The square inside a box 1.3 times its side has an IoU of 1/1.3² ≈ 0.59.
+    assert!(without < 0.75, "extent taken as the box: {without}");
+    assert!(
+        with > 0.85 && with > without + 0.1,
+        "calibrated {with}, taken as the box {without}"
     );
 }
 

@@ -34,14 +34,30 @@ pub struct EvidenceConfig {
     pub extent_min_contrast: f32,
     /// ... and the extent holds at least this many on pixels. Default 60.
     pub extent_min_pixels: usize,
-    /// The window the extent is measured in: the box grown by this factor. Default 1.5.
+    /// The window the extent is measured in: the extent the box stands for (the box over the
+    /// calibrated ratio, `extent_calibration_micros`) grown by this factor. Default 1.5.
     pub extent_scale: f32,
     /// Share of the on pixels trimmed from each end of each axis before the extent is read.
     /// Default 0.03.
     pub extent_trim: f32,
     /// Rate at which the box size moves towards the extent's, per second (the EMA's weight per
-    /// packet is `1 − exp(−rate·dt)`). Default 2.
+    /// packet is `1 − exp(−rate·dt)`; a time constant of `1/rate` s). Default 8: a head-on
+    /// target grows by 20 to 50 % a second, and at 2 the box lagged it by a tenth of its size.
     pub extent_rate_per_sec: f32,
+    /// The box is the extent times the ratio of the initial box to the target's extents over
+    /// this long from the first packet's start, µs (per axis, their geometric mean; only
+    /// extents measured after the filter's third measurement and at a speed that leaves the
+    /// window unshortened count, since a fast target's first extents are blurred by a speed
+    /// still being measured; with none the ratio is 1). What the events show of a target is
+    /// not its box (a night target's lights span less than its body), so the extent measures
+    /// the box's changes of size and the initial box its size. 0 takes the extent as the box.
+    /// Default 100 000.
+    pub extent_calibration_micros: i64,
+    /// Each ratio of the initial box to an extent that `extent_calibration_micros` learns from
+    /// is clamped to `[1/r, r]`. Default 1.2: the extent is not all in proportion to the
+    /// target (a night target's lights keep a size of their own as it recedes), and a larger
+    /// ratio multiplies that part too.
+    pub max_extent_ratio: f32,
     /// While the target is not tracked, the slow pathway's ROI grows by twice this for every
     /// second without a measurement (up to the largest ROI), px/s. Default 300.
     pub lost_search_px_per_sec: f32,
@@ -56,7 +72,9 @@ impl Default for EvidenceConfig {
             extent_min_pixels: 60,
             extent_scale: 1.5,
             extent_trim: 0.03,
-            extent_rate_per_sec: 2.0,
+            extent_rate_per_sec: 8.0,
+            extent_calibration_micros: 100_000,
+            max_extent_ratio: 1.2,
             lost_search_px_per_sec: 300.0,
         }
     }
@@ -99,6 +117,20 @@ impl EvidenceConfig {
         in_range("evidence.extent_scale", self.extent_scale, 1.0, 8.0)?;
         in_range("evidence.extent_trim", self.extent_trim, 0.0, 0.25)?;
         positive("evidence.extent_rate_per_sec", self.extent_rate_per_sec)?;
+        if !(0..=3_600_000_000).contains(&self.extent_calibration_micros) {
+            return Err(ConfigError::OutOfRange {
+                name: "evidence.extent_calibration_micros",
+                value: self.extent_calibration_micros as f64,
+                min: 0.0,
+                max: 3.6e9,
+            });
+        }
+        in_range(
+            "evidence.max_extent_ratio",
+            self.max_extent_ratio,
+            1.0,
+            100.0,
+        )?;
         in_range(
             "evidence.lost_search_px_per_sec",
             self.lost_search_px_per_sec,
