@@ -226,7 +226,7 @@ fn the_box_keeps_its_initial_relation_to_the_target_events() {
     // What the events show of a target is not its box: a night target's lights span less
     // than its body. Here the box is 1.3 times the square whose edges fire. Taken as the box,
     // the extent shrinks the box to the square; calibrated on the first extents, it keeps the
-    // initial box's relation to them (and follows the square's changes of size by as much).
+    // initial box's relation to them.
     let margin = 1.3;
     let scene = MovingSquare::default();
     let truth = scene.truth_at(0);
@@ -247,6 +247,28 @@ fn the_box_keeps_its_initial_relation_to_the_target_events() {
     assert!(
         with > 0.85 && with > without + 0.1,
         "calibrated {with}, taken as the box {without}"
+    );
+}
+
+#[test]
+fn a_too_large_initial_box_keeps_at_most_the_clamped_margin() {
+    // The other side of the calibration: a box drawn 1.45 times too large is taken as a margin
+    // the user wants, but only up to `max_extent_ratio` (1.2) of what the events show; with the
+    // calibration off the extent brings it to the target's size.
+    let scene = MovingSquare::default();
+    let init = oversized_start(&scene);
+    let by_default = late_iou(TrackerConfig::default(), &scene, init, 800_000);
+    let mut off = TrackerConfig::default();
+    off.evidence.extent_calibration_micros = 0;
+    let taken_as_box = late_iou(off, &scene, init, 800_000);
+    // A box 1.2 times the square has an IoU of 1/1.2² ≈ 0.69 with it; 1.45 times, 0.48.
+    assert!(
+        by_default > 0.55 && by_default < 0.75,
+        "calibrated: {by_default}"
+    );
+    assert!(
+        taken_as_box > 0.75,
+        "extent taken as the box: {taken_as_box}"
     );
 }
 

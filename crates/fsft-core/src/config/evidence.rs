@@ -46,17 +46,19 @@ pub struct EvidenceConfig {
     pub extent_rate_per_sec: f32,
     /// The box is the extent times the ratio of the initial box to the target's extents over
     /// this long from the first packet's start, µs (per axis, their geometric mean; only
-    /// extents measured after the filter's third measurement and at a speed that leaves the
-    /// window unshortened count, since a fast target's first extents are blurred by a speed
-    /// still being measured; with none the ratio is 1). What the events show of a target is
-    /// not its box (a night target's lights span less than its body), so the extent measures
-    /// the box's changes of size and the initial box its size. 0 takes the extent as the box.
-    /// Default 100 000.
+    /// extents measured after the tracker's third accepted measurement and at a speed that
+    /// leaves the window unshortened count, since a fast target's first extents are blurred by
+    /// a speed still being measured; with none the ratio is 1). What the events show of a
+    /// target is not its box (a night target's lights span less than its body), so the extent
+    /// measures the box's changes of size and the initial box its size: an initial box with a
+    /// margin around the target keeps it (up to `max_extent_ratio`), as trackers that estimate
+    /// a scale relative to the first frame do. 0 takes the extent as the box, which also brings
+    /// a wrong initial size to the target's. Default 100 000.
     pub extent_calibration_micros: i64,
     /// Each ratio of the initial box to an extent that `extent_calibration_micros` learns from
     /// is clamped to `[1/r, r]`. Default 1.2: the extent is not all in proportion to the
     /// target (a night target's lights keep a size of their own as it recedes), and a larger
-    /// ratio multiplies that part too.
+    /// ratio multiplies that part too. 1 takes the extent as the box.
     pub max_extent_ratio: f32,
     /// While the target is not tracked, the slow pathway's ROI grows by twice this for every
     /// second without a measurement (up to the largest ROI), px/s. Default 300.

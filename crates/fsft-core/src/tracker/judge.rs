@@ -43,14 +43,14 @@ impl Tracker {
         {
             m.position = center;
             let size = deblurred(size, blur, self.config.speed.blur_correction);
-            // The ratio is learnt from the extents of the sequence's start, once the filter has
-            // measured the speed, and only at a speed that leaves the extent unblurred (how much
+            // The ratio is learnt from the extents of the sequence's start, once the tracker has
+            // taken three measurements (the speed measured), and only at a speed that leaves the extent unblurred (how much
             // blur the correction takes off a fast target's first extents depends on a speed
             // still being measured).
             let since_start = self
                 .initial
-                .map_or(0, |(start, _)| prior.now_micros.saturating_sub(start));
-            let learn = since_start <= e.extent_calibration_micros
+                .map(|(start, _)| prior.now_micros.saturating_sub(start));
+            let learn = since_start.is_some_and(|t| t <= e.extent_calibration_micros)
                 && self.updates >= super::ESTABLISHED_AFTER_UPDATES
                 && !self.window_shortened()
                 && !self.kalman_says_fast();
@@ -138,7 +138,7 @@ mod tests {
     }
 
     #[test]
-    fn each_ratio_is_clamped_and_none_is_learnt_without_samples() {
+    fn each_ratio_is_clamped_and_a_zero_span_takes_the_extent_as_the_box() {
         let config = EvidenceConfig {
             extent_calibration_micros: 100_000,
             max_extent_ratio: 1.5,
