@@ -159,26 +159,25 @@ fn late_iou_with_margin(
     for packet in events.packets_at_rate(120.0, 0, duration) {
         let estimate = tracker.process(&packet);
         if packet.end_micros() > from_micros {
-            let truth = scene.truth_at(packet.end_micros());
-            let truth = fsft_core::BoundingBox {
-                w: truth.w * margin,
-                h: truth.h * margin,
-                ..truth
-            };
+            let truth = grown(scene.truth_at(packet.end_micros()), margin);
             ious.push(estimate.bbox.iou(&truth));
         }
     }
     ious.iter().sum::<f64>() / ious.len() as f64
 }
 
+/// `b` grown `factor` times about its centre.
+fn grown(b: fsft_core::BoundingBox, factor: f32) -> fsft_core::BoundingBox {
+    fsft_core::BoundingBox {
+        w: b.w * factor,
+        h: b.h * factor,
+        ..b
+    }
+}
+
 /// The truth at the start, 1.45 times too large each way.
 fn oversized_start(scene: &MovingSquare) -> fsft_core::BoundingBox {
-    let truth = scene.truth_at(0);
-    fsft_core::BoundingBox {
-        w: truth.w * 1.45,
-        h: truth.h * 1.45,
-        ..truth
-    }
+    grown(scene.truth_at(0), 1.45)
 }
 
 #[test]
@@ -229,12 +228,7 @@ fn the_box_keeps_its_initial_relation_to_the_target_events() {
     // initial box's relation to them.
     let margin = 1.3;
     let scene = MovingSquare::default();
-    let truth = scene.truth_at(0);
-    let init = fsft_core::BoundingBox {
-        w: truth.w * margin,
-        h: truth.h * margin,
-        ..truth
-    };
+    let init = grown(scene.truth_at(0), margin);
     let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
     // A ratio of 1.3 (the default clamps it to 1.2).
     calibrated.evidence.max_extent_ratio = 1.5;

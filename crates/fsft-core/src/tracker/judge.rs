@@ -2,7 +2,7 @@
 //! (config `evidence`, switch `ablation.drift_awareness`).
 
 use super::Tracker;
-use crate::config::{EvidenceConfig, deblurred};
+use crate::config::deblurred;
 use crate::estimate::EvidenceDiagnostics;
 use crate::fast_path::{Measurement, Prior};
 
@@ -44,19 +44,20 @@ impl Tracker {
             m.position = center;
             let size = deblurred(size, blur, self.config.speed.blur_correction);
             // The ratio is learnt from the extents of the sequence's start, once the tracker has
-            // taken three measurements (the speed measured), and only at a speed that leaves the extent unblurred (how much
-            // blur the correction takes off a fast target's first extents depends on a speed
-            // still being measured).
+            // taken three measurements (the speed measured), and only at a speed that leaves
+            // the extent unblurred (how much blur the correction takes off a fast target's
+            // first extents depends on a speed still being measured).
             let since_start = self
                 .initial
                 .map(|(start, _)| prior.now_micros.saturating_sub(start));
-            let learn = since_start.is_some_and(|t| t <= e.extent_calibration_micros)
+            let learn = e.extent_calibration_micros > 0
+                && since_start.is_some_and(|t| t <= e.extent_calibration_micros)
                 && self.updates >= super::ESTABLISHED_AFTER_UPDATES
                 && !self.window_shortened()
                 && !self.kalman_says_fast();
             let size = self
                 .extent_calibration
-                .calibrated(size, self.initial_size, learn, &e);
+                .calibrated(size, learn, e.max_extent_ratio);
             let rate = 1.0 - (-prior.dt_secs * e.extent_rate_per_sec).exp();
             self.box_size = (
                 (1.0 - rate) * self.box_size.0 + rate * size.0,
@@ -71,28 +72,39 @@ impl Tracker {
 
 /// How the extent of a target's events relates to its box (`evidence.extent_calibration_micros`):
 /// the geometric mean, per axis, of the initial box over each of the first extents.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub(super) struct ExtentCalibration {
+    /// The initial box's size, px.
+    initial: (f32, f32),
     /// Sum of `ln(initial / extent)` per axis, each clamped to `±ln max_extent_ratio`.
     log_sum: (f32, f32),
     samples: u32,
 }
 
 impl ExtentCalibration {
+    /// Nothing learnt yet of a target whose initial box is `initial` (w, h) px.
+    pub(super) fn new(initial: (f32, f32)) -> Self {
+        Self {
+            initial,
+            log_sum: (0.0, 0.0),
+            samples: 0,
+        }
+    }
+
     /// The box an `extent` stands for: the extent times the ratio, after the extent joined the
-    /// ratio when `learn` says it is one of the sequence's first (and calibration is on).
+    /// ratio (each of its axes clamped to `[1/max_ratio, max_ratio]`) when `learn` says it is
+    /// one of the sequence's first.
     pub(super) fn calibrated(
         &mut self,
         extent: (f32, f32),
-        initial: (f32, f32),
         learn: bool,
-        config: &EvidenceConfig,
+        max_ratio: f32,
     ) -> (f32, f32) {
-        if learn && config.extent_calibration_micros > 0 {
-            let limit = config.max_extent_ratio.ln();
+        if learn {
+            let limit = max_ratio.ln();
             let log_ratio = |i: f32, x: f32| (i / x).ln().clamp(-limit, limit);
-            self.log_sum.0 += log_ratio(initial.0, extent.0);
-            self.log_sum.1 += log_ratio(initial.1, extent.1);
+            self.log_sum.0 += log_ratio(self.initial.0, extent.0);
+            self.log_sum.1 += log_ratio(self.initial.1, extent.1);
             self.samples = self.samples.saturating_add(1);
         }
         let (rw, rh) = self.ratio();
@@ -112,51 +124,32 @@ impl ExtentCalibration {
 #[cfg(test)]
 mod tests {
     use super::ExtentCalibration;
-    use crate::config::EvidenceConfig;
 
     #[test]
     fn the_ratio_is_learnt_from_the_first_extents_then_kept() {
-        let config = EvidenceConfig {
-            extent_calibration_micros: 100_000,
-            max_extent_ratio: 1.5,
-            ..EvidenceConfig::default()
-        };
-        let initial = (30.0, 20.0);
-        let mut c = ExtentCalibration::default();
+        let mut c = ExtentCalibration::new((30.0, 20.0));
         assert_eq!(c.ratio(), (1.0, 1.0));
         // The first extent gives the initial box back.
-        let first = c.calibrated((20.0, 20.0), initial, true, &config);
+        let first = c.calibrated((20.0, 20.0), true, 1.5);
         assert!((first.0 - 30.0).abs() < 1e-4 && (first.1 - 20.0).abs() < 1e-4);
         // The second: ratios 1.5 and 30/25 = 1.2 in x (geometric mean √1.8), 1 and 1 in y.
-        c.calibrated((25.0, 20.0), initial, true, &config);
+        c.calibrated((25.0, 20.0), true, 1.5);
         let (rw, rh) = c.ratio();
         assert!((rw - 1.8f32.sqrt()).abs() < 1e-4 && (rh - 1.0).abs() < 1e-4);
         // After the start the ratio is kept: the box follows the extent's changes of size.
-        let grown = c.calibrated((40.0, 30.0), initial, false, &config);
+        let grown = c.calibrated((40.0, 30.0), false, 1.5);
         assert!((grown.0 - 40.0 * rw).abs() < 1e-3 && (grown.1 - 30.0).abs() < 1e-3);
         assert_eq!(c.ratio(), (rw, rh));
     }
 
     #[test]
-    fn each_ratio_is_clamped_and_a_zero_span_takes_the_extent_as_the_box() {
-        let config = EvidenceConfig {
-            extent_calibration_micros: 100_000,
-            max_extent_ratio: 1.5,
-            ..EvidenceConfig::default()
-        };
-        let mut c = ExtentCalibration::default();
+    fn each_ratio_is_clamped_and_nothing_learnt_takes_the_extent_as_the_box() {
+        let mut c = ExtentCalibration::new((30.0, 20.0));
         // A stray extent (a tenth of the box, or ten times it) moves the ratio by 1.5 at most.
-        c.calibrated((3.0, 200.0), (30.0, 20.0), true, &config);
+        c.calibrated((3.0, 200.0), true, 1.5);
         let (rw, rh) = c.ratio();
         assert!((rw - 1.5).abs() < 1e-4 && (rh - 1.0 / 1.5).abs() < 1e-4);
-        let off = EvidenceConfig {
-            extent_calibration_micros: 0,
-            ..config
-        };
-        let mut c = ExtentCalibration::default();
-        assert_eq!(
-            c.calibrated((3.0, 200.0), (30.0, 20.0), true, &off),
-            (3.0, 200.0)
-        );
+        let mut c = ExtentCalibration::new((30.0, 20.0));
+        assert_eq!(c.calibrated((3.0, 200.0), false, 1.5), (3.0, 200.0));
     }
 }

@@ -87,8 +87,7 @@ pub struct Tracker {
     /// The observer's gyro, when the caller gives it ([`Self::push_imu`]).
     gyro: Box<GyroRing>,
     box_size: (f32, f32),
-    /// The initial box's size, px, and what the target's first extents say of it.
-    initial_size: (f32, f32),
+    /// What the target's first extents say of the initial box's size.
     extent_calibration: judge::ExtentCalibration,
     position: (f32, f32),
     last_end_micros: Option<i64>,
@@ -157,8 +156,7 @@ impl Tracker {
             ego: EgoMotion::new(config.ego_motion, sensor),
             gyro: Box::new(GyroRing::new()),
             box_size: (init_box.w, init_box.h),
-            initial_size: (init_box.w, init_box.h),
-            extent_calibration: judge::ExtentCalibration::default(),
+            extent_calibration: judge::ExtentCalibration::new((init_box.w, init_box.h)),
             position: (init_box.cx, init_box.cy),
             last_end_micros: None,
             misses: 0,
@@ -200,8 +198,7 @@ impl Tracker {
         self.slow.reset();
         self.ego.reset();
         self.box_size = (init_box.w, init_box.h);
-        self.initial_size = (init_box.w, init_box.h);
-        self.extent_calibration = judge::ExtentCalibration::default();
+        self.extent_calibration = judge::ExtentCalibration::new((init_box.w, init_box.h));
         self.position = (init_box.cx, init_box.cy);
         self.last_end_micros = None;
         self.misses = 0;
