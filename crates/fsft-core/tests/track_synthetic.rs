@@ -140,7 +140,7 @@ fn late_iou(
     init: fsft_core::BoundingBox,
     from_micros: i64,
 ) -> f64 {
-    late_iou_with_margin(config, scene, init, from_micros, 1.0)
+    late_iou_with_margin(config, scene, init, from_micros, 1.0, 120.0)
 }
 
 /// [`late_iou`] against the truth's box grown `margin` times about its centre.
@@ -150,13 +150,14 @@ fn late_iou_with_margin(
     init: fsft_core::BoundingBox,
     from_micros: i64,
     margin: f32,
+    hz: f64,
 ) -> f64 {
     let duration = 1_500_000;
     let mut events = EventBuffer::default();
     scene.render(duration, &mut events);
     let mut tracker = Tracker::new(config, scene.sensor, init).expect("valid");
     let mut ious = Vec::new();
-    for packet in events.packets_at_rate(120.0, 0, duration) {
+    for packet in events.packets_at_rate(hz, 0, duration) {
         let estimate = tracker.process(&packet);
         if packet.end_micros() > from_micros {
             let truth = grown(scene.truth_at(packet.end_micros()), margin);
@@ -234,13 +235,33 @@ fn the_box_keeps_its_initial_relation_to_the_target_events() {
     calibrated.evidence.max_extent_ratio = 1.5;
     let mut taken_as_box = calibrated.clone();
     taken_as_box.evidence.extent_calibration_micros = 0;
-    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin);
-    let without = late_iou_with_margin(taken_as_box, &scene, init, 800_000, margin);
+    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin, 120.0);
+    let without = late_iou_with_margin(taken_as_box, &scene, init, 800_000, margin, 120.0);
     // The square inside a box 1.3 times its side has an IoU of 1/1.3² ≈ 0.59.
     assert!(without < 0.75, "extent taken as the box: {without}");
     assert!(
         with > 0.85 && with > without + 0.1,
         "calibrated {with}, taken as the box {without}"
+    );
+}
+
+#[test]
+fn the_calibration_learns_at_a_slow_packet_rate_too() {
+    // At 30 Hz the third measurement ends at 100 ms: a span in time alone closes before any
+    // extent counts and leaves the ratio at 1; the span of at least six packets holds two.
+    let margin = 1.3;
+    let scene = MovingSquare::default();
+    let init = grown(scene.truth_at(0), margin);
+    let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
+    calibrated.evidence.max_extent_ratio = 1.5;
+    let mut in_time_only = calibrated.clone();
+    in_time_only.evidence.extent_calibration_min_packets = 0;
+    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin, 30.0);
+    let without = late_iou_with_margin(in_time_only, &scene, init, 800_000, margin, 30.0);
+    assert!(without < 0.75, "span in time only: {without}");
+    assert!(
+        with > 0.8 && with > without + 0.1,
+        "at least six packets {with}, in time only {without}"
     );
 }
 

@@ -55,6 +55,11 @@ pub struct EvidenceConfig {
     /// a scale relative to the first frame do. 0 takes the extent as the box, which also brings
     /// a wrong initial size to the target's. Default 100 000.
     pub extent_calibration_micros: i64,
+    /// However slow the packet rate, the calibration's span lasts at least this many packets.
+    /// Default 6: at 60 Hz the 100 ms (which hold two extents after the third measurement);
+    /// at 30 Hz a span in time alone ended with the third measurement and left the ratio at
+    /// 1, and the span grows to 200 ms.
+    pub extent_calibration_min_packets: usize,
     /// Each ratio of the initial box to an extent that `extent_calibration_micros` learns from
     /// is clamped to `[1/r, r]`. Default 1.2: the extent is not all in proportion to the
     /// target (a night target's lights keep a size of their own as it recedes), and a larger
@@ -76,6 +81,7 @@ impl Default for EvidenceConfig {
             extent_trim: 0.03,
             extent_rate_per_sec: 8.0,
             extent_calibration_micros: 100_000,
+            extent_calibration_min_packets: 6,
             max_extent_ratio: 1.2,
             lost_search_px_per_sec: 300.0,
         }
@@ -127,6 +133,12 @@ impl EvidenceConfig {
                 max: 3.6e9,
             });
         }
+        super::check::count_in(
+            "evidence.extent_calibration_min_packets",
+            self.extent_calibration_min_packets,
+            0,
+            1 << 20,
+        )?;
         in_range(
             "evidence.max_extent_ratio",
             self.max_extent_ratio,

@@ -98,8 +98,18 @@ pub struct SlowPathConfig {
     pub min_scale_change: f32,
     /// Least compactness (component area over its bounding box area). Default 0.15.
     pub min_compactness: f32,
-    /// Rate at which the box size moves towards a valid detection's. Default 0.15.
+    /// Rate at which the box size moves towards a valid detection's: the detection's weight
+    /// per `scale_learning_reference_micros` of packets between activations. Default 0.15.
     pub scale_learning_rate: f32,
+    /// The span of packets `scale_learning_rate` is the weight for, µs: an activation after
+    /// `interval_packets` packets of `dt` gives its detection the weight
+    /// `1 − (1 − rate)^(interval_packets·dt / span)`, so the box learns a size as fast at
+    /// every packet rate (the activations come every 6 packets, twice as often at 120 Hz as
+    /// at 60). 0: `rate` per activation. A fast target's detections (while the Kalman speed
+    /// shortens the window) keep `rate` per activation: its size changes with its geometry
+    /// within milliseconds (a close pass), and a weight per time left its box behind at 1 kHz.
+    /// Default 100 000 (the six packets of 60 Hz).
+    pub scale_learning_reference_micros: i64,
     /// A detection farther than this many box sides from the fast path's estimate is only
     /// taken when the fast path has no match. Default 1.
     pub max_jump_box_sides: f32,
@@ -147,6 +157,7 @@ impl Default for SlowPathConfig {
             min_scale_change: 0.67,
             min_compactness: 0.15,
             scale_learning_rate: 0.15,
+            scale_learning_reference_micros: 100_000,
             max_jump_box_sides: 1.0,
             reseed_template: true,
             reset_velocity: false,
@@ -157,6 +168,20 @@ impl Default for SlowPathConfig {
 }
 
 impl SlowPathConfig {
+    /// The weight an accepted detection's size takes in the box after packets of `dt_secs`:
+    /// `scale_learning_rate` per `scale_learning_reference_micros` of the `interval_packets`
+    /// packets since the previous activation when `per_time`, per activation otherwise (and
+    /// with a reference of 0).
+    #[must_use]
+    pub fn detection_weight(&self, dt_secs: f32, per_time: bool) -> f32 {
+        if !per_time || self.scale_learning_reference_micros == 0 {
+            return self.scale_learning_rate;
+        }
+        let span_micros = self.interval_packets as f32 * dt_secs * 1e6;
+        let periods = span_micros / self.scale_learning_reference_micros as f32;
+        1.0 - (1.0 - self.scale_learning_rate).powf(periods)
+    }
+
     /// Checks every number.
     ///
     /// # Errors
@@ -292,6 +317,14 @@ impl SlowPathConfig {
             0.0,
             1.0,
         )?;
+        if !(0..=3_600_000_000).contains(&self.scale_learning_reference_micros) {
+            return Err(ConfigError::OutOfRange {
+                name: "slow_path.scale_learning_reference_micros",
+                value: self.scale_learning_reference_micros as f64,
+                min: 0.0,
+                max: 3.6e9,
+            });
+        }
         positive("slow_path.max_jump_box_sides", self.max_jump_box_sides)?;
         count_in(
             "slow_path.mode_recheck_after",
@@ -300,5 +333,38 @@ impl SlowPathConfig {
             u32::MAX as usize,
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SlowPathConfig;
+
+    #[test]
+    fn a_detection_weighs_as_much_per_second_at_every_packet_rate() {
+        let c = SlowPathConfig::default();
+        // At 60 Hz the six packets between activations are the 100 ms reference.
+        let at_60 = c.detection_weight(1.0 / 60.0, true);
+        assert!((at_60 - c.scale_learning_rate).abs() < 1e-5, "{at_60}");
+        // Two activations at 120 Hz leave as much of the old size as one at 60 Hz.
+        let at_120 = c.detection_weight(1.0 / 120.0, true);
+        let left = (1.0 - at_120) * (1.0 - at_120);
+        assert!((left - (1.0 - at_60)).abs() < 1e-5, "{at_120}");
+        // Per activation: the rate itself, at any packet length.
+        let fast = c.detection_weight(1.0 / 120.0, false);
+        assert!((fast - c.scale_learning_rate).abs() < 1e-7, "{fast}");
+        let per_activation = SlowPathConfig {
+            scale_learning_reference_micros: 0,
+            ..c
+        };
+        let each = per_activation.detection_weight(0.001, true);
+        assert!((each - c.scale_learning_rate).abs() < 1e-7, "{each}");
+        // A rate of 1 (the paper's reset of the scale) stays 1.
+        let reset = SlowPathConfig {
+            scale_learning_rate: 1.0,
+            ..c
+        };
+        let reset = reset.detection_weight(0.001, true);
+        assert!((reset - 1.0).abs() < 1e-7, "{reset}");
     }
 }

@@ -13,6 +13,8 @@ use crate::estimate::{Estimate, TrackStatus};
 pub(super) struct Deferred {
     pub(super) now: i64,
     pub(super) predicted: (f32, f32),
+    /// That packet's length, s.
+    pub(super) dt_secs: f32,
     pub(super) confidence: f32,
     pub(super) status: TrackStatus,
     /// The ROI side, once the first half has run.
@@ -64,7 +66,7 @@ impl Tracker {
         );
         self.diagnostics.correction = Some(diagnostics);
         let d = detection?;
-        self.correct(d, deferred.predicted);
+        self.correct(d, deferred.predicted, deferred.dt_secs);
         Some(self.estimate(deferred.now, deferred.confidence, TrackStatus::Tracking))
     }
 }

@@ -43,15 +43,18 @@ impl Tracker {
         {
             m.position = center;
             let size = deblurred(size, blur, self.config.speed.blur_correction);
-            // The ratio is learnt from the extents of the sequence's start, once the tracker has
-            // taken three measurements (the speed measured), and only at a speed that leaves
-            // the extent unblurred (how much blur the correction takes off a fast target's
-            // first extents depends on a speed still being measured).
+            // The ratio is learnt from the extents of the sequence's start (its first
+            // `extent_calibration_micros`, or `extent_calibration_min_packets` packets when
+            // longer), once the tracker has taken three measurements (the speed measured), and
+            // only at a speed that leaves the extent unblurred (how much blur the correction
+            // takes off a fast target's first extents depends on a speed still being measured).
             let since_start = self
                 .initial
                 .map(|(start, _)| prior.now_micros.saturating_sub(start));
+            let packets = e.extent_calibration_min_packets as f64 * f64::from(prior.dt_secs);
+            let span = (e.extent_calibration_micros as f64).max(packets * 1e6);
             let learn = e.extent_calibration_micros > 0
-                && since_start.is_some_and(|t| t <= e.extent_calibration_micros)
+                && since_start.is_some_and(|t| t as f64 <= span)
                 && self.updates >= super::ESTABLISHED_AFTER_UPDATES
                 && !self.window_shortened()
                 && !self.kalman_says_fast();

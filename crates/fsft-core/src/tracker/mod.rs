@@ -357,6 +357,7 @@ impl Tracker {
             self.deferred = Some(Deferred {
                 now: end,
                 predicted: prior.predicted,
+                dt_secs: prior.dt_secs,
                 confidence,
                 status,
                 begun: None,
@@ -462,13 +463,15 @@ impl Tracker {
     }
 
     /// Applies an accepted detection `d` of the activation due after the packet predicted at
-    /// `predicted`: box size EMA, Kalman position reset (velocity kept, or the whole state with
+    /// `predicted` (of `dt_secs`): box size EMA, Kalman position reset (velocity kept, or the whole state with
     /// `reset_velocity`), the template rebuilt there.
-    fn correct(&mut self, d: BoundingBox, predicted: (f32, f32)) {
+    fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), dt_secs: f32) {
         let blur = self.blur_px(self.detection_span_micros());
         let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
         let slow = &self.config.slow_path;
-        let rate = slow.scale_learning_rate;
+        // A fast target's size changes with its geometry, in milliseconds (a close pass): its
+        // detections keep their weight per activation at every rate.
+        let rate = slow.detection_weight(dt_secs, !self.kalman_says_fast());
         self.box_size = (
             (1.0 - rate) * self.box_size.0 + rate * w,
             (1.0 - rate) * self.box_size.1 + rate * h,
