@@ -99,7 +99,8 @@ pub struct SlowPathConfig {
     /// Least compactness (component area over its bounding box area). Default 0.15.
     pub min_compactness: f32,
     /// Rate at which the box size moves towards a valid detection's: the detection's weight
-    /// per `scale_learning_reference_micros` of packets between activations. Default 0.15.
+    /// per `scale_learning_reference_micros` of packets between activations (per activation
+    /// for a fast target). Default 0.15.
     pub scale_learning_rate: f32,
     /// The span of packets `scale_learning_rate` is the weight for, µs: an activation after
     /// `interval_packets` packets of `dt` gives its detection the weight
@@ -108,7 +109,9 @@ pub struct SlowPathConfig {
     /// at 60). 0: `rate` per activation. A fast target's detections (while the Kalman speed
     /// shortens the window) keep `rate` per activation: its size changes with its geometry
     /// within milliseconds (a close pass), and a weight per time left its box behind at 1 kHz.
-    /// Default 100 000 (the six packets of 60 Hz).
+    /// Default 50 000 (the six packets of 120 Hz: 0.15 per 50 ms is 0.28 per activation at
+    /// 60 Hz, and scored higher at 60 Hz than 0.15 did; docs/BENCHMARKS.md, "The packet
+    /// rate").
     pub scale_learning_reference_micros: i64,
     /// A detection farther than this many box sides from the fast path's estimate is only
     /// taken when the fast path has no match. Default 1.
@@ -157,7 +160,7 @@ impl Default for SlowPathConfig {
             min_scale_change: 0.67,
             min_compactness: 0.15,
             scale_learning_rate: 0.15,
-            scale_learning_reference_micros: 100_000,
+            scale_learning_reference_micros: 50_000,
             max_jump_box_sides: 1.0,
             reseed_template: true,
             reset_velocity: false,
@@ -343,13 +346,13 @@ mod tests {
     #[test]
     fn a_detection_weighs_as_much_per_second_at_every_packet_rate() {
         let c = SlowPathConfig::default();
-        // At 60 Hz the six packets between activations are the 100 ms reference.
-        let at_60 = c.detection_weight(1.0 / 60.0, true);
-        assert!((at_60 - c.scale_learning_rate).abs() < 1e-5, "{at_60}");
-        // Two activations at 120 Hz leave as much of the old size as one at 60 Hz.
+        // At 120 Hz the six packets between activations are the 50 ms reference.
         let at_120 = c.detection_weight(1.0 / 120.0, true);
+        assert!((at_120 - c.scale_learning_rate).abs() < 1e-5, "{at_120}");
+        // Two activations at 120 Hz leave as much of the old size as one at 60 Hz.
+        let at_60 = c.detection_weight(1.0 / 60.0, true);
         let left = (1.0 - at_120) * (1.0 - at_120);
-        assert!((left - (1.0 - at_60)).abs() < 1e-5, "{at_120}");
+        assert!((left - (1.0 - at_60)).abs() < 1e-5, "{at_60}");
         // Per activation: the rate itself, at any packet length.
         let fast = c.detection_weight(1.0 / 120.0, false);
         assert!((fast - c.scale_learning_rate).abs() < 1e-7, "{fast}");
