@@ -221,22 +221,30 @@ fn drift_awareness_sizes_the_box_from_the_target_events() {
     );
 }
 
+/// The late IoU of a box drawn 1.3 times the square whose edges fire, with the calibration
+/// (ratio clamp 1.5, so that 1.3 is learnt) and with `other` changing that configuration, at
+/// `hz`.
+fn calibrated_and_other(other: fn(&mut TrackerConfig), hz: f64) -> (f64, f64) {
+    let margin = 1.3;
+    let scene = MovingSquare::default();
+    let init = grown(scene.truth_at(0), margin);
+    let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
+    calibrated.evidence.max_extent_ratio = 1.5;
+    let mut changed = calibrated.clone();
+    other(&mut changed);
+    (
+        late_iou_with_margin(calibrated, &scene, init, 800_000, margin, hz),
+        late_iou_with_margin(changed, &scene, init, 800_000, margin, hz),
+    )
+}
+
 #[test]
 fn the_box_keeps_its_initial_relation_to_the_target_events() {
     // What the events show of a target is not its box: a night target's lights span less
     // than its body. Here the box is 1.3 times the square whose edges fire. Taken as the box,
     // the extent shrinks the box to the square; calibrated on the first extents, it keeps the
     // initial box's relation to them.
-    let margin = 1.3;
-    let scene = MovingSquare::default();
-    let init = grown(scene.truth_at(0), margin);
-    let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
-    // A ratio of 1.3 (the default clamps it to 1.2).
-    calibrated.evidence.max_extent_ratio = 1.5;
-    let mut taken_as_box = calibrated.clone();
-    taken_as_box.evidence.extent_calibration_micros = 0;
-    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin, 120.0);
-    let without = late_iou_with_margin(taken_as_box, &scene, init, 800_000, margin, 120.0);
+    let (with, without) = calibrated_and_other(|c| c.evidence.extent_calibration_micros = 0, 120.0);
     // The square inside a box 1.3 times its side has an IoU of 1/1.3² ≈ 0.59.
     assert!(without < 0.75, "extent taken as the box: {without}");
     assert!(
@@ -249,15 +257,8 @@ fn the_box_keeps_its_initial_relation_to_the_target_events() {
 fn the_calibration_learns_at_a_slow_packet_rate_too() {
     // At 30 Hz the third measurement ends at 100 ms: a span in time alone closes before any
     // extent counts and leaves the ratio at 1; the span of at least six packets holds two.
-    let margin = 1.3;
-    let scene = MovingSquare::default();
-    let init = grown(scene.truth_at(0), margin);
-    let mut calibrated = TrackerConfig::variant(Variant::WithoutCorrection);
-    calibrated.evidence.max_extent_ratio = 1.5;
-    let mut in_time_only = calibrated.clone();
-    in_time_only.evidence.extent_calibration_min_packets = 0;
-    let with = late_iou_with_margin(calibrated, &scene, init, 800_000, margin, 30.0);
-    let without = late_iou_with_margin(in_time_only, &scene, init, 800_000, margin, 30.0);
+    let (with, without) =
+        calibrated_and_other(|c| c.evidence.extent_calibration_min_packets = 0, 30.0);
     assert!(without < 0.75, "span in time only: {without}");
     assert!(
         with > 0.8 && with > without + 0.1,

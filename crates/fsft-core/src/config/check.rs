@@ -64,3 +64,18 @@ pub(crate) fn in_range(
         })
     }
 }
+
+/// A span of time that is 0 (off) up to an hour, µs.
+pub(crate) fn span_micros(name: &'static str, value: i64) -> Result<(), ConfigError> {
+    const HOUR_MICROS: i64 = 3_600_000_000;
+    if (0..=HOUR_MICROS).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            name,
+            value: value as f64,
+            min: 0.0,
+            max: HOUR_MICROS as f64,
+        })
+    }
+}

@@ -125,14 +125,10 @@ impl EvidenceConfig {
         in_range("evidence.extent_scale", self.extent_scale, 1.0, 8.0)?;
         in_range("evidence.extent_trim", self.extent_trim, 0.0, 0.25)?;
         positive("evidence.extent_rate_per_sec", self.extent_rate_per_sec)?;
-        if !(0..=3_600_000_000).contains(&self.extent_calibration_micros) {
-            return Err(ConfigError::OutOfRange {
-                name: "evidence.extent_calibration_micros",
-                value: self.extent_calibration_micros as f64,
-                min: 0.0,
-                max: 3.6e9,
-            });
-        }
+        super::check::span_micros(
+            "evidence.extent_calibration_micros",
+            self.extent_calibration_micros,
+        )?;
         super::check::count_in(
             "evidence.extent_calibration_min_packets",
             self.extent_calibration_min_packets,

@@ -320,14 +320,10 @@ impl SlowPathConfig {
             0.0,
             1.0,
         )?;
-        if !(0..=3_600_000_000).contains(&self.scale_learning_reference_micros) {
-            return Err(ConfigError::OutOfRange {
-                name: "slow_path.scale_learning_reference_micros",
-                value: self.scale_learning_reference_micros as f64,
-                min: 0.0,
-                max: 3.6e9,
-            });
-        }
+        super::check::span_micros(
+            "slow_path.scale_learning_reference_micros",
+            self.scale_learning_reference_micros,
+        )?;
         positive("slow_path.max_jump_box_sides", self.max_jump_box_sides)?;
         count_in(
             "slow_path.mode_recheck_after",
