@@ -55,10 +55,11 @@ pub struct EvidenceConfig {
     /// a scale relative to the first frame do. 0 takes the extent as the box, which also brings
     /// a wrong initial size to the target's. Default 100 000.
     pub extent_calibration_micros: i64,
-    /// However slow the packet rate, the calibration's span lasts at least this many packets.
-    /// Default 6: at 60 Hz the 100 ms (which hold two extents after the third measurement);
-    /// at 30 Hz a span in time alone ended with the third measurement and left the ratio at
-    /// 1, and the span grows to 200 ms.
+    /// The calibration's span also covers the first this many packets, however slow the
+    /// packet rate. At 30 Hz the third measurement ends at 100 ms, so a span in time alone
+    /// learnt nothing and left the ratio at 1. Default 6: at 60 Hz the same 100 ms, which
+    /// hold two extents after the third measurement; at 30 Hz 200 ms. 0: the span in time
+    /// alone. Nothing is learnt with `extent_calibration_micros = 0`, whatever this is.
     pub extent_calibration_min_packets: usize,
     /// Each ratio of the initial box to an extent that `extent_calibration_micros` learns from
     /// is clamped to `[1/r, r]`. Default 1.2: the extent is not all in proportion to the

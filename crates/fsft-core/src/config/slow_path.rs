@@ -99,19 +99,23 @@ pub struct SlowPathConfig {
     /// Least compactness (component area over its bounding box area). Default 0.15.
     pub min_compactness: f32,
     /// Rate at which the box size moves towards a valid detection's: the detection's weight
-    /// per `scale_learning_reference_micros` of packets between activations (per activation
-    /// for a fast target). Default 0.15.
+    /// per `scale_learning_reference_micros` of time since the previous activation (per
+    /// activation for a fast target). Default 0.15.
     pub scale_learning_rate: f32,
-    /// The span of packets `scale_learning_rate` is the weight for, µs: an activation after
-    /// `interval_packets` packets of `dt` gives its detection the weight
-    /// `1 − (1 − rate)^(interval_packets·dt / span)`, so the box learns a size as fast at
-    /// every packet rate (the activations come every 6 packets, twice as often at 120 Hz as
-    /// at 60). 0: `rate` per activation. A fast target's detections (while the Kalman speed
-    /// shortens the window) keep `rate` per activation: its size changes with its geometry
-    /// within milliseconds (a close pass), and a weight per time left its box behind at 1 kHz.
-    /// Default 50 000 (the six packets of 120 Hz: 0.15 per 50 ms is 0.28 per activation at
-    /// 60 Hz, and scored higher at 60 Hz than 0.15 did; docs/BENCHMARKS.md, "The packet
-    /// rate").
+    /// The time `scale_learning_rate` is the weight for, µs. An activation due `t` after the
+    /// previous one (or after the first packet's start) gives a slow target's detection the
+    /// weight `1 − (1 − scale_learning_rate)^(t / scale_learning_reference_micros)`, so the
+    /// box learns a size as fast at every packet rate (activations come every
+    /// `interval_packets` packets: twice as often at 120 Hz as at 60). A fast target's
+    /// detections (while its Kalman speed shortens the window) keep `scale_learning_rate` per
+    /// activation: its size changes with its geometry within milliseconds (a close pass), and
+    /// a weight per time left its box behind at 1 kHz. Without the speed adaptation every
+    /// target counts as slow here. The weight is therefore not continuous where a target
+    /// turns fast (at 1 kHz, 0.02 slow against 0.15 fast; at 30 Hz, 0.48 against 0.15).
+    /// 0: `scale_learning_rate` per activation for every target. Default 50 000: the six
+    /// packets of 120 Hz, where the weight stays what it was; 0.28 per activation at 60 Hz,
+    /// which scored higher than 0.15 on the tuning seed, not resolved (docs/BENCHMARKS.md,
+    /// "The packet rate").
     pub scale_learning_reference_micros: i64,
     /// A detection farther than this many box sides from the fast path's estimate is only
     /// taken when the fast path has no match. Default 1.
@@ -171,18 +175,19 @@ impl Default for SlowPathConfig {
 }
 
 impl SlowPathConfig {
-    /// The weight an accepted detection's size takes in the box after packets of `dt_secs`:
-    /// `scale_learning_rate` per `scale_learning_reference_micros` of the `interval_packets`
-    /// packets since the previous activation when `per_time`, per activation otherwise (and
-    /// with a reference of 0).
+    /// The weight an accepted detection's size takes in the box, `since_micros` after the
+    /// previous activation was due: `1 − (1 − scale_learning_rate)^(since / reference)` when
+    /// `per_time` (a slow target), `scale_learning_rate` otherwise, with a reference of 0, or
+    /// when `since_micros` is not positive. Always within `[0, 1]`.
     #[must_use]
-    pub fn detection_weight(&self, dt_secs: f32, per_time: bool) -> f32 {
-        if !per_time || self.scale_learning_reference_micros == 0 {
-            return self.scale_learning_rate;
+    pub fn detection_weight(&self, since_micros: i64, per_time: bool) -> f32 {
+        let rate = self.scale_learning_rate;
+        if !per_time || self.scale_learning_reference_micros == 0 || since_micros <= 0 {
+            return rate;
         }
-        let span_micros = self.interval_packets as f32 * dt_secs * 1e6;
-        let periods = span_micros / self.scale_learning_reference_micros as f32;
-        1.0 - (1.0 - self.scale_learning_rate).powf(periods)
+        let periods = since_micros as f64 / self.scale_learning_reference_micros as f64;
+        let kept = f64::from(1.0 - rate).powf(periods);
+        (1.0 - kept).clamp(0.0, 1.0) as f32
     }
 
     /// Checks every number.
@@ -343,27 +348,41 @@ mod tests {
     fn a_detection_weighs_as_much_per_second_at_every_packet_rate() {
         let c = SlowPathConfig::default();
         // At 120 Hz the six packets between activations are the 50 ms reference.
-        let at_120 = c.detection_weight(1.0 / 120.0, true);
-        assert!((at_120 - c.scale_learning_rate).abs() < 1e-5, "{at_120}");
+        let at_120 = c.detection_weight(50_000, true);
+        assert!((at_120 - c.scale_learning_rate).abs() < 1e-6, "{at_120}");
         // Two activations at 120 Hz leave as much of the old size as one at 60 Hz.
-        let at_60 = c.detection_weight(1.0 / 60.0, true);
+        let at_60 = c.detection_weight(100_000, true);
         let left = (1.0 - at_120) * (1.0 - at_120);
-        assert!((left - (1.0 - at_60)).abs() < 1e-5, "{at_60}");
-        // Per activation: the rate itself, at any packet length.
-        let fast = c.detection_weight(1.0 / 120.0, false);
-        assert!((fast - c.scale_learning_rate).abs() < 1e-7, "{fast}");
-        let per_activation = SlowPathConfig {
-            scale_learning_reference_micros: 0,
-            ..c
-        };
-        let each = per_activation.detection_weight(0.001, true);
-        assert!((each - c.scale_learning_rate).abs() < 1e-7, "{each}");
-        // A rate of 1 (the paper's reset of the scale) stays 1.
+        assert!((left - (1.0 - at_60)).abs() < 1e-6, "{at_60}");
+        // Per activation (a fast target, a reference of 0, or no time since the previous
+        // activation): the rate itself.
+        for (since, per_time, reference) in [
+            (50_000, false, 50_000),
+            (1_000, true, 0),
+            (0, true, 50_000),
+            (-5_000, true, 50_000),
+        ] {
+            let c = SlowPathConfig {
+                scale_learning_reference_micros: reference,
+                ..c
+            };
+            let w = c.detection_weight(since, per_time);
+            assert!(
+                (w - c.scale_learning_rate).abs() < 1e-7,
+                "{since} {per_time}: {w}"
+            );
+        }
+        // A rate of 1 (the paper's reset of the scale) stays 1, however long the gap.
         let reset = SlowPathConfig {
             scale_learning_rate: 1.0,
             ..c
         };
-        let reset = reset.detection_weight(0.001, true);
-        assert!((reset - 1.0).abs() < 1e-7, "{reset}");
+        for since in [1, 1_000, i64::MAX] {
+            let w = reset.detection_weight(since, true);
+            assert!((w - 1.0).abs() < 1e-7, "{since}: {w}");
+        }
+        // A gap of an hour gives the detection's size, never more.
+        let w = c.detection_weight(3_600_000_000, true);
+        assert!(w <= 1.0 && w > 0.999, "{w}");
     }
 }

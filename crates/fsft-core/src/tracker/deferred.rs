@@ -13,8 +13,8 @@ use crate::estimate::{Estimate, TrackStatus};
 pub(super) struct Deferred {
     pub(super) now: i64,
     pub(super) predicted: (f32, f32),
-    /// That packet's length, s.
-    pub(super) dt_secs: f32,
+    /// Time since the previous activation was due (or since the first packet's start), µs.
+    pub(super) since_activation_micros: i64,
     pub(super) confidence: f32,
     pub(super) status: TrackStatus,
     /// The ROI side, once the first half has run.
@@ -66,7 +66,7 @@ impl Tracker {
         );
         self.diagnostics.correction = Some(diagnostics);
         let d = detection?;
-        self.correct(d, deferred.predicted, deferred.dt_secs);
+        self.correct(d, deferred.predicted, deferred.since_activation_micros);
         Some(self.estimate(deferred.now, deferred.confidence, TrackStatus::Tracking))
     }
 }

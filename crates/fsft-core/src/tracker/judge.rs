@@ -51,10 +51,10 @@ impl Tracker {
             let since_start = self
                 .initial
                 .map(|(start, _)| prior.now_micros.saturating_sub(start));
-            let packets = e.extent_calibration_min_packets as f64 * f64::from(prior.dt_secs);
-            let span = (e.extent_calibration_micros as f64).max(packets * 1e6);
+            let within = since_start.is_some_and(|t| t <= e.extent_calibration_micros)
+                || (self.packets as usize) <= e.extent_calibration_min_packets;
             let learn = e.extent_calibration_micros > 0
-                && since_start.is_some_and(|t| t as f64 <= span)
+                && within
                 && self.updates >= super::ESTABLISHED_AFTER_UPDATES
                 && !self.window_shortened()
                 && !self.kalman_says_fast();

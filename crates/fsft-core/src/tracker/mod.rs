@@ -102,6 +102,10 @@ pub struct Tracker {
     /// a fast target found moving before the template is built is placed where its events'
     /// velocity carried it since.
     initial: Option<(i64, (f32, f32))>,
+    /// Packets processed since the start, this one included.
+    packets: u32,
+    /// When the last slow-pathway activation was due, µs.
+    last_activation_micros: Option<i64>,
     /// Time since the last accepted measurement or detection, s (drift awareness widens the
     /// slow pathway's search with it).
     unobserved_secs: f32,
@@ -163,6 +167,8 @@ impl Tracker {
             updates: 0,
             moving_start: None,
             initial: None,
+            packets: 0,
+            last_activation_micros: None,
             unobserved_secs: 0.0,
             diagnostics: PacketDiagnostics::default(),
             deferred: None,
@@ -205,6 +211,8 @@ impl Tracker {
         self.updates = 0;
         self.moving_start = None;
         self.initial = None;
+        self.packets = 0;
+        self.last_activation_micros = None;
         self.unobserved_secs = 0.0;
         self.deferred = None;
         Ok(())
@@ -288,6 +296,7 @@ impl Tracker {
             (end - packet.start_micros()) as f32 * 1e-6
         };
         self.last_end_micros = Some(end);
+        self.packets = self.packets.saturating_add(1);
         let prior = self.predict(dt_secs, end);
         let fit = self.scan_packet(packet, &prior);
         self.fast.fill_region(prior.predicted, end);
@@ -354,10 +363,12 @@ impl Tracker {
         self.keep_on_sensor();
         self.slow.record(end, self.position);
         if self.slow.count_packet() {
+            let since = self.last_activation_micros.or(self.initial.map(|(t, _)| t));
+            self.last_activation_micros = Some(end);
             self.deferred = Some(Deferred {
                 now: end,
                 predicted: prior.predicted,
-                dt_secs: prior.dt_secs,
+                since_activation_micros: since.map_or(0, |t| end.saturating_sub(t)),
                 confidence,
                 status,
                 begun: None,
@@ -463,15 +474,15 @@ impl Tracker {
     }
 
     /// Applies an accepted detection `d` of the activation due after the packet predicted at
-    /// `predicted` (of `dt_secs`): box size EMA, Kalman position reset (velocity kept, or the whole state with
+    /// `predicted` (`since_activation_micros` after the previous one was due): box size EMA, Kalman position reset (velocity kept, or the whole state with
     /// `reset_velocity`), the template rebuilt there.
-    fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), dt_secs: f32) {
+    fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), since_activation_micros: i64) {
         let blur = self.blur_px(self.detection_span_micros());
         let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
         let slow = &self.config.slow_path;
         // A fast target's size changes with its geometry, in milliseconds (a close pass): its
         // detections keep their weight per activation at every rate.
-        let rate = slow.detection_weight(dt_secs, !self.kalman_says_fast());
+        let rate = slow.detection_weight(since_activation_micros, !self.kalman_says_fast());
         self.box_size = (
             (1.0 - rate) * self.box_size.0 + rate * w,
             (1.0 - rate) * self.box_size.1 + rate * h,
