@@ -553,3 +553,25 @@ fn a_fast_square_keeps_its_size_once_the_blur_is_taken_off() {
         );
     }
 }
+
+#[test]
+fn the_slow_pathway_corrects_a_size_as_fast_at_every_packet_rate() {
+    // Only the slow pathway corrects the oversized start (drift awareness off), every six
+    // packets. Weighted per time, its detections bring the box to size over the same time at
+    // 60 and 240 Hz; weighted per activation, four times as fast at 240 Hz.
+    let scene = MovingSquare::default();
+    let init = oversized_start(&scene);
+    let mut per_time = TrackerConfig::default();
+    per_time.ablation.drift_awareness = false;
+    let mut per_activation = per_time.clone();
+    per_activation.slow_path.scale_learning_reference_micros = 0;
+    let early = |config: &TrackerConfig, hz| {
+        late_iou_with_margin(config.clone(), &scene, init, 100_000, 1.0, hz)
+    };
+    let (t60, t240) = (early(&per_time, 60.0), early(&per_time, 240.0));
+    let (a60, a240) = (early(&per_activation, 60.0), early(&per_activation, 240.0));
+    // Measured: 0.71 and 0.74 per time, 0.65 and 0.78 per activation.
+    let message = format!("per time {t60} {t240}, per activation {a60} {a240}");
+    assert!(a240 - a60 > 0.08, "{message}");
+    assert!((t240 - t60).abs() < 0.5 * (a240 - a60), "{message}");
+}

@@ -474,8 +474,9 @@ impl Tracker {
     }
 
     /// Applies an accepted detection `d` of the activation due after the packet predicted at
-    /// `predicted` (`since_activation_micros` after the previous one was due): box size EMA, Kalman position reset (velocity kept, or the whole state with
-    /// `reset_velocity`), the template rebuilt there.
+    /// `predicted`, `since_activation_micros` after the previous one was due: box size EMA
+    /// (weighted by [`crate::config::SlowPathConfig::detection_weight`]), Kalman position reset (velocity
+    /// kept, or the whole state with `reset_velocity`), the template rebuilt there.
     fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), since_activation_micros: i64) {
         let blur = self.blur_px(self.detection_span_micros());
         let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
