@@ -575,3 +575,68 @@ fn the_slow_pathway_corrects_a_size_as_fast_at_every_packet_rate() {
     assert!(a240 - a60 > 0.08, "{message}");
     assert!((t240 - t60).abs() < 0.5 * (a240 - a60), "{message}");
 }
+
+#[test]
+fn a_fast_target_missed_for_a_while_is_still_searched_for_as_fast() {
+    // A 12 px square at 6,000 px/s, tracked for 60 ms, then gone for 150 ms (the coasting
+    // velocity decays within a tenth of a second), then back through the place the tracker
+    // waits at, at the same speed: a tumbling or circling target that comes round again.
+    let scene = MovingSquare {
+        side_px: 12.0,
+        start_center_in_sensor: Point2::new(100.0, 360.0),
+        velocity_px_per_sec: fsft_core::Velocity::new(6000.0, 0.0),
+        step_micros: 50,
+        ..MovingSquare::default()
+    };
+    let (seen, gap) = (60_000, 150_000);
+    let mut events = EventBuffer::default();
+    scene.render(seen, &mut events);
+    let mut tracker =
+        Tracker::new(TrackerConfig::default(), scene.sensor, scene.truth_at(0)).expect("valid");
+    for packet in events.packets_at_rate(1000.0, 0, seen + gap) {
+        tracker.process(&packet);
+    }
+    let window = tracker.diagnostics().window_micros;
+    let fast_window = TrackerConfig::default().fast_path.window_micros / 4;
+    assert!(
+        window < fast_window,
+        "after {gap} µs unobserved the window is {window} µs"
+    );
+    // The square comes back 60 px before where the tracker waits, on the same line.
+    let empty = EventBuffer::default();
+    let waiting = tracker
+        .process(&empty.packet(0..0, seen + gap, seen + gap + 1000))
+        .bbox;
+    let back = MovingSquare {
+        start_center_in_sensor: Point2::new(waiting.cx - 60.0, waiting.cy),
+        seed: 7,
+        ..scene
+    };
+    let mut later = EventBuffer::default();
+    back.render(40_000, &mut later);
+    let start = seen + gap + 1000;
+    let mut shifted = EventBuffer::default();
+    for e in later.as_packet().iter() {
+        shifted.push(fsft_core::Event {
+            timestamp_micros: e.timestamp_micros + start,
+            ..e
+        });
+    }
+    let mut errors = Vec::new();
+    for packet in shifted.packets_at_rate(1000.0, start, start + 40_000) {
+        let estimate = tracker.process(&packet);
+        let truth = back.truth_at(packet.end_micros() - start);
+        errors.push((
+            packet.end_micros() - start,
+            (estimate.bbox.cx - truth.cx).hypot(estimate.bbox.cy - truth.cy),
+        ));
+    }
+    // It is matched again within about 25 ms, and followed: without the speed kept, the window
+    // is back to 12 ms, the square goes by, and the error ends past 200 px.
+    let (mean, _) = mean_and_worst_after(&errors, 30_000);
+    let last = errors.last().map_or(f32::INFINITY, |&(_, e)| e);
+    assert!(
+        mean < 3.0 && last < 4.0,
+        "mean error {mean} px from 30 ms after it is back, {last} px at the end"
+    );
+}

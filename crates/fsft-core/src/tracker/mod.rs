@@ -109,6 +109,10 @@ pub struct Tracker {
     /// Time since the last accepted measurement or detection, s (drift awareness widens the
     /// slow pathway's search with it).
     unobserved_secs: f32,
+    /// The Kalman speed at the last accepted measurement, px/s: while the target goes
+    /// unobserved the speed adaptation keeps it (the coasting velocity decays, the target's
+    /// speed does not).
+    observed_speed_px_per_sec: f32,
     diagnostics: PacketDiagnostics,
     /// The activation [`Self::process_deferred`] left for [`Self::run_deferred`].
     deferred: Option<Deferred>,
@@ -170,6 +174,7 @@ impl Tracker {
             packets: 0,
             last_activation_micros: None,
             unobserved_secs: 0.0,
+            observed_speed_px_per_sec: 0.0,
             diagnostics: PacketDiagnostics::default(),
             deferred: None,
             sensor,
@@ -214,6 +219,7 @@ impl Tracker {
         self.packets = 0;
         self.last_activation_micros = None;
         self.unobserved_secs = 0.0;
+        self.observed_speed_px_per_sec = 0.0;
         self.deferred = None;
         Ok(())
     }
@@ -355,6 +361,8 @@ impl Tracker {
                     self.moving_start = None;
                 }
                 self.unobserved_secs = 0.0;
+                let (vx, vy) = self.velocity();
+                self.observed_speed_px_per_sec = vx.hypot(vy);
                 self.fast.learn(&m);
                 (confidence, TrackStatus::Tracking)
             }

@@ -126,7 +126,11 @@ impl Tracker {
     /// The speed adaptation for a packet of `dt_secs`: from the larger of the Kalman speed and
     /// the speed of the last packet's events near the target, which once the template is built
     /// counts up to `speed.max_event_speed_ratio` times the Kalman speed (the constants
-    /// without it).
+    /// without it). While the target goes unobserved the Kalman speed is at least the one of
+    /// the last accepted measurement: the coasting velocity decays
+    /// (`fast_path.coast_velocity_tau_micros`), and with it the window would lengthen back to
+    /// a slow target's, and the reach shrink, within a tenth of a second, so a fast target
+    /// missed for a few packets could never be matched again.
     pub(super) fn speed_adapted(&self, dt_secs: f32) -> SpeedAdapted {
         let f = &self.config.fast_path;
         if !self.config.ablation.speed_adaptation {
@@ -138,7 +142,10 @@ impl Tracker {
             };
         }
         let (vx, vy) = self.velocity();
-        let kalman = vx.hypot(vy);
+        let mut kalman = vx.hypot(vy);
+        if self.misses > 0 {
+            kalman = kalman.max(self.observed_speed_px_per_sec);
+        }
         let mut events = self.fast.event_velocity().map_or(0.0, |(x, y)| x.hypot(y));
         // The cap holds when the last packet's neighbourhood held something besides the
         // target's blob, or could not say (a lone target's events are its own).
