@@ -9,3 +9,4 @@ mod hdf5;
 mod imu;
 mod real_data;
 mod round_trip;
+mod start;

@@ -24,6 +24,14 @@ pub struct EvidenceConfig {
     /// out to twice the box) is below this is refused: the packet coasts, as without a match.
     /// Default 2.
     pub min_contrast: f32,
+    /// Until the track is established (its first three accepted measurements), a measurement
+    /// whose box is less than this many times as dense in on pixels as its ring is refused too
+    /// (the density ratio: no pixel's worth added, and a ring without on pixels passes, so a
+    /// night target's few lights alone in the sky are kept). Over a daylight city the first
+    /// match can lie 7–10 px off a target at rest, on the texture around it, at a contrast
+    /// of 2.2–2.9, and the filter then learns that offset as a velocity. Default 4 (3 and 4
+    /// alike on the training suites, 6 refused night targets); 0: off.
+    pub establishing_min_density_ratio: f32,
     /// The reported confidence is `1 / (1 + exp(−(c₀ + c₁·ln contrast + c₂·ρ)))`, the
     /// probability that a `tracking` box overlaps the target. Default (−1.16, 1.41, 2.69): a
     /// logistic fit on the training suites' `tracking` packets (docs/BENCHMARKS.md has the
@@ -75,6 +83,7 @@ impl Default for EvidenceConfig {
     fn default() -> Self {
         Self {
             min_contrast: 2.0,
+            establishing_min_density_ratio: 4.0,
             confidence_logistic: [-1.16, 1.41, 2.69],
             extent_min_contrast: 10.0,
             extent_min_pixels: 60,
@@ -104,6 +113,12 @@ impl EvidenceConfig {
     /// The first parameter out of range, named.
     pub fn validate(&self) -> Result<(), ConfigError> {
         in_range("evidence.min_contrast", self.min_contrast, 0.0, 1e6)?;
+        in_range(
+            "evidence.establishing_min_density_ratio",
+            self.establishing_min_density_ratio,
+            0.0,
+            1e6,
+        )?;
         for (c, name) in self.confidence_logistic.iter().zip([
             "evidence.confidence_logistic[0]",
             "evidence.confidence_logistic[1]",

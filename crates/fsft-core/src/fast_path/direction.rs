@@ -211,8 +211,30 @@ pub struct MotionMoments {
     y: f64,
     yy: f64,
     yt: f64,
+    /// The packet's length, µs (0: every event in the first slice).
+    span_micros: i64,
+    /// The events' sums over [`TIME_BINS`] equal slices of the packet, per polarity (OFF, ON).
+    bins: [[TimeBin; TIME_BINS]; 2],
 }
 
+/// One slice of the packet: its events' count and the sums of their times and positions.
+#[derive(Clone, Copy, Debug, Default)]
+struct TimeBin {
+    n: f64,
+    t: f64,
+    x: f64,
+    y: f64,
+}
+
+/// Equal slices of the packet whose centroids [`MotionMoments::slices_follow`] orders.
+const TIME_BINS: usize = 8;
+/// Fewest slices holding events (of either polarity) that [`MotionMoments::slices_follow`]
+/// judges.
+const MIN_TIME_BINS: usize = 4;
+/// Kendall's rank correlation [`MotionMoments::slices_follow`] asks of the slices: over eight
+/// slices, 0.6 (a balance of 18 of the 28 pairs in order) comes by chance in 1.6 % of packets
+/// without motion (the exact distribution over the orders).
+const MIN_SLICE_RANK_CORRELATION: f64 = 0.6;
 /// Fewest events [`MotionMoments::velocity`] answers with.
 const MIN_MOMENT_EVENTS: f64 = 32.0;
 /// The slope [`MotionMoments::velocity`] answers with lies at least this many of its standard
@@ -222,11 +244,32 @@ const MIN_MOMENT_EVENTS: f64 = 32.0;
 const MIN_SLOPE_STANDARD_ERRORS: f64 = 3.0;
 
 impl MotionMoments {
-    /// Adds an event at pixel `(x, y)`, `dt_micros` after the packet's start.
+    /// Nothing yet of a packet `span_micros` long.
+    #[must_use]
+    pub fn new(span_micros: i64) -> Self {
+        Self {
+            span_micros: span_micros.max(0),
+            ..Self::default()
+        }
+    }
+
+    /// Adds an event at pixel `(x, y)`, `dt_micros` after the packet's start, of polarity
+    /// `on`.
     #[inline]
-    pub fn add(&mut self, x: u16, y: u16, dt_micros: i64) {
+    pub fn add(&mut self, x: u16, y: u16, dt_micros: i64, on: bool) {
         let t = dt_micros as f64 * 1e-6;
         let (x, y) = (f64::from(x), f64::from(y));
+        let slice = if self.span_micros > 0 {
+            let k = dt_micros.max(0).saturating_mul(TIME_BINS as i64) / self.span_micros;
+            (k as usize).min(TIME_BINS - 1)
+        } else {
+            0
+        };
+        let bin = &mut self.bins[usize::from(on)][slice];
+        bin.n += 1.0;
+        bin.t += t;
+        bin.x += x;
+        bin.y += y;
         self.n += 1.0;
         self.t += t;
         self.tt += t * t;
@@ -266,6 +309,54 @@ impl MotionMoments {
         };
         (significant(vx, self.xx, mx) || significant(vy, self.yy, my))
             .then_some((vx as f32, vy as f32))
+    }
+
+    /// [`Self::velocity`], when the packet's slices also move that way
+    /// ([`Self::slices_follow`]): what the tracker starts a target at before its first
+    /// template, on a packet whose events are not yet known to be the target's.
+    #[must_use]
+    pub fn steady_velocity(&self) -> Option<(f32, f32)> {
+        self.velocity().filter(|&v| self.slices_follow(v))
+    }
+
+    /// Whether the centroids of the packet's slices advance along `velocity`, in order, for
+    /// each polarity: over the pairs of slices holding events of one polarity, Kendall's rank
+    /// correlation of their times with their centroids' positions along it is at least
+    /// [`MIN_SLICE_RANK_CORRELATION`]. The events of a background edge or a burst come
+    /// together in place and time; their scatter is not the independent one
+    /// [`Self::velocity`]'s test assumes, and shifts the mean position by several pixels from
+    /// one millisecond to the next with no motion (a slow target over a city's façades read
+    /// 2,600 px/s from a 5 ms packet). A moving target's slices follow one another; a rank test
+    /// lets one slice with another object's burst through. Per polarity, because a target's
+    /// leading and trailing edges fire with opposite polarities and cross pixel boundaries at
+    /// their own times: a crisp square's slices alternate between its two edges.
+    #[must_use]
+    pub fn slices_follow(&self, velocity: (f32, f32)) -> bool {
+        let speed = f64::from(velocity.0).hypot(f64::from(velocity.1));
+        if !(speed.is_finite() && speed > 0.0) {
+            return false;
+        }
+        let (ux, uy) = (f64::from(velocity.0) / speed, f64::from(velocity.1) / speed);
+        let (mut concordance, mut pairs, mut occupied_all) = (0i32, 0usize, 0usize);
+        for bins in &self.bins {
+            let mut along = [0.0f64; TIME_BINS];
+            let mut occupied = 0;
+            for b in bins.iter().filter(|b| b.n > 0.0) {
+                along[occupied] = (ux * b.x + uy * b.y) / b.n;
+                occupied += 1;
+            }
+            let along = &along[..occupied];
+            for (i, a) in along.iter().enumerate() {
+                for b in &along[i + 1..] {
+                    concordance += i32::from(b > a) - i32::from(b < a);
+                }
+            }
+            pairs += occupied * occupied.saturating_sub(1) / 2;
+            occupied_all += occupied;
+        }
+        occupied_all >= MIN_TIME_BINS
+            && pairs > 0
+            && f64::from(concordance) >= MIN_SLICE_RANK_CORRELATION * pairs as f64
     }
 }
 
@@ -341,7 +432,7 @@ mod tests {
         // A 10 px bar moving at (6000, -2000) px/s: its leading and trailing edges fire
         // over the packet; the slope of position on time is the bar's velocity.
         let (vx, vy) = (6000.0f64, -2000.0f64);
-        let mut m = MotionMoments::default();
+        let mut m = MotionMoments::new(5_000);
         // Over 5 ms: 30 px along x, 10 px along y, rounded to pixels.
         for step in 0..100i64 {
             let t = step as f64 * 50e-6;
@@ -349,7 +440,7 @@ mod tests {
                 for k in 0..8 {
                     let x = 100.0 + edge + vx * t;
                     let y = 100.0 + f64::from(k) + vy * t;
-                    m.add(x.round() as u16, y.round() as u16, step * 50);
+                    m.add(x.round() as u16, y.round() as u16, step * 50, true);
                 }
             }
         }
@@ -358,9 +449,9 @@ mod tests {
             (ex - 6000.0).abs() < 120.0 && (ey + 2000.0).abs() < 60.0,
             "{ex} {ey}"
         );
-        let mut still = MotionMoments::default();
+        let mut still = MotionMoments::new(1_000);
         for step in 0..100i64 {
-            still.add(50, 60, step * 10);
+            still.add(50, 60, step * 10, true);
         }
         let (sx, sy) = still.velocity().unwrap();
         assert!(sx.abs() < 1e-3 && sy.abs() < 1e-3, "{sx} {sy}");
@@ -379,7 +470,7 @@ mod tests {
                 state ^= state << 13;
                 state ^= state >> 7;
                 state ^= state << 17;
-                m.add(x, y, 5_000 + (state % 1_000) as i64);
+                m.add(x, y, 5_000 + (state % 1_000) as i64, true);
             }
         }
         assert!(m.velocity().is_none(), "{:?}", m.velocity());
@@ -402,5 +493,56 @@ mod tests {
             flat.add(k % 7, k / 7, 1000);
         }
         assert!(flat.solve().is_none(), "no time spread");
+    }
+
+    #[test]
+    fn a_start_velocity_needs_slices_that_follow_one_another() {
+        // A target moving at 7,000 px/s over a 1 ms packet, and in the last slice a burst of
+        // another object's events 8 px away: the slices still follow the target.
+        let mut moving = MotionMoments::new(1_000);
+        for dt in 0..1_000i64 {
+            let x = 450.0 + 7_000.0 * dt as f64 * 1e-6;
+            moving.add(x.round() as u16, 268, dt, true);
+            if dt >= 875 {
+                moving.add(452, 276, dt, dt % 2 == 0);
+            }
+        }
+        let v = moving.velocity().unwrap();
+        assert!(moving.slices_follow(v), "{v:?}");
+        assert_eq!(moving.steady_velocity(), Some(v));
+        // A still target among bursts of a background's events that come and go in place:
+        // the events' slope is large and "significant", the slices go back and forth.
+        let mut bursts = MotionMoments::new(5_000);
+        for dt in 0..5_000i64 {
+            bursts.add(594, 217, dt, dt % 2 == 0);
+            let slice = dt / 625;
+            if matches!(slice, 4 | 5 | 7) {
+                bursts.add(590, 232, dt, dt % 3 == 0);
+            }
+        }
+        let v = bursts
+            .velocity()
+            .expect("the event-level test passes the bursts");
+        assert!(!bursts.slices_follow(v), "{v:?}");
+        assert_eq!(bursts.steady_velocity(), None);
+    }
+
+    #[test]
+    fn a_crisp_square_s_two_edges_follow_each_in_its_polarity() {
+        // A 12 px square at 6,000 px/s over a 2 ms packet: its leading edge (ON) crosses a
+        // pixel boundary every 167 µs, its trailing edge (OFF) half a crossing later, so
+        // the slices' centroids of both edges jump back and forth by up to 12 px. Each
+        // polarity's slices advance in order.
+        let mut m = MotionMoments::new(2_000);
+        for k in 0..12u16 {
+            let t = i64::from(k) * 167;
+            for row in 300..312u16 {
+                m.add(112 + k, row, t, true);
+                m.add(100 + k, row, t + 83, false);
+            }
+        }
+        let v = m.velocity().unwrap();
+        assert!(v.0 > 3_000.0, "{v:?}");
+        assert!(m.slices_follow(v), "{v:?}");
     }
 }

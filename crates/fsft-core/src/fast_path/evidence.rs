@@ -7,6 +7,10 @@
 //!   background whose events the ego-motion stage set aside, stands out (contrast ≥ 10 on 99 %
 //!   of the training suites' packets that overlapped the truth); a box on a façade, on a
 //!   building's edge or on sensor noise does not (contrast near 1).
+//! - Density ratio: the same two densities without the pixel's worth, infinite when the ring
+//!   holds no on pixel. Unlike the contrast it does not fall for a target of few on pixels
+//!   against an empty ring (a night target's lights); it is what a match must show against the
+//!   clutter around it before the track is established.
 //! - Extent: per axis, the span between the `trim` and `1 − trim` quantiles of the on pixels'
 //!   coordinates inside the box grown by `scale` (marginal histograms, so the cost is one pass
 //!   over that window). It gives a box that follows the target's own events as it grows or
@@ -54,6 +58,20 @@ fn count(
     (on, ((c1 - c0) * (r1 - r0)) as u32)
 }
 
+/// On pixels and pixels of the box of size `box_size` centred at `at`, then of the box grown to
+/// twice its size.
+fn box_and_grown(
+    region: &RegionImage,
+    region_center: (f32, f32),
+    at: (f32, f32),
+    box_size: (f32, f32),
+) -> ((u32, u32), (u32, u32)) {
+    let half = (box_size.0 / 2.0, box_size.1 / 2.0);
+    let inner = count(region, window(region, region_center, at, half));
+    let grown = window(region, region_center, at, (2.0 * half.0, 2.0 * half.1));
+    (inner, count(region, grown))
+}
+
 /// The contrast of the box of size `box_size` centred at `at`.
 pub(crate) fn contrast(
     region: &RegionImage,
@@ -61,15 +79,27 @@ pub(crate) fn contrast(
     at: (f32, f32),
     box_size: (f32, f32),
 ) -> f32 {
-    let half = (box_size.0 / 2.0, box_size.1 / 2.0);
-    let (on_in, area_in) = count(region, window(region, region_center, at, half));
-    let (on_out, area_out) = count(
-        region,
-        window(region, region_center, at, (2.0 * half.0, 2.0 * half.1)),
-    );
+    let ((on_in, area_in), (on_out, area_out)) = box_and_grown(region, region_center, at, box_size);
     let area_in = area_in.max(1) as f32;
     let ring = (on_out - on_in) as f32 / area_out.saturating_sub(area_in as u32).max(1) as f32;
     (on_in as f32 / area_in) / (ring + 1.0 / area_in)
+}
+
+/// The density ratio of the box of size `box_size` centred at `at`: its on pixels' density over
+/// its ring's, infinite when the ring holds none.
+pub(crate) fn density_ratio(
+    region: &RegionImage,
+    region_center: (f32, f32),
+    at: (f32, f32),
+    box_size: (f32, f32),
+) -> f32 {
+    let ((on_in, area_in), (on_out, area_out)) = box_and_grown(region, region_center, at, box_size);
+    let on_ring = on_out - on_in;
+    if on_ring == 0 {
+        return f32::INFINITY;
+    }
+    let ring = on_ring as f32 / area_out.saturating_sub(area_in).max(1) as f32;
+    (on_in as f32 / area_in.max(1) as f32) / ring
 }
 
 /// The trimmed extent of the on pixels in the box of size `box_size` grown by `scale` around
@@ -188,6 +218,28 @@ mod tests {
         let region = image(&on);
         let c = contrast(&region, (32.0, 32.0), (30.0, 33.0), (14.0, 10.0));
         assert!((0.7..1.3).contains(&c), "{c}");
+    }
+
+    #[test]
+    fn the_density_ratio_passes_a_sparse_target_alone_and_refuses_one_in_clutter() {
+        // Three lights in an empty ring: a contrast of 3 (the pixel's worth), but nothing
+        // around them to be confused with.
+        let lights = [(28, 30), (36, 30), (32, 34)];
+        let region = image(&lights);
+        let (at, size) = ((32.0, 32.0), (16.0, 12.0));
+        assert!(contrast(&region, (32.0, 32.0), at, size) < 4.0);
+        assert_eq!(
+            density_ratio(&region, (32.0, 32.0), at, size),
+            f32::INFINITY
+        );
+        // The same box on a texture as dense as its ring.
+        let texture: Vec<_> = (0..64u16)
+            .flat_map(|y| (0..64u16).map(move |x| (x, y)))
+            .filter(|&(x, y)| (x * 7 + y * 3) % 5 == 0)
+            .collect();
+        let region = image(&texture);
+        let ratio = density_ratio(&region, (32.0, 32.0), at, size);
+        assert!((0.7..1.3).contains(&ratio), "{ratio}");
     }
 
     #[test]

@@ -263,10 +263,13 @@ impl FastPath {
             && self.config.direction_method == DirectionMethod::Plane)
             .then(|| PlaneFit::new(predicted, packet.start_micros()));
         // Pixel centres within `reach` of the prediction, with a pixel to spare for rounding.
-        let moments = self
-            .ablation
-            .speed_adaptation
-            .then(|| (MotionMoments::default(), packet.start_micros()));
+        let moments = self.ablation.speed_adaptation.then(|| {
+            // A first packet may hold events from before its start (the recording's
+            // beginning): the moments' slices cover every event's time.
+            let start = packet.start_micros();
+            let from = (packet.timestamp_micros().first()).map_or(start, |&t| t.min(start));
+            (MotionMoments::new(packet.end_micros() - from), from)
+        });
         let fit_region = if fit.is_some() || moments.is_some() {
             PixelRegion::around(predicted.0, predicted.1, reach + 1.0, self.sensor)
         } else {
@@ -285,6 +288,7 @@ impl FastPath {
             fit_region,
             predicted,
             reach,
+            initialized: self.initialized,
         }
     }
 
@@ -465,6 +469,17 @@ impl FastPath {
         evidence::contrast(&self.region, predicted, at, box_size)
     }
 
+    /// How many times denser in on pixels the box of size `box_size` at `at` is than its ring
+    /// (infinite when the ring holds none; see the `evidence` module).
+    pub(crate) fn density_ratio(
+        &self,
+        predicted: (f32, f32),
+        at: (f32, f32),
+        box_size: (f32, f32),
+    ) -> f32 {
+        evidence::density_ratio(&self.region, predicted, at, box_size)
+    }
+
     /// The trimmed extent of the on pixels around `at` (centre and size), when it holds enough.
     pub(crate) fn extent(
         &self,
@@ -563,11 +578,14 @@ pub(crate) struct FastIngest<'a> {
     filtered: bool,
     stats: FilterStats,
     fit: Option<PlaneFit>,
-    /// The motion moments and the packet's start, µs.
+    /// The motion moments and the time they count from (the packet's start, or its first
+    /// event when earlier), µs.
     moments: Option<(MotionMoments, i64)>,
     fit_region: PixelRegion,
     predicted: (f32, f32),
     reach: f32,
+    /// Whether the template was built before this packet.
+    initialized: bool,
 }
 
 impl FastIngest<'_> {
@@ -576,12 +594,14 @@ impl FastIngest<'_> {
         self.region.union(self.fit_region)
     }
 
-    /// Takes the events at offsets `inside` of one scan block (`xs`, `ys`, `ts`), narrowing
-    /// them to each consumer's region with [`select`] (`spare` is its scratch).
+    /// Takes the events at offsets `inside` of one scan block (`xs`, `ys`, `ts`, of
+    /// polarities `ps`), narrowing them to each consumer's region with [`select`] (`spare` is
+    /// its scratch).
     #[inline]
     pub(crate) fn take(
         &mut self,
         (xs, ys, ts): (&[u16], &[u16], &[i64]),
+        ps: &[u8],
         inside: &[u16],
         spare: &mut [u16; SCAN_BLOCK],
     ) {
@@ -609,7 +629,7 @@ impl FastIngest<'_> {
                 fit.add(xs[k], ys[k], ts[k]);
             }
             if let Some((moments, start)) = &mut self.moments {
-                moments.add(xs[k], ys[k], ts[k] - *start);
+                moments.add(xs[k], ys[k], ts[k] - *start, ps[k] != 0);
             }
         }
     }
@@ -626,7 +646,15 @@ impl FastIngest<'_> {
         stats.skipped = skipped as u32;
         stats.outside =
             (total as u32) - stats.accepted - stats.repeated - stats.reactivated - stats.skipped;
-        let velocity = self.moments.and_then(|(m, _)| m.velocity());
+        // Before the first template the events are not yet known to be the target's: the
+        // velocity a start is made at must show in the packet's slices too.
+        let velocity = self.moments.and_then(|(m, _)| {
+            if self.initialized {
+                m.velocity()
+            } else {
+                m.steady_velocity()
+            }
+        });
         (stats, self.fit, velocity)
     }
 }

@@ -7,8 +7,10 @@ use crate::estimate::EvidenceDiagnostics;
 use crate::fast_path::{Measurement, Prior};
 
 impl Tracker {
-    /// Drift awareness: keeps the measurement when its contrast reaches `min_contrast`; the box
-    /// then takes its centre and size from the extent of its events when the view is clean.
+    /// Drift awareness: keeps the measurement when its contrast reaches `min_contrast` (and,
+    /// until the track is established, its density ratio `establishing_min_density_ratio`);
+    /// the box then takes its centre and size from the extent of its events when the view is
+    /// clean.
     /// Returns the measurement and its calibrated confidence (`ρ` without drift awareness).
     pub(super) fn judge(&mut self, m: Measurement, prior: &Prior) -> Option<(Measurement, f32)> {
         if !self.config.ablation.drift_awareness {
@@ -19,10 +21,19 @@ impl Tracker {
         let contrast = self
             .fast
             .contrast(prior.predicted, m.position, self.box_size);
+        // Until the track is established the box must also stand out from the clutter around
+        // it (a ring without on pixels passes).
+        let establishing = self.updates < super::ESTABLISHED_AFTER_UPDATES
+            && e.establishing_min_density_ratio > 0.0;
+        let cluttered = establishing
+            && self
+                .fast
+                .density_ratio(prior.predicted, m.position, self.box_size)
+                < e.establishing_min_density_ratio;
         let mut evidence = EvidenceDiagnostics {
             rho: m.rho,
             contrast,
-            refused: contrast < e.min_contrast,
+            refused: contrast < e.min_contrast || cluttered,
             extent: false,
         };
         if evidence.refused {

@@ -38,6 +38,7 @@ impl Tracker {
             self.ego.begin_scan(imu, use_events, exclude, union, secs)
         });
         let (xs, ys, ts) = (packet.x(), packet.y(), packet.timestamp_micros());
+        let ps = packet.polarity();
         let budget = self.config.fast_path.max_events_near_target;
         let (stride, skipped) = if xs.len() > budget {
             let near = RegionScan::count_inside(xs, ys, union);
@@ -57,7 +58,7 @@ impl Tracker {
                     None => inside,
                 };
                 slow.take(block, inside, spare);
-                fast.take(block, inside, spare);
+                fast.take(block, &ps[base..end], inside, spare);
             });
         let (stats, fit, event_velocity) = fast.finish(xs.len(), skipped);
         self.fast.set_event_velocity(event_velocity);
