@@ -102,7 +102,8 @@ pub struct EvidenceDiagnostics {
     /// The measurement's contrast: on-pixel density in the box over the ring's (0 without a
     /// measurement).
     pub contrast: f32,
-    /// Whether the measurement was refused for its contrast.
+    /// Whether the measurement was refused for its contrast (or, until the track is
+    /// established, for its density ratio: `evidence.establishing_min_density_ratio`).
     pub refused: bool,
     /// Whether the box took its centre and size from the extent of its events.
     pub extent: bool,

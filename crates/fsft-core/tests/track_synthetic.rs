@@ -332,18 +332,23 @@ fn a_lost_target_is_reacquired_by_the_slow_pathway() {
     assert!(worst < 6.0, "worst error {worst} px after re-acquisition");
 }
 
-#[test]
-fn a_fast_square_is_kept_at_1_khz_with_the_window_following_its_speed() {
-    // 6,000 px/s: it crosses its own 12 px in 2 ms. The constant 12 ms window smears it over
-    // 72 px and the centroid lags by about 36 px; the window that follows the speed (half a
-    // side of motion, 1 ms) keeps it.
-    let scene = MovingSquare {
+/// A 12 px square at 6,000 px/s along x: it crosses its own side in 2 ms.
+fn fast_square() -> MovingSquare {
+    MovingSquare {
         side_px: 12.0,
         start_center_in_sensor: Point2::new(100.0, 360.0),
         velocity_px_per_sec: fsft_core::Velocity::new(6000.0, 0.0),
         step_micros: 50,
         ..MovingSquare::default()
-    };
+    }
+}
+
+#[test]
+fn a_fast_square_is_kept_at_1_khz_with_the_window_following_its_speed() {
+    // 6,000 px/s: it crosses its own 12 px in 2 ms. The constant 12 ms window smears it over
+    // 72 px and the centroid lags by about 36 px; the window that follows the speed (half a
+    // side of motion, 1 ms) keeps it.
+    let scene = fast_square();
     let duration = 150_000;
     let adapted = track(TrackerConfig::default(), &scene, duration, 1000.0);
     let constant = track(
@@ -581,13 +586,7 @@ fn a_fast_target_missed_for_a_while_is_still_searched_for_as_fast() {
     // A 12 px square at 6,000 px/s, tracked for 60 ms, then gone for 150 ms (the coasting
     // velocity decays within a tenth of a second), then back through the place the tracker
     // waits at, at the same speed: a tumbling or circling target that comes round again.
-    let scene = MovingSquare {
-        side_px: 12.0,
-        start_center_in_sensor: Point2::new(100.0, 360.0),
-        velocity_px_per_sec: fsft_core::Velocity::new(6000.0, 0.0),
-        step_micros: 50,
-        ..MovingSquare::default()
-    };
+    let scene = fast_square();
     let (seen, gap) = (60_000, 150_000);
     let mut events = EventBuffer::default();
     scene.render(seen, &mut events);

@@ -24,8 +24,10 @@ pub struct EvidenceConfig {
     /// out to twice the box) is below this is refused: the packet coasts, as without a match.
     /// Default 2.
     pub min_contrast: f32,
-    /// Until the track is established (its first three accepted measurements), a measurement
-    /// whose box is less than this many times as dense in on pixels as its ring is refused too
+    /// Until the track of a slow target is established (its first three accepted measurements,
+    /// while the window is not shortened for speed: a fast target's smear fills its ring), a
+    /// measurement whose box is less than this many times as dense in on pixels as its ring is
+    /// refused too
     /// (the density ratio: no pixel's worth added, and a ring without on pixels passes, so a
     /// night target's few lights alone in the sky are kept). Over a daylight city the first
     /// match can lie 7–10 px off a target at rest, on the texture around it, at a contrast

@@ -67,7 +67,8 @@ pub struct Ablation {
     /// Ego-motion: events that move with the background set aside (the ego-motion stage).
     /// This project's addition. Default on.
     pub ego_motion: bool,
-    /// Drift awareness: measurements refused below the contrast, the calibrated confidence,
+    /// Drift awareness: measurements refused below the contrast (and, until the track is
+    /// established, below the density ratio), the calibrated confidence,
     /// the box from the target's events, the widening search while not tracking (the evidence
     /// stage). This project's addition. Default on.
     pub drift_awareness: bool,

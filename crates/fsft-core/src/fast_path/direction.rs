@@ -18,6 +18,8 @@
 //! spread, a vanishing gradient) return `None`, and the caller falls back to the Kalman velocity
 //! or the full search disc.
 
+use crate::event::Polarity;
+
 /// Events below which a fit is not attempted.
 pub const MIN_FIT_EVENTS: usize = 8;
 /// Events from which the confidence is no longer scaled down.
@@ -229,7 +231,8 @@ struct TimeBin {
 /// Equal slices of the packet whose centroids [`MotionMoments::slices_follow`] orders.
 const TIME_BINS: usize = 8;
 /// Fewest slices holding events (of either polarity) that [`MotionMoments::slices_follow`]
-/// judges.
+/// judges. With few, chance passes more often than the 1.6 % below: with two slices of each
+/// polarity, in one packet in four.
 const MIN_TIME_BINS: usize = 4;
 /// Kendall's rank correlation [`MotionMoments::slices_follow`] asks of the slices: over eight
 /// slices, 0.6 (a balance of 18 of the 28 pairs in order) comes by chance in 1.6 % of packets
@@ -253,10 +256,9 @@ impl MotionMoments {
         }
     }
 
-    /// Adds an event at pixel `(x, y)`, `dt_micros` after the packet's start, of polarity
-    /// `on`.
+    /// Adds an event of `polarity` at pixel `(x, y)`, `dt_micros` after the packet's start.
     #[inline]
-    pub fn add(&mut self, x: u16, y: u16, dt_micros: i64, on: bool) {
+    pub fn add(&mut self, x: u16, y: u16, dt_micros: i64, polarity: Polarity) {
         let t = dt_micros as f64 * 1e-6;
         let (x, y) = (f64::from(x), f64::from(y));
         let slice = if self.span_micros > 0 {
@@ -265,7 +267,7 @@ impl MotionMoments {
         } else {
             0
         };
-        let bin = &mut self.bins[usize::from(on)][slice];
+        let bin = &mut self.bins[usize::from(polarity.as_byte())][slice];
         bin.n += 1.0;
         bin.t += t;
         bin.x += x;
@@ -440,7 +442,7 @@ mod tests {
                 for k in 0..8 {
                     let x = 100.0 + edge + vx * t;
                     let y = 100.0 + f64::from(k) + vy * t;
-                    m.add(x.round() as u16, y.round() as u16, step * 50, true);
+                    m.add(x.round() as u16, y.round() as u16, step * 50, Polarity::On);
                 }
             }
         }
@@ -451,7 +453,7 @@ mod tests {
         );
         let mut still = MotionMoments::new(1_000);
         for step in 0..100i64 {
-            still.add(50, 60, step * 10, true);
+            still.add(50, 60, step * 10, Polarity::On);
         }
         let (sx, sy) = still.velocity().unwrap();
         assert!(sx.abs() < 1e-3 && sy.abs() < 1e-3, "{sx} {sy}");
@@ -470,7 +472,7 @@ mod tests {
                 state ^= state << 13;
                 state ^= state >> 7;
                 state ^= state << 17;
-                m.add(x, y, 5_000 + (state % 1_000) as i64, true);
+                m.add(x, y, 5_000 + (state % 1_000) as i64, Polarity::On);
             }
         }
         assert!(m.velocity().is_none(), "{:?}", m.velocity());
@@ -502,7 +504,7 @@ mod tests {
         let mut moving = MotionMoments::new(1_000);
         for dt in 0..1_000i64 {
             let x = 450.0 + 7_000.0 * dt as f64 * 1e-6;
-            moving.add(x.round() as u16, 268, dt, true);
+            moving.add(x.round() as u16, 268, dt, Polarity::On);
             if dt >= 875 {
                 moving.add(452, 276, dt, dt % 2 == 0);
             }
@@ -537,7 +539,7 @@ mod tests {
         for k in 0..12u16 {
             let t = i64::from(k) * 167;
             for row in 300..312u16 {
-                m.add(112 + k, row, t, true);
+                m.add(112 + k, row, t, Polarity::On);
                 m.add(100 + k, row, t + 83, false);
             }
         }

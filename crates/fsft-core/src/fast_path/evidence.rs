@@ -58,18 +58,23 @@ fn count(
     (on, ((c1 - c0) * (r1 - r0)) as u32)
 }
 
-/// On pixels and pixels of the box of size `box_size` centred at `at`, then of the box grown to
-/// twice its size.
-fn box_and_grown(
+/// The on-pixel density of the box of size `box_size` centred at `at`, that of its ring (out to
+/// the box grown to twice its size), and the box's area, px (at least 1).
+fn densities(
     region: &RegionImage,
     region_center: (f32, f32),
     at: (f32, f32),
     box_size: (f32, f32),
-) -> ((u32, u32), (u32, u32)) {
+) -> (f32, f32, f32) {
     let half = (box_size.0 / 2.0, box_size.1 / 2.0);
-    let inner = count(region, window(region, region_center, at, half));
-    let grown = window(region, region_center, at, (2.0 * half.0, 2.0 * half.1));
-    (inner, count(region, grown))
+    let (on_in, area_in) = count(region, window(region, region_center, at, half));
+    let (on_out, area_out) = count(
+        region,
+        window(region, region_center, at, (2.0 * half.0, 2.0 * half.1)),
+    );
+    let area_in = area_in.max(1);
+    let ring = (on_out - on_in) as f32 / area_out.saturating_sub(area_in).max(1) as f32;
+    (on_in as f32 / area_in as f32, ring, area_in as f32)
 }
 
 /// The contrast of the box of size `box_size` centred at `at`.
@@ -79,27 +84,24 @@ pub(crate) fn contrast(
     at: (f32, f32),
     box_size: (f32, f32),
 ) -> f32 {
-    let ((on_in, area_in), (on_out, area_out)) = box_and_grown(region, region_center, at, box_size);
-    let area_in = area_in.max(1) as f32;
-    let ring = (on_out - on_in) as f32 / area_out.saturating_sub(area_in as u32).max(1) as f32;
-    (on_in as f32 / area_in) / (ring + 1.0 / area_in)
+    let (inside, ring, area) = densities(region, region_center, at, box_size);
+    inside / (ring + 1.0 / area)
 }
 
 /// The density ratio of the box of size `box_size` centred at `at`: its on pixels' density over
-/// its ring's, infinite when the ring holds none.
+/// its ring's, infinite when the ring holds none (and 0 for a box without on pixels).
 pub(crate) fn density_ratio(
     region: &RegionImage,
     region_center: (f32, f32),
     at: (f32, f32),
     box_size: (f32, f32),
 ) -> f32 {
-    let ((on_in, area_in), (on_out, area_out)) = box_and_grown(region, region_center, at, box_size);
-    let on_ring = on_out - on_in;
-    if on_ring == 0 {
-        return f32::INFINITY;
+    let (inside, ring, _) = densities(region, region_center, at, box_size);
+    if ring > 0.0 || inside == 0.0 {
+        inside / ring.max(f32::MIN_POSITIVE)
+    } else {
+        f32::INFINITY
     }
-    let ring = on_ring as f32 / area_out.saturating_sub(area_in).max(1) as f32;
-    (on_in as f32 / area_in.max(1) as f32) / ring
 }
 
 /// The trimmed extent of the on pixels in the box of size `box_size` grown by `scale` around

@@ -28,6 +28,7 @@ pub(crate) mod spectrum;
 mod template;
 
 use crate::config::{Ablation, DirectionMethod, FastPathConfig, Refinement};
+use crate::event::Polarity;
 use crate::geometry::{BoundingBox, SensorGeometry};
 use crate::packet::EventPacket;
 use crate::region::{PixelRegion, SCAN_BLOCK, select};
@@ -629,7 +630,7 @@ impl FastIngest<'_> {
                 fit.add(xs[k], ys[k], ts[k]);
             }
             if let Some((moments, start)) = &mut self.moments {
-                moments.add(xs[k], ys[k], ts[k] - *start, ps[k] != 0);
+                moments.add(xs[k], ys[k], ts[k] - *start, Polarity::from_byte(ps[k]));
             }
         }
     }

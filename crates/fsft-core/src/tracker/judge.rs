@@ -21,10 +21,12 @@ impl Tracker {
         let contrast = self
             .fast
             .contrast(prior.predicted, m.position, self.box_size);
-        // Until the track is established the box must also stand out from the clutter around
-        // it (a ring without on pixels passes).
+        // Until the track of a slow target is established the box must also stand out from the
+        // clutter around it (a ring without on pixels passes). A fast target's smear fills its
+        // ring; its start is the speed adaptation's.
         let establishing = self.updates < super::ESTABLISHED_AFTER_UPDATES
-            && e.establishing_min_density_ratio > 0.0;
+            && e.establishing_min_density_ratio > 0.0
+            && !self.window_shortened();
         let cluttered = establishing
             && self
                 .fast

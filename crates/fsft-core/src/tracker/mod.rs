@@ -111,7 +111,9 @@ pub struct Tracker {
     unobserved_secs: f32,
     /// The Kalman speed at the last accepted measurement, px/s: while the target goes
     /// unobserved the speed adaptation keeps it (the coasting velocity decays, the target's
-    /// speed does not).
+    /// speed does not), until the next measurement however long it is lost (a fast target is
+    /// searched for as fast); 0 again when a start is undone or a detection resets the
+    /// velocity.
     observed_speed_px_per_sec: f32,
     diagnostics: PacketDiagnostics,
     /// The activation [`Self::process_deferred`] left for [`Self::run_deferred`].
@@ -500,6 +502,7 @@ impl Tracker {
             if slow.reset_velocity {
                 let k = &self.config.kalman;
                 self.kalman.reset((d.cx, d.cy), &k.initial_stds());
+                self.observed_speed_px_per_sec = 0.0;
             } else {
                 self.kalman
                     .reset_position((d.cx, d.cy), self.config.kalman.initial_position_std_px);

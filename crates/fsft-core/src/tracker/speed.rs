@@ -87,6 +87,7 @@ impl Tracker {
         };
         let k = &self.config.kalman;
         self.kalman.reset(start, &k.initial_stds());
+        self.observed_speed_px_per_sec = 0.0;
         self.position = start;
         self.keep_on_sensor();
         true
