@@ -506,7 +506,7 @@ mod tests {
             let x = 450.0 + 7_000.0 * dt as f64 * 1e-6;
             moving.add(x.round() as u16, 268, dt, Polarity::On);
             if dt >= 875 {
-                moving.add(452, 276, dt, dt % 2 == 0);
+                moving.add(452, 276, dt, Polarity::from_byte(u8::from(dt % 2 == 0)));
             }
         }
         let v = moving.velocity().unwrap();
@@ -516,10 +516,10 @@ mod tests {
         // the events' slope is large and "significant", the slices go back and forth.
         let mut bursts = MotionMoments::new(5_000);
         for dt in 0..5_000i64 {
-            bursts.add(594, 217, dt, dt % 2 == 0);
+            bursts.add(594, 217, dt, Polarity::from_byte(u8::from(dt % 2 == 0)));
             let slice = dt / 625;
             if matches!(slice, 4 | 5 | 7) {
-                bursts.add(590, 232, dt, dt % 3 == 0);
+                bursts.add(590, 232, dt, Polarity::from_byte(u8::from(dt % 3 == 0)));
             }
         }
         let v = bursts
@@ -540,7 +540,7 @@ mod tests {
             let t = i64::from(k) * 167;
             for row in 300..312u16 {
                 m.add(112 + k, row, t, Polarity::On);
-                m.add(100 + k, row, t + 83, false);
+                m.add(100 + k, row, t + 83, Polarity::Off);
             }
         }
         let v = m.velocity().unwrap();

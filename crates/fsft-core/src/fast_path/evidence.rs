@@ -230,10 +230,7 @@ mod tests {
         let region = image(&lights);
         let (at, size) = ((32.0, 32.0), (16.0, 12.0));
         assert!(contrast(&region, (32.0, 32.0), at, size) < 4.0);
-        assert_eq!(
-            density_ratio(&region, (32.0, 32.0), at, size),
-            f32::INFINITY
-        );
+        assert!(density_ratio(&region, (32.0, 32.0), at, size).is_infinite());
         // The same box on a texture as dense as its ring.
         let texture: Vec<_> = (0..64u16)
             .flat_map(|y| (0..64u16).map(move |x| (x, y)))
