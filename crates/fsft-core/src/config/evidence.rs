@@ -27,12 +27,12 @@ pub struct EvidenceConfig {
     /// Until the track of a slow target is established (its first three accepted measurements,
     /// while the window is not shortened for speed: a fast target's smear fills its ring), a
     /// measurement whose box is less than this many times as dense in on pixels as its ring is
-    /// refused too
-    /// (the density ratio: no pixel's worth added, and a ring without on pixels passes, so a
-    /// night target's few lights alone in the sky are kept). Over a daylight city the first
-    /// match can lie 7–10 px off a target at rest, on the texture around it, at a contrast
-    /// of 2.2–2.9, and the filter then learns that offset as a velocity. Default 4 (3 and 4
-    /// alike on the training suites, 6 refused night targets); 0: off.
+    /// refused too (the density ratio: no pixel's worth added, and a ring without on pixels
+    /// passes, so a night target's few lights alone in the sky are kept). Over a daylight city
+    /// the first match can lie 7–10 px off a target at rest, on the texture around it, at a
+    /// contrast of 2.2–2.9, and the filter then learns that offset as a velocity. Default 3: 3
+    /// and 4 alike with the IMU, 4 refused more good first matches from the events only (plain
+    /// seed 2 58.67 against 60.14 at 3), 6 refused night targets; 0: off.
     pub establishing_min_density_ratio: f32,
     /// The reported confidence is `1 / (1 + exp(−(c₀ + c₁·ln contrast + c₂·ρ)))`, the
     /// probability that a `tracking` box overlaps the target. Default (−1.16, 1.41, 2.69): a
@@ -85,7 +85,7 @@ impl Default for EvidenceConfig {
     fn default() -> Self {
         Self {
             min_contrast: 2.0,
-            establishing_min_density_ratio: 4.0,
+            establishing_min_density_ratio: 3.0,
             confidence_logistic: [-1.16, 1.41, 2.69],
             extent_min_contrast: 10.0,
             extent_min_pixels: 60,
