@@ -181,14 +181,21 @@ fn oversized_start(scene: &MovingSquare) -> fsft_core::BoundingBox {
     grown(scene.truth_at(0), 1.45)
 }
 
-#[test]
-fn the_slow_pathway_corrects_a_wrong_initial_size() {
+/// The default scene, its oversized start, and the default configuration with drift awareness
+/// off: the slow pathway is then the only one that can correct the size.
+fn oversized_for_the_slow_pathway() -> (MovingSquare, fsft_core::BoundingBox, TrackerConfig) {
     let scene = MovingSquare::default();
     let init = oversized_start(&scene);
-    // Drift awareness sizes the box from the target's events too: off here, so the slow
-    // pathway is the only one that can correct the size (the next test checks the other).
-    let mut base = TrackerConfig::default();
-    base.ablation.drift_awareness = false;
+    let mut config = TrackerConfig::default();
+    config.ablation.drift_awareness = false;
+    (scene, init, config)
+}
+
+#[test]
+fn the_slow_pathway_corrects_a_wrong_initial_size() {
+    // Drift awareness sizes the box from the target's events too: off here (the next test
+    // checks the other).
+    let (scene, init, base) = oversized_for_the_slow_pathway();
     let with = late_iou(base.clone(), &scene, init, 800_000);
     let without = late_iou(
         base.with_variant(Variant::WithoutCorrection),
@@ -564,10 +571,7 @@ fn the_slow_pathway_corrects_a_size_as_fast_at_every_packet_rate() {
     // Only the slow pathway corrects the oversized start (drift awareness off), every six
     // packets. Weighted per time, its detections bring the box to size over the same time at
     // 60 and 240 Hz; weighted per activation, four times as fast at 240 Hz.
-    let scene = MovingSquare::default();
-    let init = oversized_start(&scene);
-    let mut per_time = TrackerConfig::default();
-    per_time.ablation.drift_awareness = false;
+    let (scene, init, per_time) = oversized_for_the_slow_pathway();
     let mut per_activation = per_time.clone();
     per_activation.slow_path.scale_learning_reference_micros = 0;
     let early = |config: &TrackerConfig, hz| {

@@ -58,14 +58,23 @@ fn count(
     (on, ((c1 - c0) * (r1 - r0)) as u32)
 }
 
-/// The on-pixel density of the box of size `box_size` centred at `at`, that of its ring (out to
-/// the box grown to twice its size), and the box's area, px (at least 1).
-fn densities(
+/// What a box shows against its ring (the box grown to twice its size, less the box).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BoxEvidence {
+    /// The box's on-pixel density over the ring's plus one pixel's worth.
+    pub(crate) contrast: f32,
+    /// The box's on-pixel density over the ring's: infinite when the ring holds no on pixel,
+    /// 0 when the box holds none.
+    pub(crate) density_ratio: f32,
+}
+
+/// The contrast and the density ratio of the box of size `box_size` centred at `at`.
+pub(crate) fn box_evidence(
     region: &RegionImage,
     region_center: (f32, f32),
     at: (f32, f32),
     box_size: (f32, f32),
-) -> (f32, f32, f32) {
+) -> BoxEvidence {
     let half = (box_size.0 / 2.0, box_size.1 / 2.0);
     let (on_in, area_in) = count(region, window(region, region_center, at, half));
     let (on_out, area_out) = count(
@@ -74,33 +83,17 @@ fn densities(
     );
     let area_in = area_in.max(1);
     let ring = (on_out - on_in) as f32 / area_out.saturating_sub(area_in).max(1) as f32;
-    (on_in as f32 / area_in as f32, ring, area_in as f32)
-}
-
-/// The contrast of the box of size `box_size` centred at `at`.
-pub(crate) fn contrast(
-    region: &RegionImage,
-    region_center: (f32, f32),
-    at: (f32, f32),
-    box_size: (f32, f32),
-) -> f32 {
-    let (inside, ring, area) = densities(region, region_center, at, box_size);
-    inside / (ring + 1.0 / area)
-}
-
-/// The density ratio of the box of size `box_size` centred at `at`: its on pixels' density over
-/// its ring's, infinite when the ring holds none (and 0 for a box without on pixels).
-pub(crate) fn density_ratio(
-    region: &RegionImage,
-    region_center: (f32, f32),
-    at: (f32, f32),
-    box_size: (f32, f32),
-) -> f32 {
-    let (inside, ring, _) = densities(region, region_center, at, box_size);
-    if ring > 0.0 || inside == 0.0 {
-        inside / ring.max(f32::MIN_POSITIVE)
-    } else {
+    let (inside, area) = (on_in as f32 / area_in as f32, area_in as f32);
+    let density_ratio = if ring > 0.0 {
+        inside / ring
+    } else if on_in > 0 {
         f32::INFINITY
+    } else {
+        0.0
+    };
+    BoxEvidence {
+        contrast: inside / (ring + 1.0 / area),
+        density_ratio,
     }
 }
 
@@ -195,7 +188,7 @@ mod tests {
             }
         }
         let region = image(&on);
-        let c = contrast(&region, (32.0, 32.0), (32.0, 32.0), (16.0, 12.0));
+        let c = box_evidence(&region, (32.0, 32.0), (32.0, 32.0), (16.0, 12.0)).contrast;
         assert!(c > 100.0, "{c}");
         let (center, size) = extent(
             &region,
@@ -218,7 +211,7 @@ mod tests {
             .filter(|&(x, y)| (x * 7 + y * 3) % 5 == 0)
             .collect();
         let region = image(&on);
-        let c = contrast(&region, (32.0, 32.0), (30.0, 33.0), (14.0, 10.0));
+        let c = box_evidence(&region, (32.0, 32.0), (30.0, 33.0), (14.0, 10.0)).contrast;
         assert!((0.7..1.3).contains(&c), "{c}");
     }
 
@@ -229,15 +222,18 @@ mod tests {
         let lights = [(28, 30), (36, 30), (32, 34)];
         let region = image(&lights);
         let (at, size) = ((32.0, 32.0), (16.0, 12.0));
-        assert!(contrast(&region, (32.0, 32.0), at, size) < 4.0);
-        assert!(density_ratio(&region, (32.0, 32.0), at, size).is_infinite());
+        let alone = box_evidence(&region, (32.0, 32.0), at, size);
+        assert!(
+            alone.contrast < 4.0 && alone.density_ratio.is_infinite(),
+            "{alone:?}"
+        );
         // The same box on a texture as dense as its ring.
         let texture: Vec<_> = (0..64u16)
             .flat_map(|y| (0..64u16).map(move |x| (x, y)))
             .filter(|&(x, y)| (x * 7 + y * 3) % 5 == 0)
             .collect();
         let region = image(&texture);
-        let ratio = density_ratio(&region, (32.0, 32.0), at, size);
+        let ratio = box_evidence(&region, (32.0, 32.0), at, size).density_ratio;
         assert!((0.7..1.3).contains(&ratio), "{ratio}");
     }
 

@@ -459,26 +459,15 @@ impl FastPath {
         refine::mean_shift(&self.region, predicted, start, half, Some(&self.blobs))
     }
 
-    /// The contrast of the box of size `box_size` at `at` in the region image centred at
-    /// `predicted` (see the `evidence` module).
-    pub(crate) fn contrast(
+    /// The contrast and the density ratio of the box of size `box_size` at `at` in the region
+    /// image centred at `predicted` (see the `evidence` module).
+    pub(crate) fn box_evidence(
         &self,
         predicted: (f32, f32),
         at: (f32, f32),
         box_size: (f32, f32),
-    ) -> f32 {
-        evidence::contrast(&self.region, predicted, at, box_size)
-    }
-
-    /// How many times denser in on pixels the box of size `box_size` at `at` is than its ring
-    /// (infinite when the ring holds none; see the `evidence` module).
-    pub(crate) fn density_ratio(
-        &self,
-        predicted: (f32, f32),
-        at: (f32, f32),
-        box_size: (f32, f32),
-    ) -> f32 {
-        evidence::density_ratio(&self.region, predicted, at, box_size)
+    ) -> evidence::BoxEvidence {
+        evidence::box_evidence(&self.region, predicted, at, box_size)
     }
 
     /// The trimmed extent of the on pixels around `at` (centre and size), when it holds enough.

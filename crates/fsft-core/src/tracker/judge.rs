@@ -18,20 +18,17 @@ impl Tracker {
             return Some((m, m.rho.max(0.0)));
         }
         let e = self.config.evidence;
-        let contrast = self
+        let shown = self
             .fast
-            .contrast(prior.predicted, m.position, self.box_size);
+            .box_evidence(prior.predicted, m.position, self.box_size);
+        let contrast = shown.contrast;
         // Until the track of a slow target is established the box must also stand out from the
         // clutter around it (a ring without on pixels passes). A fast target's smear fills its
         // ring; its start is the speed adaptation's.
         let establishing = self.updates < super::ESTABLISHED_AFTER_UPDATES
             && e.establishing_min_density_ratio > 0.0
             && !self.window_shortened();
-        let cluttered = establishing
-            && self
-                .fast
-                .density_ratio(prior.predicted, m.position, self.box_size)
-                < e.establishing_min_density_ratio;
+        let cluttered = establishing && shown.density_ratio < e.establishing_min_density_ratio;
         let mut evidence = EvidenceDiagnostics {
             rho: m.rho,
             contrast,
