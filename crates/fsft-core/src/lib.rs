@@ -114,8 +114,8 @@ pub use camera::{CameraIntrinsics, IMX636_PIXEL_PITCH_M};
 pub use config::{
     Ablation, DetectionMode, DirectionMethod, EgoMotionConfig, EgoMotionSource, EvidenceConfig,
     FastPathConfig, IdentityConfig, KalmanConfig, MAX_EXTRAPOLATION_POSITIONS, MotionModel,
-    Refinement, SECTION_SOURCES, SlowPathConfig, SpectralWindow, SpeedConfig, TrackerConfig,
-    UnknownVariant, Variant,
+    Refinement, SECTION_SOURCES, SlowPathConfig, SpectralWindow, SpeedConfig, TemplateReseed,
+    TrackerConfig, UnknownVariant, Variant,
 };
 pub use ego_motion::{EgoMotionDiagnostics, image_velocity};
 pub use error::{ConfigError, GeometryError, PacketError};

@@ -135,6 +135,33 @@ mod tests {
     }
 
     #[test]
+    fn the_template_reseed_reads_its_names_and_the_booleans_it_once_was() {
+        use fsft_core::TemplateReseed;
+        let read = |v: &str| {
+            toml::from_str::<TrackerConfig>(&format!("[slow_path]\nreseed_template = {v}\n"))
+                .map(|c| c.slow_path.reseed_template)
+        };
+        assert_eq!(read("\"always\"").unwrap(), TemplateReseed::Always);
+        assert_eq!(
+            read("\"fast-targets\"").unwrap(),
+            TemplateReseed::FastTargets
+        );
+        assert_eq!(read("\"never\"").unwrap(), TemplateReseed::Never);
+        assert_eq!(read("true").unwrap(), TemplateReseed::Always);
+        assert_eq!(read("false").unwrap(), TemplateReseed::Never);
+        let err = read("\"sometimes\"").unwrap_err().to_string();
+        assert!(
+            err.contains("sometimes") && err.contains("fast-targets"),
+            "{err}"
+        );
+        let err = read("1").unwrap_err().to_string();
+        assert!(err.contains("reseed_template"), "{err}");
+        // A slow target keeps its template under the default; a fast one's is rebuilt.
+        let default = TrackerConfig::default().slow_path.reseed_template;
+        assert!(!default.applies(false) && default.applies(true));
+    }
+
+    #[test]
     fn the_paper_variant_reads_back_as_itself() {
         let config = TrackerConfig::paper();
         let back: TrackerConfig =

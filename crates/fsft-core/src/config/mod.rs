@@ -19,7 +19,7 @@ pub use evidence::EvidenceConfig;
 pub use fast_path::{DirectionMethod, FastPathConfig, Refinement, SpectralWindow};
 pub use identity::IdentityConfig;
 pub use kalman::{KalmanConfig, MotionModel};
-pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig};
+pub use slow_path::{DetectionMode, MAX_EXTRAPOLATION_POSITIONS, SlowPathConfig, TemplateReseed};
 pub use speed::SpeedConfig;
 pub(crate) use speed::{SpeedAdapted, deblurred};
 
@@ -291,6 +291,7 @@ impl TrackerConfig {
                 f.spectral_window = SpectralWindow::None;
                 f.refinement = Refinement::None;
                 self.slow_path.reset_velocity = true;
+                self.slow_path.reseed_template = TemplateReseed::Always;
                 self.slow_path.scale_learning_rate = 1.0;
             }
         }

@@ -26,6 +26,76 @@ pub enum DetectionMode {
     Contour,
 }
 
+/// Whether a valid detection also rebuilds the fast pathway's template at the detected position
+/// ([`SlowPathConfig::reseed_template`]).
+///
+/// In a TOML or JSON configuration: `"always"`, `"fast-targets"` or `"never"`; `true` and
+/// `false` (this field's type before it had three values) read as `"always"` and `"never"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum TemplateReseed {
+    /// At every valid detection.
+    Always,
+    /// At a valid detection of a target whose Kalman speed shortens the event window (see
+    /// the `speed` section): its appearance changes within milliseconds (a tumble, a close
+    /// pass), and the template it learnt is already stale. A slow target keeps the template
+    /// its matches taught it; only the Kalman position and the box size take the detection.
+    FastTargets,
+    /// Never: detections move the box and size it, the template learns only from matches.
+    Never,
+}
+
+impl TemplateReseed {
+    /// Whether a detection of a target that is fast (`fast`) rebuilds the template.
+    #[must_use]
+    pub fn applies(self, fast: bool) -> bool {
+        match self {
+            Self::Always => true,
+            Self::FastTargets => fast,
+            Self::Never => false,
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for TemplateReseed {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = TemplateReseed;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(r#""always", "fast-targets", "never", or a boolean"#)
+            }
+
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<Self::Value, E> {
+                Ok(if v {
+                    TemplateReseed::Always
+                } else {
+                    TemplateReseed::Never
+                })
+            }
+
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                match v {
+                    "always" => Ok(TemplateReseed::Always),
+                    "fast-targets" => Ok(TemplateReseed::FastTargets),
+                    "never" => Ok(TemplateReseed::Never),
+                    other => Err(E::unknown_variant(
+                        other,
+                        &["always", "fast-targets", "never"],
+                    )),
+                }
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
 /// The slow pathway: periodic detection-based drift correction inside a predictive ROI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
@@ -121,8 +191,13 @@ pub struct SlowPathConfig {
     /// taken when the fast path has no match. Default 1.
     pub max_jump_box_sides: f32,
     /// Whether a valid detection also rebuilds the fast path's template at the detected
-    /// position (the drift the pathway corrects is the template's too). Default on.
-    pub reseed_template: bool,
+    /// position: `always`, `fast-targets` or `never`. Default `fast-targets`. The paper's
+    /// detections "reset the localization state", and its preset reads that as `always`. A
+    /// detection's centre lies a few px off the target's (more at night, where it may hold
+    /// part of the lights), and a slow target's template rebuilt there led the fast pathway
+    /// off with it; a fast target's appearance changes faster than its template learns.
+    /// Measured in docs/BENCHMARKS.md, "The template at a detection".
+    pub reseed_template: TemplateReseed,
     /// Whether a valid detection resets the Kalman filter's whole state (velocity to zero, the
     /// initial uncertainties), as the paper says, instead of its position only (the velocity
     /// the fast pathway measured is kept). Default off.
@@ -166,7 +241,7 @@ impl Default for SlowPathConfig {
             scale_learning_rate: 0.15,
             scale_learning_reference_micros: 50_000,
             max_jump_box_sides: 1.0,
-            reseed_template: true,
+            reseed_template: TemplateReseed::FastTargets,
             reset_velocity: false,
             mode: DetectionMode::Auto,
             mode_recheck_after: 5,

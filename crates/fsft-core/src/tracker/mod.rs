@@ -486,7 +486,9 @@ impl Tracker {
     /// Applies an accepted detection `d` of the activation due after the packet predicted at
     /// `predicted`, `since_activation_micros` after the previous one was due: box size EMA
     /// (weighted by [`crate::config::SlowPathConfig::detection_weight`]), Kalman position reset (velocity
-    /// kept, or the whole state with `reset_velocity`), the template rebuilt there.
+    /// kept, or the whole state with `reset_velocity`), the template rebuilt there (per
+    /// `reseed_template`: by default for a fast target only, judged by its Kalman speed before
+    /// the reset).
     fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), since_activation_micros: i64) {
         let blur = self.blur_px(self.detection_span_micros());
         let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
@@ -498,6 +500,7 @@ impl Tracker {
             (1.0 - rate) * self.box_size.0 + rate * w,
             (1.0 - rate) * self.box_size.1 + rate * h,
         );
+        let reseed = slow.reseed_template.applies(self.kalman_says_fast());
         if self.config.ablation.kalman {
             if slow.reset_velocity {
                 let k = &self.config.kalman;
@@ -511,7 +514,7 @@ impl Tracker {
         self.position = (d.cx, d.cy);
         self.misses = 0;
         self.unobserved_secs = 0.0;
-        if slow.reseed_template {
+        if reseed {
             let delta = (d.cx - predicted.0, d.cy - predicted.1);
             self.fast.rebuild_template(predicted, delta);
         }
