@@ -1,7 +1,7 @@
 //! The moving-square scene stays locked, and the tracker is `Send`.
 
 use fsft_core::synthetic::MovingSquare;
-use fsft_core::{EventBuffer, Point2, TrackStatus, Tracker, TrackerConfig, Variant};
+use fsft_core::{BoundingBox, EventBuffer, Point2, TrackStatus, Tracker, TrackerConfig, Variant};
 
 fn track(
     config: TrackerConfig,
@@ -642,4 +642,57 @@ fn a_fast_target_missed_for_a_while_is_still_searched_for_as_fast() {
         mean < 3.0 && last < 4.0,
         "mean error {mean} px from 30 ms after it is back, {last} px at the end"
     );
+}
+
+/// Every estimate's box and confidence (the template's correlation shows in it) over
+/// `duration_micros` of `scene` at `hz`.
+fn estimates(
+    config: TrackerConfig,
+    scene: &MovingSquare,
+    duration_micros: i64,
+    hz: f64,
+) -> Vec<(BoundingBox, f32)> {
+    let mut events = EventBuffer::default();
+    scene.render(duration_micros, &mut events);
+    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
+    events
+        .packets_at_rate(hz, 0, duration_micros)
+        .map(|packet| {
+            let estimate = tracker.process(&packet);
+            (estimate.bbox, estimate.confidence)
+        })
+        .collect()
+}
+
+#[test]
+fn a_detection_rebuilds_the_template_of_a_fast_target_only() {
+    use fsft_core::TemplateReseed::{Always, FastTargets, Never};
+    let with = |reseed, reset_velocity| {
+        let mut config = TrackerConfig::default();
+        config.slow_path.reseed_template = reseed;
+        config.slow_path.reset_velocity = reset_velocity;
+        config
+    };
+    // A slow square (323 px/s, 24 px) at 120 Hz: its detections move the box only, as with
+    // `never`; `always` rebuilds the template, and the matches after differ.
+    let slow = MovingSquare::default();
+    let run = |reseed| estimates(with(reseed, false), &slow, 1_000_000, 120.0);
+    let never = run(Never);
+    assert!(
+        run(FastTargets) == never,
+        "a slow target's template was rebuilt"
+    );
+    assert!(run(Always) != never, "the detections rebuilt no template");
+    // A fast one (6,000 px/s, 12 px) at 1 kHz: rebuilt as with `always`, also when the
+    // detection resets the whole Kalman state (fast or slow is judged before the reset).
+    let fast = fast_square();
+    for reset_velocity in [false, true] {
+        let run = |reseed| estimates(with(reseed, reset_velocity), &fast, 150_000, 1000.0);
+        let always = run(Always);
+        assert!(
+            run(FastTargets) == always,
+            "reset_velocity {reset_velocity}"
+        );
+        assert!(run(Never) != always, "reset_velocity {reset_velocity}");
+    }
 }

@@ -155,10 +155,10 @@ mod tests {
             "{err}"
         );
         let err = read("1").unwrap_err().to_string();
-        assert!(err.contains("reseed_template"), "{err}");
-        // A slow target keeps its template under the default; a fast one's is rebuilt.
-        let default = TrackerConfig::default().slow_path.reseed_template;
-        assert!(!default.applies(false) && default.applies(true));
+        assert!(
+            err.contains("invalid type") && err.contains("a boolean"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -40,25 +40,17 @@ pub enum DetectionMode {
 pub enum TemplateReseed {
     /// At every valid detection.
     Always,
-    /// At a valid detection of a target whose Kalman speed shortens the event window (see
-    /// the `speed` section): its appearance changes within milliseconds (a tumble, a close
-    /// pass), and the template it learnt is already stale. A slow target keeps the template
-    /// its matches taught it; only the Kalman position and the box size take the detection.
+    /// At a valid detection of a fast target: one whose Kalman speed alone shortens the event
+    /// window (see the `speed` section), the test the identity gate and the detection's weight
+    /// use. Its appearance changes within milliseconds (a tumble, a close pass), and the
+    /// template it learnt is already stale. A slow target keeps the template its matches taught
+    /// it; only the Kalman position and the box size take the detection. The Kalman velocity
+    /// decays while the target goes unobserved, so a fast target found again after a long coast
+    /// may count as slow; without the speed adaptation or the Kalman filter every target counts
+    /// as slow (the `w/o speed adaptation`, `w/o Kalman` and `Origin` variants never rebuild).
     FastTargets,
     /// Never: detections move the box and size it, the template learns only from matches.
     Never,
-}
-
-impl TemplateReseed {
-    /// Whether a detection of a target that is fast (`fast`) rebuilds the template.
-    #[must_use]
-    pub fn applies(self, fast: bool) -> bool {
-        match self {
-            Self::Always => true,
-            Self::FastTargets => fast,
-            Self::Never => false,
-        }
-    }
 }
 
 #[cfg(feature = "serde")]
@@ -191,12 +183,9 @@ pub struct SlowPathConfig {
     /// taken when the fast path has no match. Default 1.
     pub max_jump_box_sides: f32,
     /// Whether a valid detection also rebuilds the fast path's template at the detected
-    /// position: `always`, `fast-targets` or `never`. Default `fast-targets`. The paper's
-    /// detections "reset the localization state", and its preset reads that as `always`. A
-    /// detection's centre lies a few px off the target's (more at night, where it may hold
-    /// part of the lights), and a slow target's template rebuilt there led the fast pathway
-    /// off with it; a fast target's appearance changes faster than its template learns.
-    /// Measured in docs/BENCHMARKS.md, "The template at a detection".
+    /// position: `always`, `fast-targets` or `never` (see [`TemplateReseed`]). Default
+    /// `fast-targets`. The paper's detections "reset the localization state"; its preset reads
+    /// that as `always`. Measured in docs/BENCHMARKS.md, "The template at a detection".
     pub reseed_template: TemplateReseed,
     /// Whether a valid detection resets the Kalman filter's whole state (velocity to zero, the
     /// initial uncertainties), as the paper says, instead of its position only (the velocity
@@ -418,6 +407,33 @@ impl SlowPathConfig {
 #[cfg(test)]
 mod tests {
     use super::SlowPathConfig;
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn the_template_reseed_reads_its_names_and_the_booleans_it_once_was() {
+        use super::TemplateReseed;
+        use serde::Deserialize;
+        use serde::de::value::{BoolDeserializer, Error, StrDeserializer, U64Deserializer};
+        let name = |v: &str| TemplateReseed::deserialize(StrDeserializer::<Error>::new(v));
+        let flag = |v: bool| TemplateReseed::deserialize(BoolDeserializer::<Error>::new(v));
+        assert_eq!(name("always").unwrap(), TemplateReseed::Always);
+        assert_eq!(name("fast-targets").unwrap(), TemplateReseed::FastTargets);
+        assert_eq!(name("never").unwrap(), TemplateReseed::Never);
+        assert_eq!(flag(true).unwrap(), TemplateReseed::Always);
+        assert_eq!(flag(false).unwrap(), TemplateReseed::Never);
+        let err = name("sometimes").unwrap_err().to_string();
+        assert!(
+            err.contains("sometimes") && err.contains("fast-targets"),
+            "{err}"
+        );
+        let err = TemplateReseed::deserialize(U64Deserializer::<Error>::new(1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("invalid type") && err.contains("a boolean"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn a_detection_weighs_as_much_per_second_at_every_packet_rate() {

@@ -14,7 +14,7 @@
 //! 4. **maybe correct**: every `N` packets the slow pathway's activation ([`SlowPath::begin`],
 //!    [`SlowPath::finish`]) detects the target in the ROI extrapolated from recent positions;
 //!    a valid detection resets the Kalman position, moves the box size towards the detection's
-//!    and rebuilds the template there;
+//!    and, for a fast target (`slow_path.reseed_template`), rebuilds the template there;
 //! 5. **estimate**: the box, velocity, confidence and status at the packet's end.
 //!
 //! The activation's two halves can run later than the packet that made it due (the *deferred*
@@ -27,7 +27,7 @@
 //! event history and the detector's planes; and the scan's index blocks); [`Tracker::process`]
 //! allocates nothing, whatever the packet (proven by `tests/no_alloc` in `aeuav-tests`).
 
-use crate::config::{TrackerConfig, deblurred};
+use crate::config::{TemplateReseed, TrackerConfig, deblurred};
 use crate::ego_motion::EgoMotion;
 use crate::error::ConfigError;
 use crate::estimate::{Estimate, PacketDiagnostics, TrackStatus};
@@ -487,20 +487,25 @@ impl Tracker {
     /// `predicted`, `since_activation_micros` after the previous one was due: box size EMA
     /// (weighted by [`crate::config::SlowPathConfig::detection_weight`]), Kalman position reset (velocity
     /// kept, or the whole state with `reset_velocity`), the template rebuilt there (per
-    /// `reseed_template`: by default for a fast target only, judged by its Kalman speed before
-    /// the reset).
+    /// `reseed_template`: by default for a fast target only). Fast or slow is judged once, on
+    /// the state before the detection.
     fn correct(&mut self, d: BoundingBox, predicted: (f32, f32), since_activation_micros: i64) {
         let blur = self.blur_px(self.detection_span_micros());
         let (w, h) = deblurred((d.w, d.h), blur, self.config.speed.blur_correction);
         let slow = &self.config.slow_path;
+        let fast = self.kalman_says_fast();
         // A fast target's size changes with its geometry, in milliseconds (a close pass): its
         // detections keep their weight per activation at every rate.
-        let rate = slow.detection_weight(since_activation_micros, !self.kalman_says_fast());
+        let rate = slow.detection_weight(since_activation_micros, !fast);
         self.box_size = (
             (1.0 - rate) * self.box_size.0 + rate * w,
             (1.0 - rate) * self.box_size.1 + rate * h,
         );
-        let reseed = slow.reseed_template.applies(self.kalman_says_fast());
+        let reseed = match slow.reseed_template {
+            TemplateReseed::Always => true,
+            TemplateReseed::FastTargets => fast,
+            TemplateReseed::Never => false,
+        };
         if self.config.ablation.kalman {
             if slow.reset_velocity {
                 let k = &self.config.kalman;
