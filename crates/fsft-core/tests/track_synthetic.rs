@@ -1,7 +1,9 @@
 //! The moving-square scene stays locked, and the tracker is `Send`.
 
 use fsft_core::synthetic::MovingSquare;
-use fsft_core::{BoundingBox, EventBuffer, Point2, TrackStatus, Tracker, TrackerConfig, Variant};
+use fsft_core::{
+    BoundingBox, Estimate, EventBuffer, Point2, TrackStatus, Tracker, TrackerConfig, Variant,
+};
 
 fn track(
     config: TrackerConfig,
@@ -9,22 +11,32 @@ fn track(
     duration_micros: i64,
     hz: f64,
 ) -> Vec<(i64, f32)> {
+    estimates(config, scene, duration_micros, hz)
+        .into_iter()
+        .filter(|e| e.status != TrackStatus::Initializing)
+        .map(|e| {
+            let truth = scene.truth_at(e.timestamp_micros);
+            let error = (e.bbox.cx - truth.cx).hypot(e.bbox.cy - truth.cy);
+            (e.timestamp_micros, error)
+        })
+        .collect()
+}
+
+/// Every estimate over `duration_micros` of `scene` at `hz` (each stamped with its packet's
+/// end).
+fn estimates(
+    config: TrackerConfig,
+    scene: &MovingSquare,
+    duration_micros: i64,
+    hz: f64,
+) -> Vec<Estimate> {
     let mut events = EventBuffer::default();
     scene.render(duration_micros, &mut events);
     let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
-    let mut errors = Vec::new();
-    for packet in events.packets_at_rate(hz, 0, duration_micros) {
-        let estimate = tracker.process(&packet);
-        let t1 = packet.end_micros();
-        let truth = scene.truth_at(t1);
-        if estimate.status != TrackStatus::Initializing {
-            errors.push((
-                t1,
-                (estimate.bbox.cx - truth.cx).hypot(estimate.bbox.cy - truth.cy),
-            ));
-        }
-    }
-    errors
+    events
+        .packets_at_rate(hz, 0, duration_micros)
+        .map(|packet| tracker.process(&packet))
+        .collect()
 }
 
 #[test]
@@ -644,23 +656,16 @@ fn a_fast_target_missed_for_a_while_is_still_searched_for_as_fast() {
     );
 }
 
-/// Every estimate's box and confidence (the template's correlation shows in it) over
-/// `duration_micros` of `scene` at `hz`.
-fn estimates(
+/// Every estimate's box and confidence (the template's correlation shows in it).
+fn boxes_and_confidences(
     config: TrackerConfig,
     scene: &MovingSquare,
     duration_micros: i64,
     hz: f64,
 ) -> Vec<(BoundingBox, f32)> {
-    let mut events = EventBuffer::default();
-    scene.render(duration_micros, &mut events);
-    let mut tracker = Tracker::new(config, scene.sensor, scene.truth_at(0)).expect("valid");
-    events
-        .packets_at_rate(hz, 0, duration_micros)
-        .map(|packet| {
-            let estimate = tracker.process(&packet);
-            (estimate.bbox, estimate.confidence)
-        })
+    estimates(config, scene, duration_micros, hz)
+        .into_iter()
+        .map(|e| (e.bbox, e.confidence))
         .collect()
 }
 
@@ -676,7 +681,7 @@ fn a_detection_rebuilds_the_template_of_a_fast_target_only() {
     // A slow square (323 px/s, 24 px) at 120 Hz: its detections move the box only, as with
     // `never`; `always` rebuilds the template, and the matches after differ.
     let slow = MovingSquare::default();
-    let run = |reseed| estimates(with(reseed, false), &slow, 1_000_000, 120.0);
+    let run = |reseed| boxes_and_confidences(with(reseed, false), &slow, 1_000_000, 120.0);
     let never = run(Never);
     assert!(
         run(FastTargets) == never,
@@ -687,7 +692,8 @@ fn a_detection_rebuilds_the_template_of_a_fast_target_only() {
     // detection resets the whole Kalman state (fast or slow is judged before the reset).
     let fast = fast_square();
     for reset_velocity in [false, true] {
-        let run = |reseed| estimates(with(reseed, reset_velocity), &fast, 150_000, 1000.0);
+        let run =
+            |reseed| boxes_and_confidences(with(reseed, reset_velocity), &fast, 150_000, 1000.0);
         let always = run(Always);
         assert!(
             run(FastTargets) == always,
