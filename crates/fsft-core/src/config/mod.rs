@@ -256,8 +256,8 @@ impl TrackerConfig {
     /// of half the disc (90° half-angle: "reduces the search area by approximately 50 %"), the
     /// plain magnitude spectrum (no Hann window) and no mean-shift refinement; a valid
     /// detection resets the Kalman state, sets the target's scale and rebuilds the template
-    /// ("reset the localization state"); no ego-motion stage, no
-    /// drift awareness, no speed adaptation and no identity gate. What stays of this project: the event filter
+    /// ("reset the localization state"); no ego-motion stage, no drift awareness, no speed
+    /// adaptation and no identity gate. What stays of this project: the event filter
     /// (the paper's, after eFFT), the adaptive search radius, and the detection mode chosen
     /// over the first two activations (the paper chooses it "based on initial template
     /// characteristics" and does not say how).
